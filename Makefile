@@ -1,0 +1,28 @@
+# balance_monitor: `make demo` runs the main job, `make test` the tests; both set up the venv.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+OUT := out
+
+.PHONY: venv demo test bench clean
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt constraints.txt setup.py setup.cfg
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --disable-pip-version-check -r requirements.txt -c constraints.txt
+	$(BIN)/pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation --use-pep517 -e .
+	touch $@
+
+demo: $(STAMP)
+	$(BIN)/python -m balance_monitor.demo --scenarios config/scenarios --out $(OUT)
+
+test: $(STAMP)
+	ROS_DOMAIN_ID=77 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(BIN)/python -m pytest -q test
+
+bench: $(STAMP)
+	$(BIN)/balance-monitor bench
+
+clean:
+	rm -rf $(VENV) $(OUT) build install log

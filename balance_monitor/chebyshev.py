@@ -1,0 +1,221 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+Chebyshev centre of the contact wrench cones (Samadi et al. 2021).
+
+Find each contact's wrench ``w_i``, a horizontal CoM and the largest ``r`` such that the ball of
+radius ``r`` around every ``w_i`` lies in its cone (``U_i w_i + r ||row of U_i|| <= b_i``) while
+static equilibrium holds. Two stages make the CoM target unique and continuous:
+
+1. LP: the optimal radius ``r*``.
+2. QP: among CoMs reaching ``r >= (1 - radius_tolerance) r*``, the one closest to a reference
+   CoM (the nodes pass the measured CoM), so the target does not jump between frames.
+
+The published radius is certified: equilibrium of the returned solution is made exact by a
+least-norm correction and ``r`` is recomputed as the largest ball that fits around the corrected
+wrenches, so an inexact solver can never over-state it.
+"""
+
+from dataclasses import dataclass, field
+import time
+from typing import Optional, Sequence
+
+import numpy as np
+
+from balance_monitor.com_radius import ComRadius, NO_BOUND, proven_com_radius
+from balance_monitor.contact import Contact
+from balance_monitor.equilibrium import build_equilibrium, EquilibriumModel
+from balance_monitor.qp_backends import (DEFAULT_SOLVER, INFEASIBLE, INFINITY, make_backend,
+                                         OPTIMAL, QpProblem)
+
+FEASIBLE = 'feasible'
+STATUS_INFEASIBLE = 'infeasible'
+STATUS_UNBOUNDED = 'unbounded'
+SOLVER_FAILURE = 'solver_failure'
+
+# Normalised radius cap (in units of m g) and CoM box [m]: reaching either means unbounded.
+RADIUS_CAP = 10.0
+COM_BOX_HALF_SIZE_M = 10.0
+
+_DELTA = slice(0, 2)
+_RADIUS = 2
+_WRENCHES = 3
+
+
+@dataclass
+class ChebyshevResult:
+    """
+    Outcome of one Chebyshev solve.
+
+    :ivar status: ``feasible``, ``infeasible`` (no balancing wrench), ``unbounded`` (the radius
+        reached its cap: internal forces without a ceiling) or ``solver_failure``.
+    :ivar radius_n: certified Chebyshev radius r [N] (0 unless feasible or unbounded).
+    :ivar r_cwc_n: ``l r`` [N], the ball radius in the Minkowski sum of the cones.
+    :ivar com_radius: the proven CoM radius and which bound gives it.
+    :ivar com_target_m: the CoM target (x, y, z = the given CoM height) [m], world frame.
+    :ivar wrenches: contact name -> wrench in the contact frame at its centre [N, N m].
+    :ivar optimal_radius_n: the solver's stage-1 optimum r* (uncertified) [N].
+    :ivar solver: backend name.
+    :ivar iterations: solver iterations, both stages.
+    :ivar solve_time_s: wall time of the whole solve, set-up and certification included [s].
+    :ivar message: why, when not feasible.
+    """
+
+    status: str
+    radius_n: float = 0.0
+    r_cwc_n: float = 0.0
+    com_radius: ComRadius = field(default_factory=lambda: ComRadius(0.0, NO_BOUND))
+    com_target_m: Optional[np.ndarray] = None
+    wrenches: dict = field(default_factory=dict)
+    optimal_radius_n: float = 0.0
+    solver: str = DEFAULT_SOLVER
+    iterations: int = 0
+    solve_time_s: float = 0.0
+    message: str = ''
+
+    @property
+    def r_com_m(self) -> float:
+        """The proven CoM radius [m] (0 when no guarantee holds)."""
+        return self.com_radius.radius_m
+
+    @property
+    def ok(self) -> bool:
+        """Whether a target and radius were found."""
+        return self.status in (FEASIBLE, STATUS_UNBOUNDED)
+
+
+def certify(model: EquilibriumModel, delta_m: np.ndarray, stacked: np.ndarray) -> tuple:
+    """
+    Make equilibrium exact by a least-norm correction, then return the ball that fits.
+
+    :param model: the equilibrium model.
+    :param delta_m: CoM offset from the model's reference point [m].
+    :param stacked: stacked normalised wrenches.
+    :return: ``(delta_m, stacked, radius)`` corrected, with the normalised radius of the
+        largest ball around every corrected wrench inside its cone (negative: outside).
+    """
+    matrix = np.hstack([model.gravity_columns(), model.grasp])
+    unknowns = np.concatenate([delta_m, stacked])
+    residual = matrix @ unknowns - model.equilibrium_rhs()
+    correction, *_ = np.linalg.lstsq(matrix, residual, rcond=None)
+    unknowns = unknowns - correction
+    stacked = unknowns[2:]
+    slack = model.cone_bound - model.cone_matrix @ stacked
+    return unknowns[:2], stacked, float(np.min(slack / model.cone_row_norms))
+
+
+class ChebyshevSolver:
+    """
+    Chebyshev-centre solver, set up once per contact-set shape and warm-started after.
+
+    :param solver: QP backend name (``daqp``, ``highs`` or ``osqp``).
+    :param radius_tolerance: relative loss of r allowed to pick the CoM closest to the
+        reference (stage 2).
+    """
+
+    def __init__(self, solver: str = DEFAULT_SOLVER, radius_tolerance: float = 1e-4):
+        """Create the two stages' backends."""
+        if not 0.0 <= radius_tolerance < 1e-3:
+            raise ValueError(f'radius_tolerance must be in [0, 1e-3), got {radius_tolerance}')
+        self.solver = solver
+        self.radius_tolerance = radius_tolerance
+        self._radius_stage = make_backend(solver)
+        self._target_stage = make_backend(solver)
+
+    def solve(self, contacts: Sequence[Contact], mass_kg: float, gravity_mps2: float,
+              reference_com_m, com_height_m: Optional[float] = None) -> ChebyshevResult:
+        """
+        Solve for one contact set.
+
+        :param contacts: the active contacts, world frame.
+        :param mass_kg: robot mass [kg].
+        :param gravity_mps2: gravity along -z [m/s^2].
+        :param reference_com_m: reference CoM (x, y[, z]) [m]: moments are summed about it and
+            the target is the near-optimal CoM closest to it.
+        :param com_height_m: z of the returned target [m]; default the reference's z, else 0.
+        """
+        start = time.perf_counter()
+        reference = np.zeros(3)
+        given = np.asarray(reference_com_m, dtype=float)
+        reference[:len(given)] = given
+        if com_height_m is None:
+            com_height_m = float(reference[2])
+        model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
+        result = self._solve_model(model, com_height_m)
+        result.solve_time_s = time.perf_counter() - start
+        return result
+
+    def _problem(self, model: EquilibriumModel) -> QpProblem:
+        count = model.wrench_count
+        size = _WRENCHES + count
+        rows = 6 + len(model.cone_bound)
+        matrix = np.zeros((rows, size))
+        matrix[0:6, _DELTA] = model.gravity_columns()
+        matrix[0:6, _WRENCHES:] = model.grasp
+        matrix[6:, _RADIUS] = model.cone_row_norms
+        matrix[6:, _WRENCHES:] = model.cone_matrix
+        lower = np.concatenate([model.equilibrium_rhs(), np.full(len(model.cone_bound),
+                                                                 -INFINITY)])
+        upper = np.concatenate([model.equilibrium_rhs(), model.cone_bound])
+        equality = np.zeros(rows, dtype=bool)
+        equality[:6] = True
+        variable_lower = np.full(size, -INFINITY)
+        variable_upper = np.full(size, INFINITY)
+        variable_lower[_DELTA], variable_upper[_DELTA] = -COM_BOX_HALF_SIZE_M, COM_BOX_HALF_SIZE_M
+        variable_lower[_RADIUS], variable_upper[_RADIUS] = -RADIUS_CAP, RADIUS_CAP
+        cost = np.zeros(size)
+        cost[_RADIUS] = -1.0
+        return QpProblem(None, cost, matrix, lower, upper, equality, variable_lower,
+                         variable_upper)
+
+    def _solve_model(self, model: EquilibriumModel, com_height_m: float) -> ChebyshevResult:
+        problem = self._problem(model)
+        first = self._radius_stage.solve(problem)
+        iterations = first.iterations
+        if first.status == INFEASIBLE:
+            return self._failure(STATUS_INFEASIBLE, 'no contact wrenches balance gravity',
+                                 iterations)
+        if first.status != OPTIMAL:
+            return self._failure(SOLVER_FAILURE,
+                                 f'radius stage did not converge ({first.detail})', iterations)
+        optimal_radius = float(first.x[_RADIUS])
+        if optimal_radius < 0.0:
+            return self._failure(STATUS_INFEASIBLE, 'no contact wrenches balance gravity',
+                                 iterations, optimal_radius * model.weight_n)
+        # Stage 2: closest CoM to the reference among near-optimal ones.
+        problem.cost = np.zeros_like(problem.cost)
+        problem.hessian = np.zeros((len(problem.cost), len(problem.cost)))
+        problem.hessian[0, 0] = problem.hessian[1, 1] = 1.0
+        problem.variable_lower[_RADIUS] = (1.0 - self.radius_tolerance) * optimal_radius
+        second = self._target_stage.solve(problem)
+        iterations += second.iterations
+        solution = second.x if second.status == OPTIMAL else first.x
+        delta, stacked, radius = certify(model, solution[_DELTA], solution[_WRENCHES:])
+        if radius < 0.0:
+            return self._failure(SOLVER_FAILURE,
+                                 f'solution violates the cones by {-radius * model.weight_n:.3g}'
+                                 f' N after correction ({second.detail})', iterations,
+                                 optimal_radius * model.weight_n)
+        radius = min(radius, RADIUS_CAP)
+        unbounded = max(optimal_radius, radius) >= RADIUS_CAP * (1.0 - 1e-6) or \
+            bool(np.any(np.abs(delta) >= COM_BOX_HALF_SIZE_M * (1.0 - 1e-6)))
+        target = np.array([model.reference_m[0] + delta[0], model.reference_m[1] + delta[1],
+                           com_height_m])
+        radius_n = radius * model.weight_n
+        return ChebyshevResult(
+            status=STATUS_UNBOUNDED if unbounded else FEASIBLE,
+            radius_n=radius_n,
+            r_cwc_n=len(model.contacts) * radius_n,
+            com_radius=proven_com_radius(model, radius_n),
+            com_target_m=target,
+            wrenches=model.contact_wrenches(stacked),
+            optimal_radius_n=optimal_radius * model.weight_n,
+            solver=self.solver,
+            iterations=iterations,
+            message='radius reached its cap: internal forces are unbounded' if unbounded else '',
+        )
+
+    def _failure(self, status: str, message: str, iterations: int,
+                 optimal_radius_n: float = 0.0) -> ChebyshevResult:
+        return ChebyshevResult(status=status, solver=self.solver, iterations=iterations,
+                               optimal_radius_n=optimal_radius_n, message=message)

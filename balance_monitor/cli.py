@@ -1,0 +1,114 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+The ``balance-monitor`` command.
+
+``balance-monitor analyze SCENARIO.yaml [--com X Y] [--precision M] [--solver S] [--json]
+[--plot FILE.png]`` and ``balance-monitor bench [--json] [--runs N] [--solvers S ...]``.
+Bad input exits with status 2 and one line on standard error.
+"""
+
+import argparse
+import json
+import math
+import sys
+
+from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
+from balance_monitor.polygon import DEFAULT_PRECISION_M
+from balance_monitor.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
+from balance_monitor.scenario import load_scenario, ScenarioError
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line and exit 2."""
+
+    def error(self, message):
+        """Print one line and exit with status 2."""
+        self.exit(EXIT_BAD_INPUT, f'{self.prog}: error: {message}\n')
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f'expected a finite number, got {text}')
+    return value
+
+
+def _positive(text: str) -> float:
+    value = _finite(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f'expected a positive number, got {text}')
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the command-line parser."""
+    parser = _Parser(prog='balance-monitor',
+                     description='Static balance of a multi-contact robot: contact wrench '
+                                 'cones, Chebyshev centre, equilibrium polygon and margins.')
+    commands = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
+    analyze_parser = commands.add_parser('analyze', help='analyse one contact set from a file')
+    analyze_parser.add_argument('scenario', help='scenario YAML file')
+    analyze_parser.add_argument('--com', nargs=2, type=_finite, metavar=('X', 'Y'),
+                                help='CoM to evaluate [m, world]; also the target reference')
+    analyze_parser.add_argument('--precision', type=_positive, default=DEFAULT_PRECISION_M,
+                                metavar='M', help='polygon precision [m] (default 0.001)')
+    analyze_parser.add_argument('--solver', choices=SOLVER_NAMES, default=DEFAULT_SOLVER)
+    analyze_parser.add_argument('--json', action='store_true', help='print one JSON object')
+    analyze_parser.add_argument('--plot', metavar='FILE.png', help='write a top view')
+    bench_parser = commands.add_parser('bench', help='time the solvers (p50, p99)')
+    bench_parser.add_argument('--json', action='store_true', help='print a JSON list')
+    bench_parser.add_argument('--runs', type=int, default=1000, help='runs per figure')
+    bench_parser.add_argument('--solvers', nargs='+', choices=SOLVER_NAMES,
+                              default=list(SOLVER_NAMES))
+    bench_parser.add_argument('--contacts', nargs='+', type=int, choices=(1, 2, 3, 4),
+                              default=[1, 2, 3, 4], help='numbers of surface contacts')
+    return parser
+
+
+def run_analyze(arguments) -> int:
+    """Run ``analyze``; return the exit status."""
+    scenario = load_scenario(arguments.scenario)
+    analysis = analyze(scenario, arguments.com, arguments.precision, arguments.solver)
+    if arguments.plot:
+        from balance_monitor.plotting import save_top_view
+        target = analysis.chebyshev.com_target_m if analysis.chebyshev.ok else None
+        try:
+            save_top_view(arguments.plot, analysis.polygon, scenario.contacts, target,
+                          analysis.chebyshev.r_com_m, arguments.com,
+                          title=f'{scenario.name} ({analysis.status})')
+        except OSError as error:
+            raise ScenarioError(arguments.plot, f'cannot write the plot: {error.strerror}')
+    if arguments.json:
+        print(json.dumps(analysis_to_dict(analysis), indent=2))
+    else:
+        print(analysis_summary(analysis))
+    return 0
+
+
+def run_bench(arguments) -> int:
+    """Run ``bench``; return the exit status."""
+    from balance_monitor.bench import format_table, run_benchmarks
+    if arguments.runs < 1:
+        raise ValueError('--runs must be at least 1')
+    rows = run_benchmarks(arguments.solvers, arguments.contacts, arguments.runs)
+    print(json.dumps(rows, indent=2) if arguments.json else format_table(rows))
+    return 0
+
+
+def main(argv=None) -> int:
+    """Entry point of ``balance-monitor``."""
+    arguments = build_parser().parse_args(argv)
+    try:
+        if arguments.command == 'analyze':
+            return run_analyze(arguments)
+        return run_bench(arguments)
+    except (ScenarioError, ValueError) as error:
+        print(f'balance-monitor {arguments.command}: {error}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == '__main__':
+    sys.exit(main())

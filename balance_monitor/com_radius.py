@@ -1,0 +1,89 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+Proven CoM radii from a Chebyshev ball radius.
+
+Moving the CoM horizontally by ``delta`` changes the gravity moment by ``m g |delta|`` (a pure
+moment about a horizontal axis). The CoM stays balanced as long as the contacts can absorb that
+moment with wrench changes that stay inside their Chebyshev balls (radius r each). Two ways to
+absorb it are proven here; the larger radius wins and the result says which:
+
+- ``surface_moment_share``: each of the ``l_s`` surface contacts takes ``1/l_s`` of the moment as
+  a pure moment (a wrench change of norm ``m g |delta| / l_s``), point contacts take nothing:
+  ``r_com = l_s r / (m g)``. With only surface contacts this is the seed paper's ``l r / (m g)``.
+- ``least_norm_redistribution``: the minimum-norm set of wrench changes (forces and, for
+  surfaces, moments) that sums to the pure moment, with no net force; each contact's change is
+  ``B_i (delta_y, -delta_x)`` and ``r_com = r / (m g max_i ||B_i||_2)``. Point contacts take part
+  through force couples; it exists only if the contacts can make every horizontal moment.
+
+``none`` (``r_com = 0``) when neither applies: e.g. point contacts on one line.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from balance_monitor.equilibrium import EquilibriumModel
+
+SURFACE_MOMENT_SHARE = 'surface_moment_share'
+LEAST_NORM_REDISTRIBUTION = 'least_norm_redistribution'
+NO_BOUND = 'none'
+
+_MOMENT_RESIDUAL_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class ComRadius:
+    """
+    A proven CoM radius.
+
+    :ivar radius_m: every horizontal CoM within this distance of the target is balanced [m].
+    :ivar bound: which proof gives it (see the module docstring).
+    """
+
+    radius_m: float
+    bound: str
+
+
+def surface_moment_share_factor(model: EquilibriumModel) -> float:
+    """Return ``l_s``: the number of surface contacts, each taking a share of the moment."""
+    return float(sum(not contact.is_point for contact in model.contacts))
+
+
+def least_norm_redistribution_factor(model: EquilibriumModel) -> float:
+    """
+    Return ``1 / max_i ||B_i||_2`` for the minimum-norm pure-moment redistribution, or 0.
+
+    :param model: the equilibrium model (its grasp matrix, local wrench coordinates).
+    """
+    moment_axes = np.zeros((6, 2))
+    moment_axes[3, 0] = 1.0
+    moment_axes[4, 1] = 1.0
+    redistribution, *_ = np.linalg.lstsq(model.grasp, moment_axes, rcond=None)
+    residual = np.abs(model.grasp @ redistribution - moment_axes).max()
+    if residual > _MOMENT_RESIDUAL_TOLERANCE:
+        return 0.0
+    largest_gain = 0.0
+    for part in model.wrench_slices:
+        block = redistribution[part]
+        largest_gain = max(largest_gain, float(np.linalg.norm(block, ord=2)))
+    return 1.0 / largest_gain if largest_gain > 0.0 else 0.0
+
+
+def proven_com_radius(model: EquilibriumModel, ball_radius_n: float) -> ComRadius:
+    """
+    Return the largest CoM radius that one of the proofs guarantees.
+
+    :param model: the equilibrium model the ball radius was computed for.
+    :param ball_radius_n: certified Chebyshev radius r of every contact's ball [N].
+    """
+    if ball_radius_n <= 0.0:
+        return ComRadius(0.0, NO_BOUND)
+    candidates = [
+        (surface_moment_share_factor(model), SURFACE_MOMENT_SHARE),
+        (least_norm_redistribution_factor(model), LEAST_NORM_REDISTRIBUTION),
+    ]
+    factor, bound = max(candidates, key=lambda candidate: candidate[0])
+    if factor <= 0.0:
+        return ComRadius(0.0, NO_BOUND)
+    return ComRadius(factor * ball_radius_n / model.weight_n, bound)

@@ -1,0 +1,153 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+One contact between the robot and the world.
+
+A contact frame has its z axis along the surface normal, pointing into the robot; the contact
+is a rectangle centred on the frame origin (x along its length, y along its width) or, when
+both half sizes are zero, a point.
+"""
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+
+class ContactError(ValueError):
+    """A contact is ill-defined; ``contact`` and ``field_name`` say where."""
+
+    def __init__(self, contact: str, field_name: str, reason: str):
+        """
+        Build the error.
+
+        :param contact: name of the offending contact.
+        :param field_name: name of the offending field.
+        :param reason: what is wrong with it.
+        """
+        super().__init__(f'contact {contact!r}: {field_name}: {reason}')
+        self.contact = contact
+        self.field_name = field_name
+        self.reason = reason
+
+
+QUATERNION_NORM_TOLERANCE = 1e-3
+
+
+def rotation_from_quaternion(quaternion_xyzw) -> np.ndarray:
+    """
+    Return the rotation matrix of a unit quaternion given as x, y, z, w.
+
+    :param quaternion_xyzw: the quaternion, scalar last (the ROS order).
+    :return: 3x3 rotation matrix.
+    """
+    x, y, z, w = (float(value) for value in quaternion_xyzw)
+    return np.array([
+        [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
+        [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
+        [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+    ])
+
+
+@dataclass(frozen=True)
+class Contact:
+    """
+    An active contact, in the world frame.
+
+    :ivar name: identity of the contact (e.g. ``left_foot``).
+    :ivar position_m: origin of the contact frame in the world frame [m].
+    :ivar orientation_xyzw: unit quaternion, world from contact, x y z w.
+    :ivar friction: Coulomb friction coefficient of the 4-sided pyramid.
+    :ivar half_length_m: half size of the rectangle along the contact x axis [m].
+    :ivar half_width_m: half size of the rectangle along the contact y axis [m].
+    :ivar max_normal_force_n: ceiling of the normal force [N]; ``inf`` for none.
+    """
+
+    name: str
+    position_m: tuple
+    orientation_xyzw: tuple
+    friction: float
+    half_length_m: float = 0.0
+    half_width_m: float = 0.0
+    max_normal_force_n: float = math.inf
+    rotation: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        """Validate every field and cache the rotation matrix."""
+        position = _finite_vector(self.name, 'position', self.position_m, 3)
+        quaternion = _finite_vector(self.name, 'orientation', self.orientation_xyzw, 4)
+        norm = float(np.linalg.norm(quaternion))
+        if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+            raise ContactError(self.name, 'orientation',
+                               f'quaternion norm is {norm:.6g}, expected a unit quaternion')
+        for field_name, value in (('friction', self.friction),
+                                  ('half_length', self.half_length_m),
+                                  ('half_width', self.half_width_m)):
+            _non_negative_finite(self.name, field_name, value)
+        if (self.half_length_m == 0.0) != (self.half_width_m == 0.0):
+            raise ContactError(self.name, 'half_length',
+                               'half_length and half_width must be both zero (point contact) '
+                               'or both positive (surface contact)')
+        force = _number(self.name, 'max_normal_force', self.max_normal_force_n)
+        if math.isnan(force) or force <= 0.0:
+            raise ContactError(self.name, 'max_normal_force',
+                               f'must be positive (or inf), got {force}')
+        object.__setattr__(self, 'position_m', tuple(position))
+        object.__setattr__(self, 'orientation_xyzw', tuple(quaternion / norm))
+        object.__setattr__(self, 'friction', float(self.friction))
+        object.__setattr__(self, 'half_length_m', float(self.half_length_m))
+        object.__setattr__(self, 'half_width_m', float(self.half_width_m))
+        object.__setattr__(self, 'max_normal_force_n', force)
+        object.__setattr__(self, 'rotation', rotation_from_quaternion(self.orientation_xyzw))
+
+    @property
+    def is_point(self) -> bool:
+        """Whether the contact is a point (carries a force but no moment)."""
+        return self.half_length_m == 0.0
+
+    @property
+    def wrench_size(self) -> int:
+        """Number of components of the contact's wrench: 3 for a point, 6 for a surface."""
+        return 3 if self.is_point else 6
+
+    @property
+    def normal(self) -> np.ndarray:
+        """Surface normal (contact z axis) in the world frame, pointing into the robot."""
+        return self.rotation[:, 2]
+
+    def corners_m(self) -> np.ndarray:
+        """Return the rectangle's corners in the world frame [m], counter-clockwise, 4x3."""
+        signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+        local = np.zeros((4, 3))
+        local[:, 0] = signs[:, 0] * self.half_length_m
+        local[:, 1] = signs[:, 1] * self.half_width_m
+        return np.asarray(self.position_m) + local @ self.rotation.T
+
+
+def _number(contact: str, field_name: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ContactError(contact, field_name, f'expected a number, got {value!r}')
+    return float(value)
+
+
+def _non_negative_finite(contact: str, field_name: str, value) -> float:
+    number = _number(contact, field_name, value)
+    if not math.isfinite(number) or number < 0.0:
+        raise ContactError(contact, field_name,
+                           f'must be a finite non-negative number, got {number}')
+    return number
+
+
+def _finite_vector(contact: str, field_name: str, value, size: int) -> np.ndarray:
+    try:
+        items = list(value)
+    except TypeError:
+        raise ContactError(contact, field_name,
+                           f'expected a list of {size} numbers, got {value!r}') from None
+    if len(items) != size:
+        raise ContactError(contact, field_name,
+                           f'expected {size} numbers, got {len(items)}')
+    vector = np.array([_number(contact, field_name, item) for item in items])
+    if not np.all(np.isfinite(vector)):
+        raise ContactError(contact, field_name, f'contains NaN or Inf: {items}')
+    return vector

@@ -1,0 +1,282 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+One interface over the QP/LP solvers: DAQP (default), HiGHS and OSQP.
+
+A problem is ``minimise 1/2 z'Hz + q'z`` subject to ``lower <= A z <= upper`` (rows whose
+``equality`` flag is set hold with ``lower == upper``) and ``z_lower <= z <= z_upper``. A backend
+is set up for one problem shape and updated in place while the shape stays the same, so each
+solve warm-starts from the previous one: that is what makes the nodes' hot path cheap.
+"""
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+import time
+from typing import Optional
+
+import daqp
+import highspy
+import numpy as np
+import osqp
+import scipy.sparse as sparse
+
+INFINITY = 1e30  # DAQP's infinity; every backend maps |bound| >= INFINITY to its own.
+
+OPTIMAL = 'optimal'
+INFEASIBLE = 'infeasible'
+UNBOUNDED = 'unbounded'
+FAILED = 'failed'
+
+
+@dataclass
+class QpProblem:
+    """
+    A QP (or LP when ``hessian`` is None) in the form described in the module docstring.
+
+    :ivar hessian: n x n positive semi-definite matrix, or None for an LP.
+    :ivar cost: linear cost q, n.
+    :ivar matrix: constraint matrix A, m x n, dense.
+    :ivar lower: lower bounds of ``A z``, m (``-INFINITY`` for none).
+    :ivar upper: upper bounds of ``A z``, m (``INFINITY`` for none).
+    :ivar equality: m booleans: rows that are equalities.
+    :ivar variable_lower: lower bounds of z, n.
+    :ivar variable_upper: upper bounds of z, n.
+    """
+
+    hessian: Optional[np.ndarray]
+    cost: np.ndarray
+    matrix: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    equality: np.ndarray
+    variable_lower: np.ndarray
+    variable_upper: np.ndarray
+
+    @property
+    def shape(self) -> tuple:
+        """Problem dimensions that a backend's set-up depends on."""
+        return (self.matrix.shape, self.hessian is None)
+
+
+@dataclass
+class QpSolution:
+    """
+    What a backend returns.
+
+    :ivar status: ``optimal``, ``infeasible``, ``unbounded`` or ``failed``.
+    :ivar x: the primal solution (meaningful only when optimal).
+    :ivar iterations: solver iterations.
+    :ivar solve_time_s: wall time of the call, set-up or update included [s].
+    :ivar detail: the solver's own status, for diagnostics.
+    """
+
+    status: str
+    x: np.ndarray
+    iterations: int
+    solve_time_s: float
+    detail: str
+
+
+class QpBackend(ABC):
+    """A solver, set up once per problem shape and warm-started while the shape holds."""
+
+    name: str = ''
+    exact: bool = True
+
+    def __init__(self):
+        """Start without a set-up problem."""
+        self._shape = None
+
+    def solve(self, problem: QpProblem) -> QpSolution:
+        """
+        Solve a problem, reusing the previous set-up when the shape is unchanged.
+
+        :param problem: the problem.
+        """
+        start = time.perf_counter()
+        if problem.shape != self._shape:
+            self._setup(problem)
+            self._shape = problem.shape
+        else:
+            self._update(problem)
+        status, x, iterations, detail = self._solve()
+        return QpSolution(status, np.asarray(x, dtype=float), int(iterations),
+                          time.perf_counter() - start, detail)
+
+    @abstractmethod
+    def _setup(self, problem: QpProblem) -> None:
+        """Set up a problem of a new shape."""
+
+    @abstractmethod
+    def _update(self, problem: QpProblem) -> None:
+        """Replace the data of a problem of the set-up shape."""
+
+    @abstractmethod
+    def _solve(self) -> tuple:
+        """Return ``(status, x, iterations, detail)``."""
+
+
+class DaqpBackend(QpBackend):
+    """DAQP, a dual active-set solver: exact, warm-started from the last active set."""
+
+    name = 'daqp'
+    _STATUS = {-1: INFEASIBLE, -3: UNBOUNDED}
+
+    def _arrays(self, problem: QpProblem) -> tuple:
+        n = problem.matrix.shape[1]
+        hessian = problem.hessian if problem.hessian is not None else np.zeros((n, n))
+        upper = np.concatenate([problem.variable_upper, problem.upper])
+        lower = np.concatenate([problem.variable_lower, problem.lower])
+        sense = np.zeros(len(upper), dtype=np.int32)
+        sense[n:][problem.equality] = 5
+        return (np.ascontiguousarray(hessian), problem.cost, np.ascontiguousarray(problem.matrix),
+                upper, lower, sense)
+
+    def _setup(self, problem):
+        self._model = daqp.Model()
+        self._model.setup(*self._arrays(problem))
+
+    def _update(self, problem):
+        hessian, cost, matrix, upper, lower, _ = self._arrays(problem)
+        self._model.update(H=hessian, f=cost, A=matrix, bupper=upper, blower=lower)
+
+    def _solve(self):
+        x, _, exitflag, info = self._model.solve()
+        status = OPTIMAL if exitflag >= 1 else self._STATUS.get(exitflag, FAILED)
+        return status, x, info['iterations'], f'daqp exitflag {exitflag}'
+
+
+class HighsBackend(QpBackend):
+    """HiGHS (simplex for LPs, active set for QPs), warm-started from the last basis."""
+
+    name = 'highs'
+    _STATUS = {
+        highspy.HighsModelStatus.kOptimal: OPTIMAL,
+        highspy.HighsModelStatus.kInfeasible: INFEASIBLE,
+        highspy.HighsModelStatus.kUnbounded: UNBOUNDED,
+        highspy.HighsModelStatus.kUnboundedOrInfeasible: INFEASIBLE,
+    }
+
+    def _setup(self, problem):
+        self._highs = highspy.Highs()
+        self._highs.setOptionValue('output_flag', False)
+        self._highs.setOptionValue('presolve', 'off')
+        self._load(problem)
+
+    def _update(self, problem):
+        basis = self._highs.getBasis()
+        self._load(problem)
+        if basis.valid:
+            self._highs.setBasis(basis)
+
+    def _load(self, problem):
+        model = highspy.HighsModel()
+        lp = model.lp_
+        rows, cols = problem.matrix.shape
+        lp.num_col_, lp.num_row_ = cols, rows
+        lp.col_cost_ = problem.cost
+        lp.col_lower_ = _highs_bounds(problem.variable_lower)
+        lp.col_upper_ = _highs_bounds(problem.variable_upper)
+        lp.row_lower_ = _highs_bounds(problem.lower)
+        lp.row_upper_ = _highs_bounds(problem.upper)
+        columns = sparse.csc_matrix(problem.matrix)
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_ = columns.indptr
+        lp.a_matrix_.index_ = columns.indices
+        lp.a_matrix_.value_ = columns.data
+        if problem.hessian is not None:
+            triangle = sparse.csc_matrix(np.tril(problem.hessian))
+            model.hessian_.dim_ = cols
+            model.hessian_.format_ = highspy.HessianFormat.kTriangular
+            model.hessian_.start_ = triangle.indptr
+            model.hessian_.index_ = triangle.indices
+            model.hessian_.value_ = triangle.data
+        self._highs.passModel(model)
+
+    def _solve(self):
+        self._highs.run()
+        model_status = self._highs.getModelStatus()
+        status = self._STATUS.get(model_status, FAILED)
+        info = self._highs.getInfo()
+        iterations = info.simplex_iteration_count + max(info.qp_iteration_count, 0)
+        return (status, np.array(self._highs.getSolution().col_value), iterations,
+                f'highs {self._highs.modelStatusToString(model_status)}')
+
+
+class OsqpBackend(QpBackend):
+    """OSQP (ADMM): inexact, at its default tolerances; callers certify what it returns."""
+
+    name = 'osqp'
+    exact = False
+    _STATUS = {'solved': OPTIMAL, 'primal infeasible': INFEASIBLE,
+               'dual infeasible': UNBOUNDED}
+
+    def _arrays(self, problem: QpProblem) -> tuple:
+        cols = problem.matrix.shape[1]
+        matrix = np.vstack([problem.matrix, np.eye(cols)])
+        lower = _osqp_bounds(np.concatenate([problem.lower, problem.variable_lower]))
+        upper = _osqp_bounds(np.concatenate([problem.upper, problem.variable_upper]))
+        hessian = problem.hessian if problem.hessian is not None else np.zeros((cols, cols))
+        return hessian, matrix, lower, upper
+
+    def _setup(self, problem):
+        hessian, matrix, lower, upper = self._arrays(problem)
+        # Every entry is stored (zeros too) so that in-place updates keep the pattern.
+        self._hessian_entries = np.nonzero(np.triu(np.ones_like(hessian)).T)
+        self._matrix_entries = np.nonzero(np.ones_like(matrix).T)
+        self._solver = osqp.OSQP()
+        self._solver.setup(_csc(hessian, self._hessian_entries), problem.cost,
+                           _csc(matrix, self._matrix_entries), lower, upper,
+                           verbose=False, polishing=True)
+
+    def _update(self, problem):
+        hessian, matrix, lower, upper = self._arrays(problem)
+        self._solver.update(q=problem.cost, l=lower, u=upper,
+                            Px=hessian.T[self._hessian_entries],
+                            Ax=matrix.T[self._matrix_entries])
+
+    def _solve(self):
+        result = self._solver.solve(raise_error=False)
+        status_text = str(result.info.status)
+        return (self._STATUS.get(status_text, FAILED), result.x, result.info.iter,
+                f'osqp {status_text}')
+
+
+def _with_infinity(values: np.ndarray, infinity: float) -> np.ndarray:
+    mapped = np.array(values, dtype=float)
+    mapped[values >= INFINITY] = infinity
+    mapped[values <= -INFINITY] = -infinity
+    return mapped
+
+
+def _highs_bounds(values: np.ndarray) -> np.ndarray:
+    return _with_infinity(values, highspy.kHighsInf)
+
+
+def _osqp_bounds(values: np.ndarray) -> np.ndarray:
+    return _with_infinity(values, np.inf)
+
+
+def _csc(matrix: np.ndarray, entries: tuple) -> sparse.csc_matrix:
+    """Return a CSC matrix storing ``matrix`` at ``entries`` (column, row pairs), zeros kept."""
+    cols, rows = entries
+    return sparse.csc_matrix((matrix[rows, cols], (rows, cols)), shape=matrix.shape)
+
+
+BACKENDS = {backend.name: backend for backend in (DaqpBackend, HighsBackend, OsqpBackend)}
+SOLVER_NAMES = tuple(BACKENDS)
+DEFAULT_SOLVER = 'daqp'
+
+
+def make_backend(name: str) -> QpBackend:
+    """
+    Return a new backend by name.
+
+    :param name: one of :data:`SOLVER_NAMES`.
+    :raises ValueError: for an unknown name.
+    """
+    try:
+        return BACKENDS[name]()
+    except KeyError:
+        raise ValueError(f'unknown solver {name!r}; choose one of {", ".join(SOLVER_NAMES)}') \
+            from None

@@ -1,0 +1,87 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+Independent computations the tests hold the package to (scipy's LP, none of the core's code).
+
+Static feasibility uses the *span* form of the cones (corner rays), written in the world frame
+with moments about the CoM itself; the optimal Chebyshev radius uses the face form with moments
+about the world origin and no normalisation. Both differ in construction from the package's.
+"""
+
+import math
+
+import numpy as np
+from scipy.optimize import linprog
+
+from balance_monitor.wrench_cone import span_generators, wrench_cone
+
+
+def _world_rays(contact, point):
+    rays = span_generators(contact)
+    rotation = contact.rotation
+    forces = rotation @ rays[0:3]
+    arm = np.asarray(contact.position_m) - np.asarray(point)
+    moments = np.cross(arm, forces.T).T
+    if not contact.is_point:
+        moments = moments + rotation @ rays[3:6]
+    return np.vstack([forces, moments]), rays[2]
+
+
+def is_balanced(contacts, mass_kg, gravity_mps2, com_xy) -> bool:
+    """Whether some wrenches in the cones (span form) hold the robot with its CoM at com_xy."""
+    point = np.array([com_xy[0], com_xy[1], 0.0])
+    blocks, normals = zip(*(_world_rays(contact, point) for contact in contacts))
+    equality = np.hstack(blocks)
+    weight = mass_kg * gravity_mps2
+    rhs = np.array([0.0, 0.0, weight, 0.0, 0.0, 0.0])
+    rows, bounds = [], []
+    offset = 0
+    for contact, normal in zip(contacts, normals):
+        if math.isfinite(contact.max_normal_force_n):
+            row = np.zeros(equality.shape[1])
+            row[offset:offset + len(normal)] = normal
+            rows.append(row)
+            bounds.append(contact.max_normal_force_n)
+        offset += len(normal)
+    # Scale rows so the tolerance means the same for forces and moments.
+    result = linprog(np.zeros(equality.shape[1]), A_eq=equality / weight, b_eq=rhs / weight,
+                     A_ub=np.array(rows) / weight if rows else None,
+                     b_ub=np.array(bounds) / weight if rows else None,
+                     bounds=(0, None), method='highs')
+    return result.status == 0
+
+
+def optimal_radius_n(contacts, mass_kg, gravity_mps2) -> float:
+    """The optimal Chebyshev radius r* [N] (face form, moments about the world origin)."""
+    sizes = [contact.wrench_size for contact in contacts]
+    count = sum(sizes) + 3  # wrenches, CoM x, CoM y, r
+    equality = np.zeros((6, count))
+    inequality_rows, inequality_bounds = [], []
+    offset = 0
+    for contact, size in zip(contacts, sizes):
+        rotation = contact.rotation
+        position = np.asarray(contact.position_m)
+        equality[0:3, offset:offset + 3] = rotation
+        for axis in range(3):
+            equality[3:6, offset + axis] = np.cross(position, rotation[:, axis])
+        if size == 6:
+            equality[3:6, offset + 3:offset + 6] = rotation
+        cone = wrench_cone(contact)
+        block = np.zeros((len(cone.bound), count))
+        block[:, offset:offset + size] = cone.matrix
+        block[:, -1] = cone.row_norms
+        inequality_rows.append(block)
+        inequality_bounds.append(cone.bound)
+        offset += size
+    weight = mass_kg * gravity_mps2
+    # Gravity (0, 0, -m g) at (x, y): moment (-m g y, m g x, 0) about the origin.
+    equality[3, count - 2] = -weight
+    equality[4, count - 3] = weight
+    rhs = np.array([0.0, 0.0, weight, 0.0, 0.0, 0.0])
+    cost = np.zeros(count)
+    cost[-1] = -1.0
+    result = linprog(cost, A_ub=np.vstack(inequality_rows),
+                     b_ub=np.concatenate(inequality_bounds), A_eq=equality, b_eq=rhs,
+                     bounds=[(None, None)] * (count - 1) + [(None, 1e7)], method='highs')
+    assert result.status == 0, result.message
+    return float(result.x[-1])
