@@ -5,13 +5,12 @@
 from dataclasses import dataclass
 from typing import Optional
 
-import numpy as np
-
 from balance_monitor.chebyshev import ChebyshevResult, ChebyshevSolver
 from balance_monitor.margin import Margin, margin
 from balance_monitor.polygon import DEFAULT_PRECISION_M, EquilibriumPolygon, PolygonComputer
 from balance_monitor.qp_backends import DEFAULT_SOLVER
 from balance_monitor.scenario import Scenario
+import numpy as np
 
 
 @dataclass(frozen=True)
@@ -118,8 +117,9 @@ def analysis_to_dict(analysis: Analysis) -> dict:
 def analysis_summary(analysis: Analysis) -> str:
     """Return a short human-readable summary of an analysis."""
     chebyshev, polygon, margins = analysis.chebyshev, analysis.polygon, analysis.margin
-    lines = [f'{analysis.scenario.name}: {analysis.status}'
-             f' ({len(analysis.scenario.contacts)} contacts, m = {analysis.scenario.mass_kg:g} kg)']
+    scenario = analysis.scenario
+    lines = [f'{scenario.name}: {analysis.status}'
+             f' ({len(scenario.contacts)} contacts, m = {scenario.mass_kg:g} kg)']
     if polygon.is_empty:
         lines.append(f'  region: empty ({polygon.message or polygon.status})')
     else:
@@ -128,15 +128,17 @@ def analysis_summary(analysis: Analysis) -> str:
                      + (f' ({polygon.message})' if polygon.message else ''))
     if chebyshev.ok:
         x, y, z = chebyshev.com_target_m
-        lines.append(f'  Chebyshev: r = {chebyshev.radius_n:.3f} N, r_cwc = {chebyshev.r_cwc_n:.3f}'
-                     f' N, r_com = {chebyshev.r_com_m * 1e3:.1f} mm'
+        lines.append(f'  Chebyshev: r = {chebyshev.radius_n:.3f} N,'
+                     f' r_cwc = {chebyshev.r_cwc_n:.3f} N,'
+                     f' r_com = {chebyshev.r_com_m * 1e3:.1f} mm'
                      f' ({chebyshev.com_radius.bound})')
         lines.append(f'  CoM target: ({x:.4f}, {y:.4f}, {z:.4f}) m')
     else:
         lines.append(f'  Chebyshev: {chebyshev.status} ({chebyshev.message})')
     if margins.distance_m is not None:
         x, y = margins.com_m
-        lines.append(f'  margin of ({x:.4f}, {y:.4f}): {margins.distance_m * 1e3:.1f} mm;'
+        lines.append(f'  margin of ({x:.4f}, {y:.4f}):'
+                     f' {margins.distance_m * 1e3:.1f} mm;'
                      f' circle inside: {margins.circle_inside};'
                      ' conservativeness: ' + ('n/a' if margins.conservativeness is None
                                               else f'{margins.conservativeness:.3f}'))

@@ -11,11 +11,10 @@ place and warm-started. The polygon figure computes the region at 1 mm from scra
 
 import time
 
-import numpy as np
-
 from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.contact import Contact
 from balance_monitor.polygon import PolygonComputer
+import numpy as np
 
 MASS_KG = 90.0
 GRAVITY_MPS2 = 9.81

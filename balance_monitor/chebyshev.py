@@ -20,13 +20,12 @@ from dataclasses import dataclass, field
 import time
 from typing import Optional, Sequence
 
-import numpy as np
-
 from balance_monitor.com_radius import ComRadius, NO_BOUND, proven_com_radius
 from balance_monitor.contact import Contact
 from balance_monitor.equilibrium import build_equilibrium, EquilibriumModel
 from balance_monitor.qp_backends import (DEFAULT_SOLVER, INFEASIBLE, INFINITY, make_backend,
                                          OPTIMAL, QpProblem)
+import numpy as np
 
 FEASIBLE = 'feasible'
 STATUS_INFEASIBLE = 'infeasible'
@@ -58,7 +57,9 @@ class ChebyshevResult:
     :ivar solver: backend name.
     :ivar iterations: solver iterations, both stages.
     :ivar solve_time_s: wall time of the whole solve, set-up and certification included [s].
-    :ivar message: why, when not feasible.
+    :ivar target_is_closest: False when stage 2 failed and the target is stage 1's optimal
+        CoM (still certified, but not the one closest to the reference); ``message`` says why.
+    :ivar message: why, when not feasible or not closest.
     """
 
     status: str
@@ -71,11 +72,12 @@ class ChebyshevResult:
     solver: str = DEFAULT_SOLVER
     iterations: int = 0
     solve_time_s: float = 0.0
+    target_is_closest: bool = True
     message: str = ''
 
     @property
     def r_com_m(self) -> float:
-        """The proven CoM radius [m] (0 when no guarantee holds)."""
+        """Return the proven CoM radius [m] (0 when no guarantee holds)."""
         return self.com_radius.radius_m
 
     @property
@@ -189,7 +191,8 @@ class ChebyshevSolver:
         problem.variable_lower[_RADIUS] = (1.0 - self.radius_tolerance) * optimal_radius
         second = self._target_stage.solve(problem)
         iterations += second.iterations
-        solution = second.x if second.status == OPTIMAL else first.x
+        target_is_closest = second.status == OPTIMAL
+        solution = second.x if target_is_closest else first.x
         delta, stacked, radius = certify(model, solution[_DELTA], solution[_WRENCHES:])
         if radius < 0.0:
             return self._failure(SOLVER_FAILURE,
@@ -212,7 +215,11 @@ class ChebyshevSolver:
             optimal_radius_n=optimal_radius * model.weight_n,
             solver=self.solver,
             iterations=iterations,
-            message='radius reached its cap: internal forces are unbounded' if unbounded else '',
+            target_is_closest=target_is_closest,
+            message='; '.join(text for text in (
+                'radius reached its cap: internal forces are unbounded' if unbounded else '',
+                '' if target_is_closest else f'target stage failed ({second.detail}): the '
+                'target is an optimal CoM, not the one closest to the reference') if text),
         )
 
     def _failure(self, status: str, message: str, iterations: int,

@@ -21,9 +21,8 @@ absorb it are proven here; the larger radius wins and the result says which:
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from balance_monitor.equilibrium import EquilibriumModel
+import numpy as np
 
 SURFACE_MOMENT_SHARE = 'surface_moment_share'
 LEAST_NORM_REDISTRIBUTION = 'least_norm_redistribution'

@@ -107,12 +107,12 @@ class Contact:
 
     @property
     def wrench_size(self) -> int:
-        """Number of components of the contact's wrench: 3 for a point, 6 for a surface."""
+        """Return the size of the contact's wrench: 3 for a point, 6 for a surface."""
         return 3 if self.is_point else 6
 
     @property
     def normal(self) -> np.ndarray:
-        """Surface normal (contact z axis) in the world frame, pointing into the robot."""
+        """Return the contact z axis in the world frame (pointing into the robot)."""
         return self.rotation[:, 2]
 
     def corners_m(self) -> np.ndarray:

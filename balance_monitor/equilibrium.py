@@ -17,10 +17,9 @@ from dataclasses import dataclass
 import functools
 from typing import Sequence
 
-import numpy as np
-
 from balance_monitor.contact import Contact
 from balance_monitor.wrench_cone import wrench_cone, WrenchCone
+import numpy as np
 
 
 class EmptyContactSetError(ValueError):
@@ -100,7 +99,7 @@ class EquilibriumModel:
 
     @property
     def shape(self) -> tuple:
-        """What solver set-ups depend on: each contact's wrench size and face count."""
+        """Return what solver set-ups depend on: each contact's wrench size and face count."""
         return tuple((c.wrench_size, len(cone_of(c).bound)) for c in self.contacts)
 
     def gravity_columns(self) -> np.ndarray:

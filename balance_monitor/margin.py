@@ -11,9 +11,8 @@ minus the distance to it, zero on it.
 from dataclasses import dataclass
 from typing import Optional
 
-import numpy as np
-
 from balance_monitor.polygon import EquilibriumPolygon, STATUS_UNBOUNDED
+import numpy as np
 
 _AREA_EPSILON_M2 = 1e-12
 _INSIDE_TOLERANCE_M = 1e-9

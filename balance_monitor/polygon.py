@@ -21,12 +21,11 @@ import math
 import time
 from typing import Sequence
 
-import numpy as np
-
 from balance_monitor.contact import Contact
 from balance_monitor.equilibrium import build_equilibrium, EquilibriumModel
 from balance_monitor.qp_backends import (DEFAULT_SOLVER, INFEASIBLE, INFINITY, make_backend,
                                          OPTIMAL, QpProblem)
+import numpy as np
 
 FEASIBLE = 'feasible'
 STATUS_INFEASIBLE = 'infeasible'

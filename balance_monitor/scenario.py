@@ -25,9 +25,8 @@ from dataclasses import dataclass
 import math
 from pathlib import Path
 
-import yaml
-
 from balance_monitor.contact import Contact, ContactError
+import yaml
 
 SCENARIO_KEYS = ('name', 'mass', 'gravity', 'com_height', 'contacts')
 CONTACT_KEYS = ('name', 'position', 'orientation', 'friction', 'half_length', 'half_width',

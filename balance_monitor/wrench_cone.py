@@ -14,9 +14,8 @@ yaw-moment rows, plus ``0 <= fz <= max_normal_force``.
 from dataclasses import dataclass
 import math
 
-import numpy as np
-
 from balance_monitor.contact import Contact
+import numpy as np
 
 
 @dataclass(frozen=True)

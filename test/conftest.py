@@ -4,11 +4,10 @@
 
 from pathlib import Path
 
-import numpy as np
-import pytest
-
 from balance_monitor.contact import Contact
 from balance_monitor.scenario import load_scenario
+import numpy as np
+import pytest
 
 REPOSITORY = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = REPOSITORY / 'config' / 'scenarios'

@@ -10,10 +10,9 @@ about the world origin and no normalisation. Both differ in construction from th
 
 import math
 
+from balance_monitor.wrench_cone import span_generators, wrench_cone
 import numpy as np
 from scipy.optimize import linprog
-
-from balance_monitor.wrench_cone import span_generators, wrench_cone
 
 
 def _world_rays(contact, point):
@@ -52,7 +51,7 @@ def is_balanced(contacts, mass_kg, gravity_mps2, com_xy) -> bool:
 
 
 def optimal_radius_n(contacts, mass_kg, gravity_mps2) -> float:
-    """The optimal Chebyshev radius r* [N] (face form, moments about the world origin)."""
+    """Return the optimal Chebyshev radius r* [N] (face form, moments about the origin)."""
     sizes = [contact.wrench_size for contact in contacts]
     count = sum(sizes) + 3  # wrenches, CoM x, CoM y, r
     equality = np.zeros((6, count))
@@ -85,3 +84,35 @@ def optimal_radius_n(contacts, mass_kg, gravity_mps2) -> float:
                      bounds=[(None, None)] * (count - 1) + [(None, 1e7)], method='highs')
     assert result.status == 0, result.message
     return float(result.x[-1])
+
+
+def radius_at_com_n(contacts, mass_kg, gravity_mps2, com_xy) -> float:
+    """Return the largest Chebyshev radius [N] with the CoM held at com_xy (face form)."""
+    sizes = [contact.wrench_size for contact in contacts]
+    count = sum(sizes) + 1  # wrenches, r
+    point = np.array([com_xy[0], com_xy[1], 0.0])
+    equality = np.zeros((6, count))
+    rows, bounds = [], []
+    offset = 0
+    for contact, size in zip(contacts, sizes):
+        rotation = contact.rotation
+        arm = np.asarray(contact.position_m) - point
+        equality[0:3, offset:offset + 3] = rotation
+        for axis in range(3):
+            equality[3:6, offset + axis] = np.cross(arm, rotation[:, axis])
+        if size == 6:
+            equality[3:6, offset + 3:offset + 6] = rotation
+        cone = wrench_cone(contact)
+        block = np.zeros((len(cone.bound), count))
+        block[:, offset:offset + size] = cone.matrix
+        block[:, -1] = cone.row_norms
+        rows.append(block)
+        bounds.append(cone.bound)
+        offset += size
+    weight = mass_kg * gravity_mps2
+    cost = np.zeros(count)
+    cost[-1] = -1.0
+    result = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(bounds), A_eq=equality,
+                     b_eq=[0.0, 0.0, weight, 0.0, 0.0, 0.0],
+                     bounds=[(None, None)] * (count - 1) + [(None, 1e7)], method='highs')
+    return float(result.x[-1]) if result.status == 0 else -math.inf

@@ -2,12 +2,11 @@
 # Copyright 2026 The balance_monitor authors
 """The face form of each cone equals its span form (4 corners x 4 pyramid edges)."""
 
+from balance_monitor.contact import Contact
+from balance_monitor.wrench_cone import span_generators, wrench_cone
 import numpy as np
 import pytest
 from scipy.optimize import nnls
-
-from balance_monitor.contact import Contact
-from balance_monitor.wrench_cone import span_generators, wrench_cone
 
 CONTACTS = [
     Contact('foot', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.11, 0.05, 1000.0),
@@ -31,7 +30,10 @@ def _face_margin(cone, wrench):
 def test_face_and_span_forms_agree_on_random_wrenches(contact):
     rng = np.random.default_rng(1)
     cone, rays = wrench_cone(contact), span_generators(contact)
-    scale = np.array([1.0, 1.0, 1.0, 0.1, 0.1, 0.1])[:contact.wrench_size]
+    mu, length, width = contact.friction, contact.half_length_m, contact.half_width_m
+    # Scaled to the cone's own proportions so that both sides of every face get samples.
+    scale = 0.7 * np.array([mu, mu, 1.0, width, length, mu * (length + width)])
+    scale = scale[:contact.wrench_size]
     inside = outside = 0
     for _ in range(3000):
         wrench = rng.normal(size=contact.wrench_size) * scale

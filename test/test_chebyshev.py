@@ -1,0 +1,224 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""The Chebyshev centre: certified radius, proven r_com, unique target, conditioning."""
+
+import math
+
+from balance_monitor.chebyshev import ChebyshevSolver
+from balance_monitor.com_radius import LEAST_NORM_REDISTRIBUTION, NO_BOUND, SURFACE_MOMENT_SHARE
+from balance_monitor.contact import Contact
+from balance_monitor.margin import signed_distance_m
+from balance_monitor.polygon import PolygonComputer
+from balance_monitor.qp_backends import SOLVER_NAMES
+from conftest import quaternion, random_contact_set
+import numpy as np
+from oracle import is_balanced, optimal_radius_n, radius_at_com_n
+import pytest
+
+MASS_KG, GRAVITY = 90.0, 9.81
+
+
+def flat_foot(name, x, y, half_length=0.1, half_width=0.05):
+    return Contact(name, (x, y, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, half_length, half_width, 1500.0)
+
+
+def point_foot(name, x, y):
+    return Contact(name, (x, y, 0.0), (0.0, 0.0, 0.0, 1.0), 0.6, 0.0, 0.0, 1000.0)
+
+
+def circle_points(centre, radius, count=24):
+    angles = np.linspace(0.0, 2.0 * math.pi, count, endpoint=False)
+    return [centre[:2] + radius * np.array([math.cos(a), math.sin(a)]) for a in angles]
+
+
+def assert_circle_balanced(contacts, mass_kg, gravity, result):
+    # A hair inside the circle: the guarantee is for the closed disc, the LP has a tolerance.
+    for point in circle_points(result.com_target_m, result.r_com_m * (1.0 - 1e-6)):
+        assert is_balanced(contacts, mass_kg, gravity, point), (point, result.r_com_m)
+
+
+@pytest.mark.parametrize('solver', SOLVER_NAMES)
+def test_scenarios_radius_certified_and_circle_balanced(scenario, solver):
+    result = ChebyshevSolver(solver).solve(scenario.contacts, scenario.mass_kg,
+                                           scenario.gravity_mps2, (0.0, 0.0, 0.9))
+    if scenario.name.startswith('infeasible'):
+        assert result.status == 'infeasible'
+        assert result.radius_n == 0.0 and result.r_com_m == 0.0
+        return
+    assert result.ok, result.message
+    if result.status == 'feasible':
+        truth = optimal_radius_n(scenario.contacts, scenario.mass_kg, scenario.gravity_mps2)
+        assert result.radius_n <= truth * (1.0 + 1e-9)
+        if solver != 'osqp':  # the exact solvers reach the optimum to 0.1 %
+            assert result.radius_n >= truth * (1.0 - 1e-3)
+    assert_circle_balanced(scenario.contacts, scenario.mass_kg, scenario.gravity_mps2, result)
+
+
+def test_scenario_expected_figures(scenario):
+    """Regression figures of the bundled scenarios (checked once against the oracle)."""
+    expected = {  # r [N], r_com [m], bound
+        'double_support_flat': (22.045, 0.0499, LEAST_NORM_REDISTRIBUTION),
+        'single_support': (44.090, 0.0499, SURFACE_MOMENT_SHARE),
+        'hand_on_wall': (11.738, 0.0414, LEAST_NORM_REDISTRIBUTION),
+        'slope_and_board': (10.610, 0.0370, LEAST_NORM_REDISTRIBUTION),
+        'point_contacts': (37.854, 0.0690, LEAST_NORM_REDISTRIBUTION),
+        'infeasible_wall_only': (0.0, 0.0, NO_BOUND),
+    }
+    centroid = np.mean([c.position_m for c in scenario.contacts], axis=0)
+    result = ChebyshevSolver().solve(scenario.contacts, scenario.mass_kg,
+                                     scenario.gravity_mps2, centroid)
+    if scenario.name == 'squeeze_between_walls':  # no ceiling: the radius reaches its cap
+        assert result.status == 'unbounded' and 'cap' in result.message
+        cap_n = 10.0 * scenario.mass_kg * scenario.gravity_mps2
+        assert result.radius_n == pytest.approx(cap_n, rel=2e-4)
+        return
+    radius, com_radius, bound = expected[scenario.name]
+    assert result.radius_n == pytest.approx(radius, abs=2e-3)
+    assert result.r_com_m == pytest.approx(com_radius, abs=1e-4)
+    assert result.com_radius.bound == bound
+
+
+def test_random_mixed_sets_r_com_is_a_guarantee():
+    rng = np.random.default_rng(7)
+    checked = bounds_seen = 0
+    seen = set()
+    solver = ChebyshevSolver()
+    for _ in range(400):
+        contacts = random_contact_set(rng)
+        mass = float(rng.uniform(30.0, 100.0))
+        result = solver.solve(contacts, mass, GRAVITY, rng.uniform(-0.2, 0.2, size=2))
+        if result.status != 'feasible':
+            continue
+        checked += 1
+        seen.add(result.com_radius.bound)
+        if result.r_com_m > 0.0:
+            bounds_seen += 1
+            assert_circle_balanced(contacts, mass, GRAVITY, result)
+    assert checked >= 150 and bounds_seen >= 100
+    assert seen == {SURFACE_MOMENT_SHARE, LEAST_NORM_REDISTRIBUTION, NO_BOUND}
+
+
+def test_random_sets_radius_never_exceeds_the_optimum_for_any_solver():
+    rng = np.random.default_rng(11)
+    solvers = {name: ChebyshevSolver(name) for name in SOLVER_NAMES}
+    compared = 0
+    for _ in range(60):
+        contacts = random_contact_set(rng)
+        results = {name: s.solve(contacts, MASS_KG, GRAVITY, (0.0, 0.0)) for name, s in
+                   solvers.items()}
+        if results['daqp'].status != 'feasible':
+            continue
+        truth = optimal_radius_n(contacts, MASS_KG, GRAVITY)
+        compared += 1
+        for name, result in results.items():
+            assert result.radius_n <= truth * (1.0 + 1e-9) + 1e-9, name
+        assert results['daqp'].radius_n >= truth * (1.0 - 1e-3)
+        assert results['highs'].radius_n >= truth * (1.0 - 1e-3)
+    assert compared >= 20
+
+
+def test_point_contacts_do_not_get_the_paper_radius():
+    """Four point feet: l r / (m g) over-states the distance to the edge; ours does not."""
+    contacts = [point_foot(f'p{i}', x, y) for i, (x, y) in
+                enumerate([(0.3, 0.15), (0.3, -0.15), (-0.3, 0.15), (-0.3, -0.15)])]
+    result = ChebyshevSolver().solve(contacts, 30.0, GRAVITY, (0.0, 0.0))
+    polygon = PolygonComputer().compute(contacts, 30.0, GRAVITY)
+    true_margin = signed_distance_m(polygon, result.com_target_m)
+    paper_radius = len(contacts) * result.radius_n / (30.0 * GRAVITY)
+    assert paper_radius > 2.0 * true_margin  # the naive formula is wrong here
+    assert 0.0 < result.r_com_m <= true_margin
+    assert result.com_radius.bound == LEAST_NORM_REDISTRIBUTION
+
+
+def test_two_point_contacts_give_no_radius():
+    contacts = [point_foot('a', 0.3, 0.2), point_foot('b', -0.3, -0.2)]
+    result = ChebyshevSolver().solve(contacts, MASS_KG, GRAVITY, (0.0, 0.0))
+    assert result.status == 'feasible' and result.radius_n > 0.0
+    assert result.r_com_m == 0.0 and result.com_radius.bound == NO_BOUND
+    naive = 2 * result.radius_n / (MASS_KG * GRAVITY)
+    assert naive > 0.2  # what l r / (m g) would have claimed for a segment-shaped region
+
+
+def test_target_is_the_near_optimal_com_closest_to_the_reference():
+    """Double support: a whole region of CoMs reaches the optimal radius; pick the closest."""
+    contacts = [flat_foot('left', 0.0, 0.1), flat_foot('right', 0.0, -0.1)]
+    solver = ChebyshevSolver()
+    optimum = optimal_radius_n(contacts, MASS_KG, GRAVITY)
+    previous = None
+    for y in np.linspace(-0.3, 0.3, 31):
+        reference = np.array([0.12, y])
+        result = solver.solve(contacts, MASS_KG, GRAVITY, reference)
+        target = result.com_target_m[:2]
+        assert radius_at_com_n(contacts, MASS_KG, GRAVITY, target) >= optimum * (1.0 - 1e-3)
+        # One step of 2 mm towards the reference leaves the near-optimal set.
+        step = (reference - target) / np.linalg.norm(reference - target)
+        closer = target + 0.002 * step
+        assert radius_at_com_n(contacts, MASS_KG, GRAVITY, closer) < optimum * (1.0 - 1e-4)
+        if previous is not None:  # continuous: 20 mm reference steps, no larger target steps
+            assert np.linalg.norm(target - previous) <= 0.0201
+        previous = target
+
+
+def test_reference_inside_the_optimal_set_is_its_own_target():
+    contacts = [flat_foot('left', 0.0, 0.1), flat_foot('right', 0.0, -0.1)]
+    # The near-optimal set is the segment y = 0, |x| < 0.049 m between the feet.
+    result = ChebyshevSolver().solve(contacts, MASS_KG, GRAVITY, (0.03, 0.0))
+    np.testing.assert_allclose(result.com_target_m[:2], [0.03, 0.0], atol=1e-6)
+
+
+def test_repeated_solves_give_the_same_target():
+    contacts = [flat_foot('left', 0.0, 0.1), flat_foot('right', 0.05, -0.1)]
+    solver = ChebyshevSolver()
+    first = solver.solve(contacts, MASS_KG, GRAVITY, (0.02, 0.01))
+    for _ in range(5):
+        again = solver.solve(contacts, MASS_KG, GRAVITY, (0.02, 0.01))
+        np.testing.assert_allclose(again.com_target_m, first.com_target_m, atol=1e-7)
+
+
+@pytest.mark.parametrize('solver', ['daqp', 'highs'])
+def test_translating_the_scene_by_100_m_translates_the_answer(solver):
+    offset = np.array([100.0, -100.0, 3.0])
+
+    def board_scene(shift):
+        return [
+            Contact('left', tuple(np.array([0.0, 0.12, 0.0]) + shift), (0, 0, 0, 1), 0.7, 0.1,
+                    0.05, 1500.0),
+            Contact('right', tuple(np.array([0.25, -0.12, 0.07]) + shift),
+                    quaternion([0, 1, 0], -0.26), 0.7, 0.1, 0.05, 1500.0),
+            Contact('hand', tuple(np.array([0.65, 0.35, 1.0]) + shift),
+                    quaternion([0, 1, 0], -0.78), 0.5, 0.05, 0.04, 300.0),
+        ]
+
+    near = ChebyshevSolver(solver).solve(board_scene(0.0), MASS_KG, GRAVITY, (0.2, 0.1))
+    far = ChebyshevSolver(solver).solve(board_scene(offset), MASS_KG, GRAVITY,
+                                        (100.2, -99.9))
+    # Equal to within the stage-2 band (r may lose up to radius_tolerance = 1e-4).
+    assert far.radius_n == pytest.approx(near.radius_n, rel=2e-4)
+    assert far.r_com_m == pytest.approx(near.r_com_m, rel=2e-4)
+    if near.target_is_closest and far.target_is_closest:
+        np.testing.assert_allclose(far.com_target_m[:2] - offset[:2], near.com_target_m[:2],
+                                   atol=1e-5)
+    else:  # HiGHS's QP stage sometimes stops infeasible; the result must say so
+        assert solver == 'highs' and 'target stage failed' in (near.message + far.message)
+    near_polygon = PolygonComputer(solver).compute(board_scene(0.0), MASS_KG, GRAVITY)
+    far_polygon = PolygonComputer(solver).compute(board_scene(offset), MASS_KG, GRAVITY)
+    assert far_polygon.area_m2 == pytest.approx(near_polygon.area_m2, rel=1e-6)
+    np.testing.assert_allclose(far_polygon.vertices_m - offset[:2], near_polygon.vertices_m,
+                               atol=1e-6)
+
+
+def test_infeasible_set_is_a_status_not_an_exception():
+    wall = Contact('hand', (0.6, 0.3, 1.2), quaternion([0, 1, 0], -math.pi / 2), 0.5, 0.05, 0.05,
+                   300.0)
+    result = ChebyshevSolver().solve([wall], MASS_KG, GRAVITY, (0.0, 0.0))
+    assert result.status == 'infeasible' and not result.ok
+    assert 'balance' in result.message and result.com_target_m is None
+
+
+def test_result_reports_wrenches_that_balance_gravity():
+    contacts = [flat_foot('left', 0.0, 0.1), flat_foot('right', 0.0, -0.1)]
+    result = ChebyshevSolver().solve(contacts, MASS_KG, GRAVITY, (0.0, 0.03))
+    total = sum(w[2] for w in result.wrenches.values())
+    assert total == pytest.approx(MASS_KG * GRAVITY, rel=1e-9)
+    assert set(result.wrenches) == {'left', 'right'}
+    assert result.solve_time_s > 0.0 and result.iterations > 0

@@ -1,0 +1,124 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""``balance-monitor analyze`` and ``bench``: output, plots and every kind of bad input."""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+from balance_monitor.cli import main
+from conftest import SCENARIO_DIR
+import pytest
+import yaml
+
+GOOD = yaml.safe_load((SCENARIO_DIR / 'hand_on_wall.yaml').read_text())
+
+
+def run_cli(*arguments):
+    """Run the installed command in a subprocess (as a user would)."""
+    command = Path(sys.executable).parent / 'balance-monitor'
+    return subprocess.run([str(command), *map(str, arguments)], capture_output=True, text=True,
+                          timeout=120)
+
+
+def test_json_output_has_the_documented_fields():
+    completed = run_cli('analyze', SCENARIO_DIR / 'hand_on_wall.yaml', '--json', '--com',
+                        '0.1', '0.0')
+    assert completed.returncode == 0, completed.stderr
+    result = json.loads(completed.stdout)
+    assert set(result) == {'name', 'status', 'polygon', 'chebyshev', 'margin', 'timing_ms'}
+    assert result['name'] == 'hand_on_wall' and result['status'] == 'feasible'
+    assert set(result['polygon']) == {'vertices', 'area', 'precision'}
+    assert {'radius', 'r_cwc', 'r_com', 'r_com_bound', 'com', 'wrenches'} <= \
+        set(result['chebyshev'])
+    assert set(result['chebyshev']['wrenches']) == {'left_foot', 'right_foot', 'left_hand'}
+    assert all(len(w) == 6 for w in result['chebyshev']['wrenches'].values())
+    assert result['chebyshev']['com'][2] == 0.9
+    assert result['margin']['com'] == [0.1, 0.0]
+    assert result['margin']['distance'] > 0.0
+    assert set(result['timing_ms']) == {'chebyshev', 'polygon'}
+
+
+def test_infeasible_json_has_null_polygon():
+    completed = run_cli('analyze', SCENARIO_DIR / 'infeasible_wall_only.yaml', '--json')
+    assert completed.returncode == 0
+    result = json.loads(completed.stdout)
+    assert result['status'] == 'infeasible' and result['polygon'] is None
+    assert result['margin']['distance'] is None
+
+
+def test_summary_and_plot(tmp_path, capsys):
+    plot = tmp_path / 'top.png'
+    assert main(['analyze', str(SCENARIO_DIR / 'slope_and_board.yaml'), '--plot', str(plot),
+                 '--com', '0.3', '0.1']) == 0
+    out = capsys.readouterr().out
+    assert 'slope_and_board: feasible' in out and 'r_com' in out
+    assert plot.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' and plot.stat().st_size > 10000
+
+
+def _write(tmp_path, document, name='bad.yaml'):
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(document) if not isinstance(document, str) else document)
+    return path
+
+
+def _with_contact(**changes):
+    document = json.loads(json.dumps(GOOD))
+    document['contacts'][2].update(changes)
+    return document
+
+
+def _without(key):
+    document = json.loads(json.dumps(GOOD))
+    del document['contacts'][2][key]
+    return document
+
+
+@pytest.mark.parametrize('document, words', [
+    (_without('friction'), ["'left_hand'", "'friction'", 'missing']),
+    (_with_contact(position=[0.0, 1.0]), ["'left_hand'", "'position'", 'expected 3']),
+    (_with_contact(orientation=[0, 0, 0, 0]), ["'left_hand'", "'orientation'", 'norm']),
+    (_with_contact(orientation=[0, 0, 1, 1]), ["'left_hand'", "'orientation'", 'unit']),
+    (_with_contact(friction=-0.1), ["'left_hand'", "'friction'", 'non-negative']),
+    (_with_contact(half_width=-0.01), ["'left_hand'", "'half_width'", 'non-negative']),
+    (_with_contact(position=[0.0, float('nan'), 1.0]), ["'left_hand'", "'position'", 'NaN']),
+    (_with_contact(max_normal_force=0.0), ["'left_hand'", "'max_normal_force'", 'positive']),
+    (_with_contact(frcition=0.5), ["'left_hand'", "'frcition'", 'unknown']),
+    (_with_contact(friction='high'), ["'left_hand'", "'friction'", 'number']),
+    ({**GOOD, 'masss': 3.0}, ["'masss'", 'unknown']),
+    ({k: v for k, v in GOOD.items() if k != 'mass'}, ["'mass'", 'missing']),
+    ({**GOOD, 'contacts': []}, ["'contacts'", 'non-empty']),
+    ('contacts: [unclosed', ['invalid YAML', 'line']),
+    ('- just\n- a list\n', ['expected a mapping']),
+])
+def test_bad_input_exits_2_with_one_line(tmp_path, document, words):
+    path = _write(tmp_path, document)
+    completed = run_cli('analyze', path)
+    assert completed.returncode == 2
+    assert completed.stdout == ''
+    lines = completed.stderr.strip().splitlines()
+    assert len(lines) == 1, completed.stderr
+    assert str(path) in lines[0]
+    for word in words:
+        assert word in lines[0]
+    assert 'Traceback' not in completed.stderr
+
+
+def test_missing_file_and_bad_arguments_exit_2(tmp_path):
+    missing = run_cli('analyze', tmp_path / 'nope.yaml')
+    assert missing.returncode == 2 and 'nope.yaml' in missing.stderr
+    assert 'cannot read' in missing.stderr
+    bad_precision = run_cli('analyze', SCENARIO_DIR / 'single_support.yaml', '--precision', '-1')
+    assert bad_precision.returncode == 2 and 'positive' in bad_precision.stderr
+    bad_com = run_cli('analyze', SCENARIO_DIR / 'single_support.yaml', '--com', 'nan', '0')
+    assert bad_com.returncode == 2 and 'finite' in bad_com.stderr
+
+
+def test_bench_prints_rows(capsys):
+    assert main(['bench', '--json', '--runs', '5', '--contacts', '2', '--solvers', 'daqp']) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert {row['name'] for row in rows} == {'chebyshev', 'polygon_1mm'}
+    for row in rows:
+        assert set(row) == {'name', 'solver', 'contacts', 'runs', 'p50_us', 'p99_us'}
+        assert row['runs'] == 5 and 0.0 < row['p50_us'] <= row['p99_us']

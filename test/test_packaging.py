@@ -1,0 +1,79 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""The package as ROS 2 tools see it: colcon install tree, package.xml, linters, licences."""
+
+import os
+import subprocess
+import sys
+
+from ament_flake8.main import main_with_errors as flake8_main
+from ament_pep257.main import main as pep257_main
+from catkin_pkg.package import parse_package
+from conftest import REPOSITORY
+import pytest
+
+EXECUTABLES = ['balance-monitor']
+PYTHON_DIRS = ['balance_monitor', 'msg_conversions', 'test']
+
+
+def python_files():
+    files = [REPOSITORY / 'setup.py']
+    for folder in PYTHON_DIRS:
+        files += sorted((REPOSITORY / folder).rglob('*.py'))
+    return files
+
+
+def test_package_xml_is_valid_format_3():
+    package = parse_package(str(REPOSITORY / 'package.xml'))
+    package.validate()
+    assert package.package_format == 3 and package.name == 'balance_monitor'
+    assert package.licenses == ['Apache-2.0']
+    assert package.get_build_type() == 'ament_python'
+    assert '@' in package.maintainers[0].email
+    depends = {d.name for d in package.exec_depends}
+    assert {'rclpy', 'std_msgs', 'geometry_msgs', 'sensor_msgs', 'visualization_msgs',
+            'diagnostic_msgs', 'rcl_interfaces'} <= depends
+
+
+@pytest.mark.parametrize('path', python_files(), ids=lambda p: str(p.relative_to(REPOSITORY)))
+def test_spdx_header(path):
+    head = path.read_text().splitlines()[:2]
+    assert head[0] == '# SPDX-License-Identifier: Apache-2.0', path
+    assert head[1].startswith('# Copyright '), path
+
+
+def test_flake8():
+    rc, errors = flake8_main(argv=[str(REPOSITORY / d) for d in PYTHON_DIRS + ['setup.py']])
+    assert rc == 0, f'{len(errors)} flake8 error(s):\n' + '\n'.join(errors)
+
+
+def test_pep257():
+    rc = pep257_main(argv=[str(REPOSITORY / d) for d in PYTHON_DIRS] + ['setup.py'])
+    assert rc == 0, 'pep257 errors (see output)'
+
+
+def test_colcon_build_gives_the_install_tree_ros2_run_needs(tmp_path):
+    environment = dict(os.environ, COLCON_HOME=str(tmp_path / 'colcon_home'))
+    completed = subprocess.run(
+        [sys.executable, '-m', 'colcon', 'build', '--base-paths', str(REPOSITORY),
+         '--build-base', str(tmp_path / 'build'), '--install-base', str(tmp_path / 'install'),
+         '--event-handlers', 'console_direct-'],
+        cwd=tmp_path, capture_output=True, text=True, timeout=300, env=environment)
+    assert completed.returncode == 0, completed.stdout + completed.stderr
+    prefix = tmp_path / 'install' / 'balance_monitor'
+    marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'balance_monitor'
+    assert marker.is_file()
+    assert (prefix / 'share' / 'balance_monitor' / 'package.xml').is_file()
+    scenarios = list((prefix / 'share' / 'balance_monitor' / 'config' / 'scenarios')
+                     .glob('*.yaml'))
+    assert len(scenarios) >= 6
+    for name in EXECUTABLES:
+        executable = prefix / 'lib' / 'balance_monitor' / name
+        assert executable.is_file() and os.access(executable, os.X_OK), name
+    # The installed command runs from the install tree.
+    run = subprocess.run([str(prefix / 'lib' / 'balance_monitor' / 'balance-monitor'),
+                          'analyze', str(scenarios[0]), '--json'], capture_output=True,
+                         text=True, timeout=120,
+                         env=dict(os.environ, PYTHONPATH=str(next(prefix.rglob(
+                             'site-packages')))))
+    assert run.returncode == 0, run.stderr

@@ -1,0 +1,144 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""The equilibrium polygon against independent feasibility LPs and known shapes."""
+
+import math
+
+from balance_monitor.chebyshev import ChebyshevSolver
+from balance_monitor.contact import Contact
+from balance_monitor.margin import margin, signed_distance_m
+from balance_monitor.polygon import PolygonComputer
+from conftest import quaternion, random_contact_set
+import numpy as np
+from oracle import is_balanced
+import pytest
+from scipy.spatial import ConvexHull
+
+GRAVITY = 9.81
+
+
+def _flat(name, x, y, half_length=0.1, half_width=0.05, force=1500.0):
+    return Contact(name, (x, y, 0.0), (0, 0, 0, 1), 0.7, half_length, half_width, force)
+
+
+def test_single_flat_foot_region_is_its_rectangle():
+    polygon = PolygonComputer().compute([_flat('foot', 0.2, 0.1)], 90.0, GRAVITY)
+    assert polygon.status == 'feasible'
+    assert polygon.area_m2 == pytest.approx(0.2 * 0.1, rel=1e-6)
+    expected = {(0.3, 0.15), (0.1, 0.15), (0.1, 0.05), (0.3, 0.05)}
+    got = {tuple(np.round(v, 6)) for v in polygon.vertices_m}
+    assert got == expected
+
+
+def test_two_flat_feet_region_is_their_convex_hull():
+    feet = [_flat('l', 0.0, 0.1), _flat('r', 0.1, -0.1)]
+    polygon = PolygonComputer().compute(feet, 90.0, GRAVITY)
+    corners = np.vstack([foot.corners_m()[:, :2] for foot in feet])
+    hull = ConvexHull(corners)
+    assert polygon.area_m2 == pytest.approx(hull.volume, rel=1e-6)
+    for corner in corners[hull.vertices]:  # the hull's corners are the polygon's
+        assert np.min(np.linalg.norm(polygon.vertices_m - corner, axis=1)) <= 1e-6
+    centred = polygon.vertices_m - polygon.vertices_m.mean(0)
+    angles = np.unwrap(np.arctan2(centred[:, 1], centred[:, 0]))
+    assert np.all(np.diff(angles) > 0)  # counter-clockwise
+
+
+def _check_against_oracle(contacts, mass, polygon, rng, samples=40):
+    low, high = polygon.vertices_m.min(0) - 0.1, polygon.vertices_m.max(0) + 0.1
+    decided = 0
+    for _ in range(samples):
+        point = rng.uniform(low, high)
+        distance = signed_distance_m(polygon, point)
+        if abs(distance) <= 2.0 * polygon.precision_m + 1e-6:
+            continue
+        assert is_balanced(contacts, mass, GRAVITY, point) == (distance > 0.0), point
+        decided += 1
+    return decided
+
+
+def test_random_sets_polygon_matches_independent_feasibility():
+    rng = np.random.default_rng(3)
+    computer = PolygonComputer()
+    checked = 0
+    for _ in range(80):
+        contacts = random_contact_set(rng, point_probability=0.2)
+        mass = float(rng.uniform(30.0, 100.0))
+        polygon = computer.compute(contacts, mass, GRAVITY)
+        if polygon.status != 'feasible' or polygon.area_m2 < 1e-4:
+            continue
+        assert polygon.precision_m <= 1e-3
+        checked += _check_against_oracle(contacts, mass, polygon, rng) > 0
+    assert checked >= 25
+
+
+def test_scenarios_polygon_and_chebyshev_circle(scenario):
+    polygon = PolygonComputer().compute(scenario.contacts, scenario.mass_kg,
+                                        scenario.gravity_mps2)
+    if scenario.name.startswith('infeasible'):
+        assert polygon.status == 'infeasible' and polygon.is_empty
+        return
+    if scenario.name.startswith('squeeze'):
+        assert polygon.status == 'unbounded'
+        assert polygon.area_m2 == pytest.approx(400.0, rel=1e-6)  # the +/-10 m clip square
+        return
+    rng = np.random.default_rng(5)
+    assert _check_against_oracle(scenario.contacts, scenario.mass_kg, polygon, rng, 60) > 20
+    result = ChebyshevSolver().solve(scenario.contacts, scenario.mass_kg,
+                                     scenario.gravity_mps2, (0.0, 0.0))
+    margins = margin(polygon, result.com_target_m, result.com_target_m, result.r_com_m)
+    assert margins.circle_inside  # the seed paper's claim
+    assert 0.0 < margins.conservativeness <= 1.0 + polygon.precision_m / result.r_com_m
+
+
+def test_two_point_contacts_give_a_segment():
+    contacts = [Contact(n, (x, y, 0.0), (0, 0, 0, 1), 0.6, 0.0, 0.0, 1000.0)
+                for n, x, y in (('a', 0.3, 0.2), ('b', -0.3, -0.2))]
+    polygon = PolygonComputer().compute(contacts, 50.0, GRAVITY)
+    assert polygon.status == 'feasible' and len(polygon.vertices_m) == 2
+    assert polygon.area_m2 == 0.0
+    ends = {tuple(np.round(v, 6)) for v in polygon.vertices_m}
+    assert ends == {(0.3, 0.2), (-0.3, -0.2)}
+    assert signed_distance_m(polygon, (0.0, 0.0)) == pytest.approx(0.0, abs=1e-6)
+    assert signed_distance_m(polygon, (0.0, 0.1)) < -0.05
+
+
+def test_one_point_contact_gives_a_point():
+    contact = Contact('a', (0.3, 0.2, 0.0), (0, 0, 0, 1), 0.6, 0.0, 0.0, 1000.0)
+    polygon = PolygonComputer().compute([contact], 50.0, GRAVITY)
+    assert len(polygon.vertices_m) == 1
+    np.testing.assert_allclose(polygon.vertices_m[0], [0.3, 0.2], atol=1e-6)
+
+
+def test_force_ceilings_shrink_the_region():
+    """With a low ceiling each foot must carry at least m g - f_max: the region shrinks."""
+    generous = PolygonComputer().compute([_flat('l', 0, 0.1), _flat('r', 0, -0.1)], 90.0,
+                                         GRAVITY)
+    tight = PolygonComputer().compute([_flat('l', 0, 0.1, force=600.0),
+                                       _flat('r', 0, -0.1, force=600.0)], 90.0, GRAVITY)
+    assert tight.area_m2 < generous.area_m2 * 0.9
+    # The CoM above one foot would need 883 N on it.
+    assert signed_distance_m(tight, (0.0, 0.1)) < 0.0 < signed_distance_m(generous, (0.0, 0.1))
+
+
+def test_unbounded_squeeze_is_reported_and_clipped():
+    walls = [Contact('a', (0.0, 0.4, 1.0), quaternion([1, 0, 0], math.pi / 2), 0.8, 0.05, 0.05),
+             Contact('b', (0.0, -0.4, 1.0), quaternion([1, 0, 0], -math.pi / 2), 0.8, 0.05,
+                     0.05)]
+    polygon = PolygonComputer(clip_half_size_m=3.0).compute(walls, 60.0, GRAVITY)
+    assert polygon.status == 'unbounded' and 'unbounded' in polygon.message
+    assert polygon.area_m2 == pytest.approx(36.0, rel=1e-6)
+
+
+def test_precision_is_honoured():
+    rng = np.random.default_rng(8)
+    for precision in (1e-2, 1e-3, 1e-4):
+        contacts = random_contact_set(np.random.default_rng(4), point_probability=0.0)
+        polygon = PolygonComputer(precision_m=precision).compute(contacts, 70.0, GRAVITY)
+        if polygon.status == 'feasible':
+            assert polygon.precision_m <= precision
+    assert rng is not None
+
+
+def test_invalid_precision_is_rejected():
+    with pytest.raises(ValueError, match='precision'):
+        PolygonComputer(precision_m=0.0)
