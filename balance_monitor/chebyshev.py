@@ -22,7 +22,7 @@ from typing import Optional, Sequence
 
 from balance_monitor.com_radius import ComRadius, NO_BOUND, proven_com_radius
 from balance_monitor.contact import Contact
-from balance_monitor.equilibrium import build_equilibrium, EquilibriumModel
+from balance_monitor.equilibrium import build_equilibrium, EquilibriumModel, least_norm_solution
 from balance_monitor.qp_backends import (DEFAULT_SOLVER, INFEASIBLE, INFINITY, make_backend,
                                          OPTIMAL, QpProblem)
 import numpy as np
@@ -99,8 +99,7 @@ def certify(model: EquilibriumModel, delta_m: np.ndarray, stacked: np.ndarray) -
     matrix = np.hstack([model.gravity_columns(), model.grasp])
     unknowns = np.concatenate([delta_m, stacked])
     residual = matrix @ unknowns - model.equilibrium_rhs()
-    correction, *_ = np.linalg.lstsq(matrix, residual, rcond=None)
-    unknowns = unknowns - correction
+    unknowns = unknowns - least_norm_solution(matrix, residual)
     stacked = unknowns[2:]
     slack = model.cone_bound - model.cone_matrix @ stacked
     return unknowns[:2], stacked, float(np.min(slack / model.cone_row_norms))

@@ -21,7 +21,7 @@ absorb it are proven here; the larger radius wins and the result says which:
 
 from dataclasses import dataclass
 
-from balance_monitor.equilibrium import EquilibriumModel
+from balance_monitor.equilibrium import EquilibriumModel, least_norm_solution
 import numpy as np
 
 SURFACE_MOMENT_SHARE = 'surface_moment_share'
@@ -58,14 +58,17 @@ def least_norm_redistribution_factor(model: EquilibriumModel) -> float:
     moment_axes = np.zeros((6, 2))
     moment_axes[3, 0] = 1.0
     moment_axes[4, 1] = 1.0
-    redistribution, *_ = np.linalg.lstsq(model.grasp, moment_axes, rcond=None)
+    redistribution = least_norm_solution(model.grasp, moment_axes)
     residual = np.abs(model.grasp @ redistribution - moment_axes).max()
-    if residual > _MOMENT_RESIDUAL_TOLERANCE:
+    if not residual <= _MOMENT_RESIDUAL_TOLERANCE:  # also catches NaN
         return 0.0
-    largest_gain = 0.0
-    for part in model.wrench_slices:
-        block = redistribution[part]
-        largest_gain = max(largest_gain, float(np.linalg.norm(block, ord=2)))
+    # Spectral norm of each contact's n x 2 block from its 2 x 2 Gram matrix [[a, b], [b, c]].
+    starts = [part.start for part in model.wrench_slices]
+    a = np.add.reduceat(redistribution[:, 0] ** 2, starts)
+    b = np.add.reduceat(redistribution[:, 0] * redistribution[:, 1], starts)
+    c = np.add.reduceat(redistribution[:, 1] ** 2, starts)
+    largest_eigenvalue = 0.5 * (a + c) + np.sqrt(0.25 * (a - c) ** 2 + b ** 2)
+    largest_gain = float(np.sqrt(largest_eigenvalue.max()))
     return 1.0 / largest_gain if largest_gain > 0.0 else 0.0
 
 

@@ -44,6 +44,22 @@ def cone_of(contact: Contact) -> WrenchCone:
                         contact.max_normal_force_n)
 
 
+def least_norm_solution(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """
+    Return the minimum-norm solution of ``matrix @ x = rhs`` for a wide matrix.
+
+    Uses the 6 x 6 normal equations (fast) when ``matrix`` has full row rank, else a
+    least-squares solve; callers check the residual when the system may be inconsistent.
+
+    :param matrix: m x n, m <= n.
+    :param rhs: m or m x k.
+    """
+    try:
+        return matrix.T @ np.linalg.solve(matrix @ matrix.T, rhs)
+    except np.linalg.LinAlgError:
+        return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+
+
 def skew(vector: np.ndarray) -> np.ndarray:
     """Return the cross-product matrix of a 3-vector."""
     x, y, z = vector

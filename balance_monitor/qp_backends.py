@@ -11,6 +11,8 @@ solve warm-starts from the previous one: that is what makes the nodes' hot path 
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+import os
+import sys
 import time
 from typing import Optional
 
@@ -158,8 +160,7 @@ class HighsBackend(QpBackend):
     }
 
     def _setup(self, problem):
-        self._highs = highspy.Highs()
-        self._highs.setOptionValue('output_flag', False)
+        self._highs = _silent_highs()
         self._highs.setOptionValue('presolve', 'off')
         self._load(problem)
 
@@ -240,6 +241,21 @@ class OsqpBackend(QpBackend):
         status_text = str(result.info.status)
         return (self._STATUS.get(status_text, FAILED), result.x, result.info.iter,
                 f'osqp {status_text}')
+
+
+def _silent_highs() -> highspy.Highs:
+    """Return a HiGHS instance without the banner its constructor prints on standard output."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, 'w') as devnull:
+            os.dup2(devnull.fileno(), 1)
+            highs = highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    highs.setOptionValue('output_flag', False)
+    return highs
 
 
 def _with_infinity(values: np.ndarray, infinity: float) -> np.ndarray:
