@@ -29,6 +29,7 @@ LEAST_NORM_REDISTRIBUTION = 'least_norm_redistribution'
 NO_BOUND = 'none'
 
 _MOMENT_RESIDUAL_TOLERANCE = 1e-9
+_TIE_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -81,11 +82,11 @@ def proven_com_radius(model: EquilibriumModel, ball_radius_n: float) -> ComRadiu
     """
     if ball_radius_n <= 0.0:
         return ComRadius(0.0, NO_BOUND)
-    candidates = [
-        (surface_moment_share_factor(model), SURFACE_MOMENT_SHARE),
-        (least_norm_redistribution_factor(model), LEAST_NORM_REDISTRIBUTION),
-    ]
-    factor, bound = max(candidates, key=lambda candidate: candidate[0])
+    factor, bound = surface_moment_share_factor(model), SURFACE_MOMENT_SHARE
+    least_norm = least_norm_redistribution_factor(model)
+    # Ties (double support: equal to 1e-12) go to the paper's proof, so the name is stable.
+    if least_norm > factor * (1.0 + _TIE_TOLERANCE):
+        factor, bound = least_norm, LEAST_NORM_REDISTRIBUTION
     if factor <= 0.0:
         return ComRadius(0.0, NO_BOUND)
     return ComRadius(factor * ball_radius_n / model.weight_n, bound)

@@ -57,7 +57,7 @@ def test_scenarios_radius_certified_and_circle_balanced(scenario, solver):
 def test_scenario_expected_figures(scenario):
     """Regression figures of the bundled scenarios (checked once against the oracle)."""
     expected = {  # r [N], r_com [m], bound
-        'double_support_flat': (22.045, 0.0499, LEAST_NORM_REDISTRIBUTION),
+        'double_support_flat': (22.045, 0.0499, SURFACE_MOMENT_SHARE),
         'single_support': (44.090, 0.0499, SURFACE_MOMENT_SHARE),
         'hand_on_wall': (11.738, 0.0414, LEAST_NORM_REDISTRIBUTION),
         'slope_and_board': (10.610, 0.0370, LEAST_NORM_REDISTRIBUTION),
