@@ -4,6 +4,7 @@
 
 import math
 
+from balance_monitor.bench import scene
 from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.contact import Contact
 from balance_monitor.margin import margin, signed_distance_m
@@ -130,13 +131,13 @@ def test_unbounded_squeeze_is_reported_and_clipped():
 
 
 def test_precision_is_honoured():
-    rng = np.random.default_rng(8)
+    contacts = scene(3)  # feet on flat ground and a slope, a hand on a wall
+    vertex_counts = []
     for precision in (1e-2, 1e-3, 1e-4):
-        contacts = random_contact_set(np.random.default_rng(4), point_probability=0.0)
-        polygon = PolygonComputer(precision_m=precision).compute(contacts, 70.0, GRAVITY)
-        if polygon.status == 'feasible':
-            assert polygon.precision_m <= precision
-    assert rng is not None
+        polygon = PolygonComputer(precision_m=precision).compute(contacts, 90.0, GRAVITY)
+        assert polygon.status == 'feasible' and polygon.precision_m <= precision
+        vertex_counts.append(len(polygon.vertices_m))
+    assert vertex_counts[0] < vertex_counts[2]  # finer precision, more vertices
 
 
 def test_invalid_precision_is_rejected():
