@@ -50,53 +50,20 @@ def is_balanced(contacts, mass_kg, gravity_mps2, com_xy) -> bool:
     return result.status == 0
 
 
-def optimal_radius_n(contacts, mass_kg, gravity_mps2) -> float:
-    """Return the optimal Chebyshev radius r* [N] (face form, moments about the origin)."""
-    sizes = [contact.wrench_size for contact in contacts]
-    count = sum(sizes) + 3  # wrenches, CoM x, CoM y, r
-    equality = np.zeros((6, count))
-    inequality_rows, inequality_bounds = [], []
-    offset = 0
-    for contact, size in zip(contacts, sizes):
-        rotation = contact.rotation
-        position = np.asarray(contact.position_m)
-        equality[0:3, offset:offset + 3] = rotation
-        for axis in range(3):
-            equality[3:6, offset + axis] = np.cross(position, rotation[:, axis])
-        if size == 6:
-            equality[3:6, offset + 3:offset + 6] = rotation
-        cone = wrench_cone(contact)
-        block = np.zeros((len(cone.bound), count))
-        block[:, offset:offset + size] = cone.matrix
-        block[:, -1] = cone.row_norms
-        inequality_rows.append(block)
-        inequality_bounds.append(cone.bound)
-        offset += size
-    weight = mass_kg * gravity_mps2
-    # Gravity (0, 0, -m g) at (x, y): moment (-m g y, m g x, 0) about the origin.
-    equality[3, count - 2] = -weight
-    equality[4, count - 3] = weight
-    rhs = np.array([0.0, 0.0, weight, 0.0, 0.0, 0.0])
-    cost = np.zeros(count)
-    cost[-1] = -1.0
-    result = linprog(cost, A_ub=np.vstack(inequality_rows),
-                     b_ub=np.concatenate(inequality_bounds), A_eq=equality, b_eq=rhs,
-                     bounds=[(None, None)] * (count - 1) + [(None, 1e7)], method='highs')
-    assert result.status == 0, result.message
-    return float(result.x[-1])
+def _face_form_ball(contacts, point, extra_columns):
+    """
+    Return the equilibrium columns of the wrenches about ``point`` and the Chebyshev rows.
 
-
-def radius_at_com_n(contacts, mass_kg, gravity_mps2, com_xy) -> float:
-    """Return the largest Chebyshev radius [N] with the CoM held at com_xy (face form)."""
+    Columns: the stacked wrenches, then ``extra_columns`` free ones, then r (last).
+    """
     sizes = [contact.wrench_size for contact in contacts]
-    count = sum(sizes) + 1  # wrenches, r
-    point = np.array([com_xy[0], com_xy[1], 0.0])
+    count = sum(sizes) + extra_columns + 1
     equality = np.zeros((6, count))
     rows, bounds = [], []
     offset = 0
     for contact, size in zip(contacts, sizes):
         rotation = contact.rotation
-        arm = np.asarray(contact.position_m) - point
+        arm = np.asarray(contact.position_m) - np.asarray(point)
         equality[0:3, offset:offset + 3] = rotation
         for axis in range(3):
             equality[3:6, offset + axis] = np.cross(arm, rotation[:, axis])
@@ -109,10 +76,34 @@ def radius_at_com_n(contacts, mass_kg, gravity_mps2, com_xy) -> float:
         rows.append(block)
         bounds.append(cone.bound)
         offset += size
-    weight = mass_kg * gravity_mps2
+    return equality, np.vstack(rows), np.concatenate(bounds)
+
+
+def _max_radius(equality, rows, bounds, weight):
+    count = equality.shape[1]
     cost = np.zeros(count)
     cost[-1] = -1.0
-    result = linprog(cost, A_ub=np.vstack(rows), b_ub=np.concatenate(bounds), A_eq=equality,
-                     b_eq=[0.0, 0.0, weight, 0.0, 0.0, 0.0],
-                     bounds=[(None, None)] * (count - 1) + [(None, 1e7)], method='highs')
+    return linprog(cost, A_ub=rows, b_ub=bounds, A_eq=equality,
+                   b_eq=[0.0, 0.0, weight, 0.0, 0.0, 0.0],
+                   bounds=[(None, None)] * (count - 1) + [(None, 1e7)], method='highs')
+
+
+def optimal_radius_n(contacts, mass_kg, gravity_mps2) -> float:
+    """Return the optimal Chebyshev radius r* [N] (face form, moments about the origin)."""
+    equality, rows, bounds = _face_form_ball(contacts, np.zeros(3), extra_columns=2)
+    weight = mass_kg * gravity_mps2
+    count = equality.shape[1]
+    # Gravity (0, 0, -m g) at (x, y): moment (-m g y, m g x, 0) about the origin.
+    equality[3, count - 2] = -weight
+    equality[4, count - 3] = weight
+    result = _max_radius(equality, rows, bounds, weight)
+    assert result.status == 0, result.message
+    return float(result.x[-1])
+
+
+def radius_at_com_n(contacts, mass_kg, gravity_mps2, com_xy) -> float:
+    """Return the largest Chebyshev radius [N] with the CoM held at com_xy (face form)."""
+    point = np.array([com_xy[0], com_xy[1], 0.0])
+    equality, rows, bounds = _face_form_ball(contacts, point, extra_columns=0)
+    result = _max_radius(equality, rows, bounds, mass_kg * gravity_mps2)
     return float(result.x[-1]) if result.status == 0 else -math.inf
