@@ -110,11 +110,6 @@ class Contact:
         """Return the size of the contact's wrench: 3 for a point, 6 for a surface."""
         return 3 if self.is_point else 6
 
-    @property
-    def normal(self) -> np.ndarray:
-        """Return the contact z axis in the world frame (pointing into the robot)."""
-        return self.rotation[:, 2]
-
     def corners_m(self) -> np.ndarray:
         """Return the rectangle's corners in the world frame [m], counter-clockwise, 4x3."""
         signs = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])

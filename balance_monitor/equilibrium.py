@@ -113,11 +113,6 @@ class EquilibriumModel:
         """Length of the stacked wrench vector."""
         return self.grasp.shape[1]
 
-    @property
-    def shape(self) -> tuple:
-        """Return what solver set-ups depend on: each contact's wrench size and face count."""
-        return tuple((c.wrench_size, len(cone_of(c).bound)) for c in self.contacts)
-
     def gravity_columns(self) -> np.ndarray:
         """Return the 6 x 2 coefficients of ``(delta_x, delta_y)`` in the equilibrium rows."""
         columns = np.zeros((6, 2))

@@ -118,7 +118,7 @@ class PolygonComputer:
         reference = np.mean([contact.position_m for contact in contacts], axis=0) \
             if contacts else np.zeros(3)
         model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
-        search = _Search(self._backend, model, self._problem(model), self.precision_m,
+        search = _Search(self._backend, self._problem(model), self.precision_m,
                          self.clip_half_size_m)
         status, vertices, precision, message = search.run()
         return EquilibriumPolygon(
@@ -182,10 +182,9 @@ def _without_collinear(points: np.ndarray) -> np.ndarray:
 class _Search:
     """One incremental projection: the state of the inner polygon and its LPs."""
 
-    def __init__(self, backend, model: EquilibriumModel, problem: QpProblem,
+    def __init__(self, backend, problem: QpProblem,
                  precision_m: float, clip_half_size_m: float):
         self.backend = backend
-        self.model = model
         self.problem = problem
         self.precision_m = precision_m
         self.clip_m = clip_half_size_m
