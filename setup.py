@@ -29,6 +29,10 @@ setup(
     entry_points={
         'console_scripts': [
             'balance-monitor = balance_monitor.cli:main',
+            'contact_estimator = balance_monitor.nodes.contact_estimator_node:main',
+            'chebyshev_solver = balance_monitor.nodes.chebyshev_solver_node:main',
+            'balance_region = balance_monitor.nodes.balance_region_node:main',
+            'monitor = balance_monitor.nodes.monitor:main',
         ],
     },
 )

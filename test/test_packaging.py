@@ -12,7 +12,8 @@ from catkin_pkg.package import parse_package
 from conftest import REPOSITORY
 import pytest
 
-EXECUTABLES = ['balance-monitor']
+EXECUTABLES = ['balance-monitor', 'contact_estimator', 'chebyshev_solver', 'balance_region',
+               'monitor']
 PYTHON_DIRS = ['balance_monitor', 'msg_conversions', 'test']
 
 

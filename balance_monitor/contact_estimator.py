@@ -1,0 +1,237 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+Contact estimation: which candidate contacts are active, and where they are.
+
+Positions and orientations come from the robot model (frame placements for the current joint
+positions and base pose). A contact whose activation is ``force`` switches with hysteresis on
+the normal force its sensor reads: on above ``force_on_n``, off below ``force_off_n``, and never
+twice within ``min_hold_s``, so a noisy reading at a threshold does not flicker the set.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from balance_monitor.config import ALWAYS, ContactCandidate
+from balance_monitor.contact import Contact
+from balance_monitor.robot_model import quaternion_xyzw, RobotModel, RobotModelError
+import numpy as np
+
+
+def rotation_from_rpy(roll_pitch_yaw_rad) -> np.ndarray:
+    """Return the rotation of URDF roll-pitch-yaw angles (R = Rz(yaw) Ry(pitch) Rx(roll))."""
+    roll, pitch, yaw = roll_pitch_yaw_rad
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch),
+                              math.sin(pitch), math.cos(yaw), math.sin(yaw))
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+class ContactSwitch:
+    """
+    Hysteresis on a sensed normal force.
+
+    :param candidate: the contact's thresholds and hold time.
+    """
+
+    def __init__(self, candidate: ContactCandidate):
+        """Start inactive, free to switch at once."""
+        self.candidate = candidate
+        self.active = False
+        self._switched_at_s = -math.inf
+
+    def update(self, normal_force_n: float, stamp_s: float) -> bool:
+        """
+        Feed one reading; return whether the state changed.
+
+        :param normal_force_n: sensed normal force [N] (positive: pushing on the robot).
+        :param stamp_s: the reading's time [s].
+        """
+        if stamp_s - self._switched_at_s < self.candidate.min_hold_s:
+            return False
+        wanted = normal_force_n >= self.candidate.force_on_n if not self.active else \
+            normal_force_n > self.candidate.force_off_n
+        if wanted == self.active:
+            return False
+        self.active = wanted
+        self._switched_at_s = stamp_s
+        return True
+
+
+@dataclass(frozen=True)
+class ContactEstimate:
+    """
+    The active contacts at one instant.
+
+    :ivar contacts: the active contacts, world frame, in ``contacts.names`` order.
+    :ivar contact_indices: each one's index in ``contacts.names``.
+    :ivar com_m: the measured CoM (x y z), world frame [m].
+    :ivar warnings: stale or missing inputs, in words ('' items are never added).
+    """
+
+    contacts: Tuple[Contact, ...]
+    contact_indices: Tuple[int, ...]
+    com_m: np.ndarray
+    warnings: Tuple[str, ...] = ()
+
+
+class EstimatorInputError(ValueError):
+    """An input message is unusable; the message says which field and why."""
+
+
+class ContactEstimator:
+    """
+    Active contacts and measured CoM from a robot model and sensor readings.
+
+    :param model: the robot model.
+    :param candidates: candidate contacts (validated by :func:`config.contact_candidates`).
+    :param input_timeout_s: wrench and base-pose readings older than this (relative to the
+        joint state) are reported stale [s].
+    :raises RobotModelError: a candidate's frame is not in the model.
+    """
+
+    def __init__(self, model: RobotModel, candidates: Sequence[ContactCandidate],
+                 input_timeout_s: float):
+        """Check the frames and precompute the fixed offsets."""
+        missing = [f'{candidate.name}: {candidate.frame}' for candidate in candidates
+                   if not model.has_frame(candidate.frame)]
+        if missing:
+            raise RobotModelError(f'contact frames not in the model: {", ".join(missing)}')
+        self.model = model
+        self.candidates = tuple(candidates)
+        self.input_timeout_s = input_timeout_s
+        self._offset_rotations = [rotation_from_rpy(candidate.offset_rpy_rad)
+                                  for candidate in self.candidates]
+        self._switches: Dict[str, ContactSwitch] = {
+            candidate.name: ContactSwitch(candidate) for candidate in self.candidates
+            if candidate.activation != ALWAYS}
+        self._index = {candidate.name: index for index, candidate in enumerate(self.candidates)}
+        self._wrench_stamps_s: Dict[str, float] = {}
+        self._base_stamp_s: Optional[float] = None
+        self._has_joint_state = False
+
+    def update_candidates(self, candidates: Sequence[ContactCandidate],
+                          input_timeout_s: float) -> None:
+        """
+        Take new thresholds, sizes and friction (names, frames and activations are fixed).
+
+        Contact states are kept, so an update does not drop a contact.
+        """
+        self.candidates = tuple(candidates)
+        self.input_timeout_s = input_timeout_s
+        self._offset_rotations = [rotation_from_rpy(candidate.offset_rpy_rad)
+                                  for candidate in self.candidates]
+        for candidate in self.candidates:
+            if candidate.name in self._switches:
+                self._switches[candidate.name].candidate = candidate
+
+    @property
+    def has_joint_state(self) -> bool:
+        """Whether a joint state has been received (placements are known)."""
+        return self._has_joint_state
+
+    def set_joint_state(self, names: Sequence[str], positions) -> None:
+        """
+        Take a joint state.
+
+        :raises EstimatorInputError: unequal lengths, NaN/Inf or unknown names (the state is
+            then left unchanged).
+        """
+        try:
+            self.model.set_joint_positions(list(names), positions)
+        except RobotModelError as error:
+            raise EstimatorInputError(f'joint_states: {error}') from None
+        self._has_joint_state = True
+
+    def set_base_pose(self, position_m, orientation_xyzw, stamp_s: float) -> None:
+        """
+        Take the floating base's pose in the world frame.
+
+        :raises EstimatorInputError: NaN/Inf, a quaternion that is not unit, or a fixed base.
+        """
+        try:
+            self.model.set_base_pose(position_m, orientation_xyzw)
+        except RobotModelError as error:
+            raise EstimatorInputError(f'base_pose: {error}') from None
+        self._base_stamp_s = stamp_s
+
+    def add_wrench(self, contact: str, frame_id: str, force_n, stamp_s: float) -> bool:
+        """
+        Take a force sensor reading; return whether the contact switched.
+
+        :param contact: the contact the sensor belongs to.
+        :param frame_id: model frame the force is expressed in.
+        :param force_n: force the environment exerts on the robot, in ``frame_id`` [N].
+        :param stamp_s: the reading's time [s].
+        :raises EstimatorInputError: unknown frame, NaN/Inf, or no joint state yet.
+        """
+        force = np.asarray(force_n, dtype=float)
+        if force.shape != (3,) or not np.all(np.isfinite(force)):
+            raise EstimatorInputError(f'wrench of {contact}: force must be 3 finite numbers, '
+                                      f'got {force.tolist()}')
+        if not self.model.has_frame(frame_id):
+            raise EstimatorInputError(f'wrench of {contact}: frame {frame_id!r} is not in the '
+                                      'model')
+        if not self._has_joint_state:
+            raise EstimatorInputError(f'wrench of {contact}: no joint state yet')
+        if contact not in self._switches:
+            raise EstimatorInputError(f'wrench of {contact}: not a force-activated contact')
+        sensor = self.model.frame_placement(frame_id)
+        normal = self._contact_rotation(self._index[contact])[:, 2]
+        self._wrench_stamps_s[contact] = stamp_s
+        return self._switches[contact].update(float(normal @ (sensor.rotation @ force)), stamp_s)
+
+    def _contact_rotation(self, index: int) -> np.ndarray:
+        frame = self.model.frame_placement(self.candidates[index].frame)
+        return frame.rotation @ self._offset_rotations[index]
+
+    def is_active(self, contact: str) -> bool:
+        """Whether a candidate contact is active now."""
+        switch = self._switches.get(contact)
+        return switch is None or switch.active
+
+    def estimate(self, stamp_s: float) -> ContactEstimate:
+        """
+        Return the active contacts and the measured CoM for the current joint state.
+
+        :param stamp_s: the joint state's time [s], against which inputs are judged stale.
+        :raises EstimatorInputError: no joint state yet.
+        """
+        if not self._has_joint_state:
+            raise EstimatorInputError('no joint state yet')
+        contacts: List[Contact] = []
+        indices: List[int] = []
+        for index, candidate in enumerate(self.candidates):
+            if not self.is_active(candidate.name):
+                continue
+            frame = self.model.frame_placement(candidate.frame)
+            rotation = frame.rotation @ self._offset_rotations[index]
+            contacts.append(Contact(
+                name=candidate.name,
+                position_m=frame.position_m + frame.rotation @ np.asarray(candidate.offset_xyz_m),
+                orientation_xyzw=quaternion_xyzw(rotation),
+                friction=candidate.friction, half_length_m=candidate.half_length_m,
+                half_width_m=candidate.half_width_m,
+                max_normal_force_n=candidate.max_normal_force_n))
+            indices.append(index)
+        return ContactEstimate(tuple(contacts), tuple(indices), self.model.com_m(),
+                               tuple(self._stale_inputs(stamp_s)))
+
+    def _stale_inputs(self, stamp_s: float) -> List[str]:
+        warnings = []
+        if not self.model.fixed_base:
+            if self._base_stamp_s is None:
+                warnings.append('no base_pose yet (base at the origin)')
+            elif stamp_s - self._base_stamp_s > self.input_timeout_s:
+                warnings.append(f'base_pose is {stamp_s - self._base_stamp_s:.3g} s old')
+        for contact in self._switches:
+            stamp = self._wrench_stamps_s.get(contact)
+            if stamp is None:
+                warnings.append(f'no wrench for {contact} yet')
+            elif stamp_s - stamp > self.input_timeout_s:
+                warnings.append(f'wrench of {contact} is {stamp_s - stamp:.3g} s old')
+        return warnings

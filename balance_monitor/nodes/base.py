@@ -1,0 +1,221 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+What the three nodes share: parameters from specs, validated updates, health on /diagnostics.
+
+Parameters are declared from :mod:`balance_monitor.config` specs, with descriptors that carry
+the unit and the range. An update is checked by the same functions that check start-up values,
+plus the node's own :meth:`BalanceNode.check_parameters`; an invalid update is rejected with
+its reason and changes nothing. Health is published at 1 Hz; an input older than
+``input_timeout_s`` makes the node STALE.
+"""
+
+import sys
+import time
+from typing import Any, Callable, Dict, Optional, Sequence
+
+from balance_monitor.config import check_value, ConfigError, ParameterSpec
+from balance_monitor.robot_model import RobotModel, RobotModelError
+from diagnostic_msgs.msg import DiagnosticArray
+from msg_conversions.common import Stamp
+from msg_conversions.diagnostics import diagnostic_array, ERROR, Health, OK, STALE, WARN
+from msg_conversions.factory import RclpyFactory
+from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+import rclpy
+from rclpy.exceptions import ParameterException, ParameterUninitializedException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
+                       ReliabilityPolicy)
+from std_msgs.msg import String
+
+SENSOR_QOS = qos_profile_sensor_data
+OUTPUT_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        history=HistoryPolicy.KEEP_LAST)
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Inputs between the nodes: reliable, a few deep, so a burst is not lost.
+INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                       history=HistoryPolicy.KEEP_LAST)
+
+_TYPES = {
+    'bool': ParameterType.PARAMETER_BOOL,
+    'int': ParameterType.PARAMETER_INTEGER,
+    'double': ParameterType.PARAMETER_DOUBLE,
+    'string': ParameterType.PARAMETER_STRING,
+    'string_array': ParameterType.PARAMETER_STRING_ARRAY,
+    'double_array': ParameterType.PARAMETER_DOUBLE_ARRAY,
+}
+_UNSET = {'string_array': Parameter.Type.STRING_ARRAY}
+# Configuration errors (bad parameters, unreadable URDF): the node cannot start.
+STARTUP_ERRORS = (ValueError, ParameterException)
+DIAGNOSTICS_PERIOD_S = 1.0
+WARNING_THROTTLE_S = 2.0
+
+
+def descriptor(spec: ParameterSpec, contact: str = '') -> ParameterDescriptor:
+    """Return the ROS descriptor of a parameter: type, description with unit, range."""
+    unit = f' [{spec.unit}]' if spec.unit else ''
+    result = ParameterDescriptor(name=spec.full_name(contact), type=_TYPES[spec.kind],
+                                 description=spec.description + unit,
+                                 read_only=spec.read_only)
+    if spec.kind == 'double' and spec.minimum is not None:
+        result.floating_point_range = [FloatingPointRange(
+            from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]
+    return result
+
+
+class BalanceNode(Node):
+    """
+    A balance_monitor node.
+
+    :param node_name: default node name.
+    :param kwargs: passed to :class:`rclpy.node.Node` (``parameter_overrides``, ``context``).
+    """
+
+    def __init__(self, node_name: str, **kwargs):
+        """Create the health publisher and its timer."""
+        super().__init__(node_name, **kwargs)
+        self.factory = RclpyFactory()
+        self.health = Health()
+        self._specs: Dict[str, tuple] = {}
+        self._last_input_s: Optional[float] = None
+        self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_health)
+
+    def watch_parameters(self) -> None:
+        """Start validating and applying updates (call once every parameter is declared)."""
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
+
+    def declare_specs(self, specs: Sequence[ParameterSpec], contact: str = '') -> None:
+        """Declare parameters from specs (validated by :func:`config.check_value` too)."""
+        for spec in specs:
+            name = spec.full_name(contact)
+            default = _UNSET.get(spec.kind, spec.default) if spec.default == [] else \
+                spec.default
+            self.declare_parameter(name, default, descriptor(spec, contact))
+            self._specs[name] = (spec, contact)
+
+    def lookup(self, overrides: Optional[Dict[str, Any]] = None) -> Callable[[str], Any]:
+        """Return a parameter lookup: ``overrides`` first, then the current values."""
+        pending = overrides or {}
+
+        def value_of(name: str):
+            if name in pending:
+                return pending[name]
+            if not self.has_parameter(name):
+                raise KeyError(name)
+            try:
+                value = self.get_parameter(name).value
+            except ParameterUninitializedException:
+                raise KeyError(name) from None
+            if value is None:
+                raise KeyError(name)
+            return list(value) if isinstance(value, (list, tuple)) or hasattr(
+                value, 'tolist') else value
+        return value_of
+
+    def track_mass(self) -> None:
+        """Take the mass from the ``mass`` parameter, or from robot_description when it is 0."""
+        self.mass_kg: Optional[float] = self.get_parameter('mass').value or None
+        if self.mass_kg is None:
+            self.create_subscription(String, 'robot_description', self._on_robot_description,
+                                     LATCHED_QOS)
+
+    def _on_robot_description(self, message: String) -> None:
+        try:
+            mass = RobotModel(message.data).mass_kg
+        except RobotModelError as error:
+            self.get_logger().error(f'robot_description rejected: {error}')
+            self.health.update(ERROR, f'robot_description rejected: {error}')
+            return
+        if not self.get_parameter('mass').value:
+            self.mass_kg = mass
+            self.get_logger().info(f'mass from robot_description: {mass:.3f} kg')
+
+    def weight(self) -> Optional[tuple]:
+        """Return (mass [kg], gravity [m/s^2]), or None while the mass is unknown."""
+        if self.mass_kg is None:
+            self.health.update(STALE, 'waiting for robot_description (or set the mass parameter)')
+            return None
+        return self.mass_kg, self.get_parameter('gravity').value
+
+    def check_parameters(self, lookup: Callable[[str], Any]) -> None:
+        """Build the node's configuration from ``lookup``; raise ConfigError if invalid."""
+
+    def apply_parameters(self) -> None:
+        """Rebuild what depends on parameters after an accepted update."""
+        if self.has_parameter('mass') and self.get_parameter('mass').value:
+            self.mass_kg = self.get_parameter('mass').value
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        proposed = {}
+        try:
+            for parameter in parameters:
+                known = self._specs.get(parameter.name)
+                if known is None:
+                    continue
+                proposed[parameter.name] = check_value(known[0], parameter.value, known[1])
+            if proposed:
+                self.check_parameters(self.lookup(proposed))
+        except ConfigError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _after_set_parameters(self, parameters) -> None:
+        if any(parameter.name in self._specs for parameter in parameters):
+            self.apply_parameters()
+
+    def input_received(self) -> None:
+        """Note that a valid input arrived now (for STALE)."""
+        self._last_input_s = time.monotonic()
+
+    def reject(self, error: Exception) -> None:
+        """Drop a bad input: throttled warning and a WARN diagnostic with the reason."""
+        self.get_logger().warning(f'rejected input: {error}',
+                                  throttle_duration_sec=WARNING_THROTTLE_S)
+        self.health.update(WARN, f'rejected input: {error}')
+
+    def publish_health(self) -> None:
+        """Publish the node's DiagnosticArray (STALE when inputs stopped)."""
+        timeout = self.get_parameter('input_timeout_s').value
+        if self._last_input_s is not None and self.health.level != STALE and \
+                time.monotonic() - self._last_input_s > timeout:
+            self.health.update(STALE, f'no input for more than {timeout:g} s')
+        now = self.get_clock().now().seconds_nanoseconds()
+        self._diagnostics.publish(diagnostic_array(self.factory, Stamp(*now),
+                                                   self.get_name(), self.get_namespace(),
+                                                   self.health))
+
+    def healthy(self, message: str = 'ok') -> None:
+        """Set OK with a message."""
+        self.health.update(OK, message)
+
+
+def run(node_class, args=None) -> int:
+    """
+    Run one node until Ctrl-C or shutdown (the Jazzy entry-point pattern).
+
+    :param node_class: a :class:`BalanceNode` subclass.
+    :param args: command-line arguments for rclpy (``--ros-args ...``).
+    :return: 0, or 2 after a one-line message when the node cannot start.
+    """
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_class()
+        rclpy.spin(node)
+    except STARTUP_ERRORS as error:
+        print(f'{node_class.__name__}: cannot start: {error}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

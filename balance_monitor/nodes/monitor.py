@@ -1,0 +1,43 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+monitor: the three nodes in one process, on one single-threaded executor.
+
+Same topics, parameters and behaviour as the three executables; one process saves the
+inter-process hops (lowest latency). Parameters go to each node by its name
+(``contact_estimator``, ``chebyshev_solver``, ``balance_region``) or to all with ``/**``.
+"""
+
+import sys
+
+from balance_monitor.nodes.balance_region_node import BalanceRegionNode
+from balance_monitor.nodes.base import STARTUP_ERRORS
+from balance_monitor.nodes.chebyshev_solver_node import ChebyshevSolverNode
+from balance_monitor.nodes.contact_estimator_node import ContactEstimatorNode
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+NODE_CLASSES = (ContactEstimatorNode, ChebyshevSolverNode, BalanceRegionNode)
+
+
+def main(args=None) -> int:
+    """Run the three nodes in this process; return 2 when one cannot start."""
+    rclpy.init(args=args)
+    nodes = []
+    executor = SingleThreadedExecutor()
+    try:
+        for node_class in NODE_CLASSES:
+            nodes.append(node_class())
+            executor.add_node(nodes[-1])
+        executor.spin()
+    except STARTUP_ERRORS as error:
+        print(f'monitor: cannot start: {error}', file=sys.stderr)
+        return 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,149 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+The robot's kinematic model (pinocchio): frame placements and centre of mass.
+
+The model is built from a URDF string (what ``robot_description`` carries). With a floating
+base, the configuration starts with the base pose in the world frame (x y z, then the
+quaternion x y z w, pinocchio's order as on the ROS wire); joints follow in model order.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Dict, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+QUATERNION_NORM_TOLERANCE = 1e-3
+
+
+def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
+    """Return the unit quaternion (x y z w) of a rotation matrix."""
+    return pin.Quaternion(np.asarray(rotation, dtype=float)).normalized().coeffs().copy()
+
+
+class RobotModelError(ValueError):
+    """The URDF or an input to the model is invalid; the message says what and where."""
+
+
+@dataclass(frozen=True)
+class FramePlacement:
+    """
+    A frame's pose in the world frame.
+
+    :ivar position_m: origin [m].
+    :ivar rotation: 3x3 rotation, world from frame.
+    """
+
+    position_m: np.ndarray
+    rotation: np.ndarray
+
+
+class RobotModel:
+    """
+    A URDF model with its current configuration.
+
+    :param urdf_xml: the URDF document.
+    :param fixed_base: True when the root link is the world frame (no floating base).
+    """
+
+    def __init__(self, urdf_xml: str, fixed_base: bool = False):
+        """Parse the URDF; raise :class:`RobotModelError` with pinocchio's reason if it fails."""
+        if not isinstance(urdf_xml, str) or not urdf_xml.strip():
+            raise RobotModelError('robot_description is empty')
+        try:
+            if fixed_base:
+                self._model = pin.buildModelFromXML(urdf_xml)
+            else:
+                self._model = pin.buildModelFromXML(urdf_xml, pin.JointModelFreeFlyer())
+        except (RuntimeError, ValueError) as error:
+            first_line = str(error).strip().splitlines()[0] if str(error).strip() else 'error'
+            raise RobotModelError(f'robot_description does not parse: {first_line}') from None
+        self.fixed_base = fixed_base
+        self._data = self._model.createData()
+        self._q = pin.neutral(self._model)
+        self._joint_index: Dict[str, int] = {}
+        for joint_id in range(1, self._model.njoints):
+            joint = self._model.joints[joint_id]
+            if joint.nq == 1:
+                self._joint_index[self._model.names[joint_id]] = joint.idx_q
+        self.mass_kg = float(sum(inertia.mass for inertia in self._model.inertias))
+        self._placements_stale = True
+
+    @property
+    def joint_names(self) -> Sequence[str]:
+        """Return the names of the one-degree-of-freedom joints, in model order."""
+        return list(self._joint_index)
+
+    def has_frame(self, frame: str) -> bool:
+        """Whether the model has a frame (link, joint or sensor) of this name."""
+        return bool(self._model.existFrame(frame))
+
+    def set_joint_positions(self, names: Sequence[str], positions_rad) -> None:
+        """
+        Set joint positions by name; joints not named keep their value.
+
+        :param names: joint names.
+        :param positions_rad: positions [rad or m], same length as ``names``.
+        :raises RobotModelError: unequal lengths, NaN/Inf or an unknown joint name; nothing is
+            changed then.
+        """
+        positions = np.asarray(positions_rad, dtype=float)
+        if len(names) != len(positions):
+            raise RobotModelError(f'{len(names)} joint names but {len(positions)} positions')
+        if not np.all(np.isfinite(positions)):
+            bad = [name for name, value in zip(names, positions) if not math.isfinite(value)]
+            raise RobotModelError(f'joint positions contain NaN or Inf: {", ".join(bad)}')
+        unknown = [name for name in names if name not in self._joint_index]
+        if unknown:
+            raise RobotModelError(f'unknown joint names: {", ".join(unknown)}')
+        for name, value in zip(names, positions):
+            self._q[self._joint_index[name]] = value
+        self._placements_stale = True
+
+    def set_base_pose(self, position_m, orientation_xyzw) -> None:
+        """
+        Set the floating base's pose in the world frame.
+
+        :param position_m: base origin [m].
+        :param orientation_xyzw: unit quaternion, world from base, x y z w.
+        :raises RobotModelError: fixed-base model, NaN/Inf or a quaternion that is not unit.
+        """
+        if self.fixed_base:
+            raise RobotModelError('the model has a fixed base: it takes no base pose')
+        pose = np.concatenate([np.asarray(position_m, dtype=float),
+                               np.asarray(orientation_xyzw, dtype=float)])
+        if pose.shape != (7,) or not np.all(np.isfinite(pose)):
+            raise RobotModelError(f'base pose must be 7 finite numbers, got {pose.tolist()}')
+        norm = float(np.linalg.norm(pose[3:]))
+        if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
+            raise RobotModelError(f'base orientation quaternion has norm {norm:.6g}, '
+                                  'expected a unit quaternion')
+        pose[3:] /= norm
+        self._q[:7] = pose
+        self._placements_stale = True
+
+    def _update(self) -> None:
+        if self._placements_stale:
+            pin.forwardKinematics(self._model, self._data, self._q)
+            pin.centerOfMass(self._model, self._data, self._q, False)
+            self._placements_stale = False
+
+    def frame_placement(self, frame: str) -> FramePlacement:
+        """
+        Return a frame's pose in the world frame for the current configuration.
+
+        :raises RobotModelError: unknown frame.
+        """
+        if not self._model.existFrame(frame):
+            raise RobotModelError(f'unknown frame {frame!r}')
+        self._update()
+        placement = pin.updateFramePlacement(self._model, self._data,
+                                             self._model.getFrameId(frame))
+        return FramePlacement(placement.translation.copy(), placement.rotation.copy())
+
+    def com_m(self) -> np.ndarray:
+        """Return the centre of mass in the world frame [m]."""
+        self._update()
+        return self._data.com[0].copy()

@@ -1,0 +1,116 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+The ``contacts`` topic: the active contact set as one sensor_msgs/PointCloud2.
+
+One point per active contact, little-endian, ``height`` 1, fields (all float64 but the last)::
+
+    x y z                 contact origin, world frame [m]
+    qx qy qz qw           orientation, world from contact (z: surface normal into the robot)
+    friction              friction coefficient of the pyramid
+    half_length half_width  rectangle half sizes [m] (0 0: point contact)
+    max_normal_force      normal force ceiling [N]
+    contact_index         uint32, index of the contact in the estimator's ``contacts.names``
+
+``header.frame_id`` is the world frame, ``header.stamp`` the joint state's stamp. Readers look
+fields up by name, so extra fields are ignored.
+"""
+
+from typing import Optional, Sequence, Tuple
+
+from balance_monitor.contact import Contact, ContactError
+from msg_conversions.common import header, MessageError, pose, Stamp
+from msg_conversions.factory import MessageFactory
+import numpy as np
+
+FLOAT_FIELDS = ('x', 'y', 'z', 'qx', 'qy', 'qz', 'qw', 'friction', 'half_length', 'half_width',
+                'max_normal_force')
+INDEX_FIELD = 'contact_index'
+_FLOAT64 = 8
+_UINT32 = 6
+POINT_DTYPE = np.dtype([(name, '<f8') for name in FLOAT_FIELDS] + [(INDEX_FIELD, '<u4')])
+
+
+def contact_name(index: int, names: Optional[Sequence[str]] = None) -> str:
+    """Return a contact's name from its index (``contact_<index>`` when names are unknown)."""
+    if names is not None and 0 <= index < len(names):
+        return names[index]
+    return f'contact_{index}'
+
+
+def contacts_to_cloud(factory: MessageFactory, stamp: Stamp, frame_id: str,
+                      contacts: Sequence[Contact], indices: Sequence[int]):
+    """Return the PointCloud2 of a contact set (``indices``: each one's contact_index)."""
+    points = np.zeros(len(contacts), dtype=POINT_DTYPE)
+    for row, (contact, index) in enumerate(zip(contacts, indices)):
+        points[row] = (*contact.position_m, *contact.orientation_xyzw, contact.friction,
+                       contact.half_length_m, contact.half_width_m, contact.max_normal_force_n,
+                       index)
+    fields = [factory.make('sensor_msgs/msg/PointField', name=name,
+                           offset=POINT_DTYPE.fields[name][1],
+                           datatype=_UINT32 if name == INDEX_FIELD else _FLOAT64, count=1)
+              for name in POINT_DTYPE.names]
+    return factory.make('sensor_msgs/msg/PointCloud2', header=header(factory, stamp, frame_id),
+                        height=1, width=len(contacts), fields=fields, is_bigendian=False,
+                        point_step=POINT_DTYPE.itemsize,
+                        row_step=POINT_DTYPE.itemsize * len(contacts),
+                        data=factory.byte_array(points.tobytes()), is_dense=True)
+
+
+def contacts_from_cloud(message, names: Optional[Sequence[str]] = None
+                        ) -> Tuple[Tuple[Contact, ...], Tuple[int, ...]]:
+    """
+    Return the contacts and their indices from a ``contacts`` PointCloud2.
+
+    :param message: the PointCloud2 (rclpy or rosbags).
+    :param names: the estimator's ``contacts.names``, to name the contacts (optional).
+    :raises MessageError: missing fields, wrong sizes, NaN/Inf, or an invalid contact.
+    """
+    layout = {field.name: (int(field.offset), int(field.datatype)) for field in message.fields}
+    missing = [name for name in POINT_DTYPE.names if name not in layout]
+    if missing:
+        raise MessageError(f'contacts: missing fields {", ".join(missing)}')
+    wrong = [name for name in POINT_DTYPE.names
+             if layout[name][1] != (_UINT32 if name == INDEX_FIELD else _FLOAT64)]
+    if wrong:
+        raise MessageError(f'contacts: fields {", ".join(wrong)} have the wrong datatype')
+    if message.is_bigendian:
+        raise MessageError('contacts: big-endian clouds are not supported')
+    count = int(message.width) * int(message.height)
+    step = int(message.point_step)
+    data = np.asarray(message.data, dtype=np.uint8).tobytes()
+    if step < POINT_DTYPE.itemsize or len(data) != count * step:
+        raise MessageError(f'contacts: {len(data)} data bytes for {count} points of '
+                           f'{step} bytes')
+    dtype = np.dtype({'names': list(POINT_DTYPE.names),
+                      'formats': [POINT_DTYPE.fields[name][0] for name in POINT_DTYPE.names],
+                      'offsets': [layout[name][0] for name in POINT_DTYPE.names],
+                      'itemsize': step})
+    points = np.frombuffer(data, dtype=dtype, count=count)
+    contacts = []
+    for point in points:
+        index = int(point[INDEX_FIELD])
+        name = contact_name(index, names)
+        values = np.array([point[field] for field in FLOAT_FIELDS])
+        if not np.all(np.isfinite(values)):
+            bad = [field for field, value in zip(FLOAT_FIELDS, values) if not np.isfinite(value)]
+            raise MessageError(f'contacts: {name}: NaN or Inf in {", ".join(bad)}')
+        try:
+            contacts.append(Contact(name=name, position_m=values[0:3],
+                                    orientation_xyzw=values[3:7], friction=values[7],
+                                    half_length_m=values[8], half_width_m=values[9],
+                                    max_normal_force_n=values[10]))
+        except ContactError as error:
+            raise MessageError(f'contacts: {error}') from None
+    indices = tuple(int(point[INDEX_FIELD]) for point in points)
+    if len(set(indices)) != len(indices):
+        raise MessageError(f'contacts: contact_index repeats: {list(indices)}')
+    return tuple(contacts), indices
+
+
+def contact_frames(factory: MessageFactory, stamp: Stamp, frame_id: str,
+                   contacts: Sequence[Contact]):
+    """Return the geometry_msgs/PoseArray of the contact frames (RViz), same order."""
+    return factory.make('geometry_msgs/msg/PoseArray', header=header(factory, stamp, frame_id),
+                        poses=[pose(factory, contact.position_m, contact.orientation_xyzw)
+                               for contact in contacts])

@@ -1,0 +1,179 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+A test harness around the live nodes.
+
+A private rclpy context, a publisher/recorder node, and bounded spinning (never ``spin()``).
+
+The Talos robot stands on flat ground: the base at the height that puts the soles at z = 0, the
+feet loaded through their ankle force-torque sensors.
+"""
+
+import time
+
+from balance_monitor.config import read_parameter_file
+from balance_monitor.nodes.base import LATCHED_QOS
+from balance_monitor.robots import talos_urdf
+from conftest import REPOSITORY
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import (PointStamped, PolygonStamped, PoseArray, PoseStamped,
+                               WrenchStamped)
+import numpy as np
+import pinocchio as pin
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState, PointCloud2
+from std_msgs.msg import Float64, String
+from visualization_msgs.msg import MarkerArray
+
+TALOS_CONFIG = REPOSITORY / 'config' / 'talos.yaml'
+STANDING_BASE_HEIGHT_M = 1.08305
+FOOT_SENSORS = {'left_foot': ('left_ankle_ft', 'leg_left_6_link'),
+                'right_foot': ('right_ankle_ft', 'leg_right_6_link')}
+HAND_SENSORS = {'left_hand': ('left_wrist_ft', 'wrist_left_ft_link'),
+                'right_hand': ('right_wrist_ft', 'wrist_right_ft_link')}
+OUTPUTS = {
+    'contacts': PointCloud2, 'contacts/frames': PoseArray, 'com': PointStamped,
+    'com_target': PointStamped, 'chebyshev/radius': Float64,
+    'chebyshev/com_radius': Float64, 'region/polygon': PolygonStamped,
+    'region/margin': Float64, 'region/target_margin': Float64, 'region/markers': MarkerArray,
+    '/diagnostics': DiagnosticArray,
+}
+
+
+def talos_parameters(**changes) -> list:
+    """Return the talos.yaml parameters (with changes) as rclpy overrides."""
+    values = read_parameter_file(TALOS_CONFIG, 'any')
+    values.update(changes)
+    return [Parameter(name, value=value) for name, value in values.items()]
+
+
+class Harness:
+    """
+    Nodes under test plus a harness node that publishes inputs and records outputs.
+
+    :param node_factories: callables ``(context) -> node``.
+    """
+
+    def __init__(self, node_factories):
+        """Start the context, the nodes and the recorder."""
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.nodes = [make(self.context) for make in node_factories]
+        self.node = Node('test_harness', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        for node in self.nodes + [self.node]:
+            self.executor.add_node(node)
+        self.received = {topic: [] for topic in OUTPUTS}
+        for topic, message_type in OUTPUTS.items():
+            qos = LATCHED_QOS if topic == 'region/polygon' else 50
+            self.node.create_subscription(message_type, topic,
+                                          lambda message, t=topic: self.received[t].append(
+                                              message), qos)
+        self.description = self.node.create_publisher(String, 'robot_description', LATCHED_QOS)
+        self.joint_states = self.node.create_publisher(JointState, 'joint_states', 10)
+        self.base_pose = self.node.create_publisher(PoseStamped, 'base_pose', 10)
+        self.commanded = self.node.create_publisher(PointStamped, 'com_commanded', 10)
+        self.wrenches = {name: self.node.create_publisher(WrenchStamped, topic, 10)
+                         for name, (topic, _) in {**FOOT_SENSORS, **HAND_SENSORS}.items()}
+        self.model = pin.buildModelFromXML(talos_urdf(), pin.JointModelFreeFlyer())
+        self.joint_names = [self.model.names[i] for i in range(2, self.model.njoints)]
+        self.time_ns = 1_000_000_000
+
+    def close(self) -> None:
+        """Destroy the nodes and shut the context down."""
+        self.executor.shutdown()
+        for node in self.nodes + [self.node]:
+            node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+    def spin_until(self, condition, timeout_s: float = 5.0) -> bool:
+        """Spin until ``condition()`` holds or the deadline passes; return whether it held."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if condition():
+                return True
+            self.executor.spin_once(timeout_sec=0.01)
+        return condition()
+
+    def spin_for(self, duration_s: float) -> None:
+        """Spin for a fixed time."""
+        deadline = time.monotonic() + duration_s
+        while time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.005)
+
+    def stamp(self):
+        """Advance the input clock by 10 ms and return the new time, as a message."""
+        self.time_ns += 10_000_000
+        return rclpy.time.Time(nanoseconds=self.time_ns).to_msg()
+
+    def publish_description(self, urdf: str = None) -> None:
+        """Publish robot_description (latched)."""
+        self.description.publish(String(data=talos_urdf() if urdf is None else urdf))
+
+    def configuration(self, base_xyz=(0.0, 0.0, STANDING_BASE_HEIGHT_M),
+                      base_xyzw=(0.0, 0.0, 0.0, 1.0), joints=None) -> np.ndarray:
+        """Build a pinocchio q: base pose, joints neutral unless given by name."""
+        q = pin.neutral(self.model)
+        q[:3], q[3:7] = base_xyz, base_xyzw
+        for name, value in (joints or {}).items():
+            q[self.model.joints[self.model.getJointId(name)].idx_q] = value
+        return q
+
+    def frame_pose(self, q: np.ndarray, frame: str) -> pin.SE3:
+        """Return a frame's world placement for ``q`` (pinocchio, independent of the nodes)."""
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, q)
+        return data.oMf[self.model.getFrameId(frame)]
+
+    def publish_state(self, q: np.ndarray, wrench_normals_n: dict, stamp=None,
+                      joint_names=None, positions=None, wrench_frames=None) -> None:
+        """
+        Publish base pose, sensor wrenches and joint state for configuration ``q``.
+
+        :param wrench_normals_n: contact -> normal force [N] along the contact's z axis,
+            expressed in its sensor's frame as a real sensor would.
+        """
+        stamp = stamp or self.stamp()
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = stamp, 'world'
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (
+            float(v) for v in q[:3])
+        (pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z,
+         pose.pose.orientation.w) = (float(v) for v in q[3:7])
+        self.base_pose.publish(pose)
+        frames = {'left_foot': 'left_sole_link', 'right_foot': 'right_sole_link',
+                  'left_hand': 'gripper_left_base_link', 'right_hand': 'gripper_right_base_link'}
+        for contact, normal_n in wrench_normals_n.items():
+            sensor = (wrench_frames or {}).get(contact, {**FOOT_SENSORS,
+                                                         **HAND_SENSORS}[contact][1])
+            force_world = self.frame_pose(q, frames[contact]).rotation[:, 2] * normal_n
+            force_sensor = self.frame_pose(q, sensor).rotation.T @ force_world \
+                if self.model.existFrame(sensor) else force_world
+            message = WrenchStamped()
+            message.header.stamp, message.header.frame_id = stamp, sensor
+            message.wrench.force.x, message.wrench.force.y, message.wrench.force.z = (
+                float(v) for v in force_sensor)
+            self.wrenches[contact].publish(message)
+        state = JointState()
+        state.header.stamp = stamp
+        state.name = list(joint_names if joint_names is not None else self.joint_names)
+        if positions is None:
+            positions = [q[self.model.joints[self.model.getJointId(name)].idx_q]
+                         if self.model.existJointName(name) else 0.0 for name in state.name]
+        state.position = [float(v) for v in positions]
+        self.joint_states.publish(state)
+
+    def last(self, topic: str):
+        """Return the last message received on a topic (None if none)."""
+        messages = self.received[topic]
+        return messages[-1] if messages else None
+
+    def clear(self) -> None:
+        """Forget what was received, but the latched polygon (it is the current state)."""
+        for topic, messages in self.received.items():
+            if topic != 'region/polygon':
+                messages.clear()

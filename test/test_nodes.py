@@ -1,0 +1,293 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""The three nodes, live over rclpy and Fast DDS, checked by subscribing to their outputs."""
+
+import math
+import time
+
+from balance_monitor.chebyshev import ChebyshevSolver
+from balance_monitor.margin import signed_distance_m
+from balance_monitor.nodes.monitor import NODE_CLASSES
+from balance_monitor.polygon import PolygonComputer
+from msg_conversions.contacts import contacts_from_cloud
+import numpy as np
+import pinocchio as pin
+import pytest
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.parameter import Parameter
+from rclpy.time import Time
+from ros_harness import Harness, talos_parameters
+
+GRAVITY = 9.81
+STANDING_LOAD_N = {'left_foot': 440.0, 'right_foot': 440.0}
+
+
+@pytest.fixture
+def harness():
+    """Run the three nodes (monitor's classes) with talos.yaml, and a harness node."""
+    overrides = talos_parameters()
+    live = Harness([lambda context, cls=cls: cls(context=context, parameter_overrides=overrides)
+                    for cls in NODE_CLASSES])
+    live.publish_description()
+    assert live.spin_until(lambda: live.nodes[0].estimator is not None
+                           and live.nodes[1].mass_kg is not None
+                           and live.nodes[2].mass_kg is not None)
+    yield live
+    live.close()
+
+
+def publish_until(live: Harness, publish, condition, timeout_s: float = 5.0) -> bool:
+    """Publish repeatedly (discovery may lose the first messages) until ``condition()``."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        publish()
+        if live.spin_until(condition, 0.05):
+            return True
+    return False
+
+
+def stand(live: Harness, q=None, loads=None, topic='region/margin') -> None:
+    """
+    Publish a state until the nodes answer it, then once more on a settled graph.
+
+    After the second round every output in ``received`` comes from the same, last stamp.
+    """
+    q = live.configuration() if q is None else q
+    loads = loads or STANDING_LOAD_N
+    active = len([1 for value in loads.values() if value > 0])
+    live.clear()
+    assert publish_until(live, lambda: live.publish_state(q, loads),
+                         lambda: live.last(topic) is not None and
+                         live.last('contacts') is not None and
+                         live.last('contacts').width == active)
+    live.spin_for(0.05)
+    live.clear()
+    stamp = live.stamp()
+    live.publish_state(q, loads, stamp)
+    assert live.spin_until(lambda: live.last(topic) is not None and
+                           live.last('contacts') is not None and
+                           live.last('contacts').header.stamp == stamp)
+    live.spin_for(0.05)
+
+
+def test_contacts_match_model_frames(harness):
+    q = harness.configuration(joints={'leg_left_4_joint': 0.3, 'arm_left_2_joint': 0.4})
+    stand(harness, q)
+    message = harness.last('contacts')
+    contacts, indices = contacts_from_cloud(message)
+    assert indices == (0, 1)
+    assert message.header.frame_id == 'world'
+    for contact, frame in zip(contacts, ('left_sole_link', 'right_sole_link')):
+        placement = harness.frame_pose(q, frame)
+        np.testing.assert_allclose(contact.position_m, placement.translation, atol=1e-9)
+        np.testing.assert_allclose(contact.rotation, placement.rotation, atol=1e-9)
+    data = harness.model.createData()
+    com = pin.centerOfMass(harness.model, data, q)
+    received = harness.last('com').point
+    np.testing.assert_allclose([received.x, received.y, received.z], com, atol=1e-9)
+    frames = harness.last('contacts/frames')
+    assert len(frames.poses) == 2
+    assert frames.header.stamp == message.header.stamp == harness.last('com').header.stamp
+
+
+def test_target_and_radius_equal_the_core(harness):
+    stand(harness, topic='chebyshev/com_radius')
+    assert harness.spin_until(lambda: harness.last('com_target') is not None)
+    contacts, _ = contacts_from_cloud(harness.last('contacts'))
+    com = harness.last('com').point
+    core = ChebyshevSolver().solve(contacts, harness.nodes[1].mass_kg, GRAVITY,
+                                   (com.x, com.y, com.z))
+    target = harness.last('com_target')
+    assert target.header.stamp == harness.last('contacts').header.stamp
+    np.testing.assert_allclose([target.point.x, target.point.y, target.point.z],
+                               core.com_target_m, atol=1e-6)
+    assert harness.last('chebyshev/radius').data == pytest.approx(core.radius_n, rel=1e-6)
+    assert harness.last('chebyshev/com_radius').data == pytest.approx(core.r_com_m, rel=1e-6)
+    assert core.r_com_m > 0.03
+
+
+def test_polygon_and_margin_equal_the_core(harness):
+    stand(harness)
+    contacts, _ = contacts_from_cloud(harness.last('contacts'))
+    core = PolygonComputer().compute(contacts, harness.nodes[2].mass_kg, GRAVITY)
+    assert harness.spin_until(lambda: harness.last('region/polygon') is not None)
+    published = np.array([(p.x, p.y) for p in harness.last('region/polygon').polygon.points])
+    np.testing.assert_allclose(published, core.vertices_m, atol=1e-6)  # float32 on the wire
+    com = harness.last('com').point
+    assert harness.last('region/margin').data == pytest.approx(
+        signed_distance_m(core, (com.x, com.y)), abs=1e-9)
+
+
+def test_margin_changes_sign_when_the_base_tilts(harness):
+    stand(harness)
+    assert harness.last('region/margin').data > 0.05
+    # Pitching the whole robot about its base moves the soles (1.08 m below) much more than
+    # the CoM (0.16 m below), so the CoM leaves the feet's region.
+    tilted = harness.configuration(base_xyzw=(0.0, math.sin(0.1), 0.0, math.cos(0.1)))
+    stand(harness, tilted)
+    assert harness.spin_until(lambda: harness.last('region/margin').data < 0.0)
+    contacts, _ = contacts_from_cloud(harness.last('contacts'))
+    core = PolygonComputer().compute(contacts, harness.nodes[2].mass_kg, GRAVITY)
+    com = harness.last('com').point
+    assert signed_distance_m(core, (com.x, com.y)) == pytest.approx(
+        harness.last('region/margin').data, abs=1e-9)
+
+
+def test_hand_contact_switches_with_hysteresis(harness):
+    q = harness.configuration()
+    stand(harness, q)
+    candidate = next(c for c in harness.nodes[0].candidates if c.name == 'left_hand')
+    on, off = candidate.force_on_n, candidate.force_off_n
+    hold_ns = int(candidate.min_hold_s * 1e9)
+    readings = [  # (normal force [N], ms since previous reading, left hand active after it)
+        (on - 1.0, 10, False),           # below the on-threshold
+        (on + 1.0, 10, True),            # switches on
+        (off - 1.0, 10, True),           # below off, but within min_hold_s
+        (on - 1.0, hold_ns // 1_000_000 + 10, True),  # inside the band: stays on
+        (off + 1.0, 10, True),           # still inside the band
+        (off - 1.0, 10, False),          # switches off
+        (on + 5.0, 10, False),           # held off for min_hold_s
+    ]
+    for normal_n, step_ms, active in readings:
+        harness.time_ns += step_ms * 1_000_000
+        reading = Time(nanoseconds=harness.time_ns).to_msg()
+        harness.clear()
+        harness.publish_state(q, {**STANDING_LOAD_N, 'left_hand': normal_n}, reading)
+        assert harness.spin_until(lambda: any(message.header.stamp == reading
+                                              for message in harness.received['contacts']))
+        # Wrenches and joint states travel on different topics: a joint state published
+        # after the reading has been handled shows the state the reading left.
+        harness.spin_for(0.02)
+        after = Time(nanoseconds=harness.time_ns + 1).to_msg()
+        harness.publish_state(q, {}, after)
+        assert harness.spin_until(lambda: any(message.header.stamp == after
+                                              for message in harness.received['contacts']))
+        width = harness.last('contacts').width
+        assert (width == 3) == active, (normal_n, width)
+
+
+@pytest.mark.parametrize('bad_input, expected', [
+    ('nan_joint', 'NaN or Inf position for leg_left_1_joint'),
+    ('unequal_lengths', 'names but'),
+    ('unknown_joint', 'unknown joint names: no_such_joint'),
+    ('zero_quaternion', 'quaternion of zero norm'),
+    ('wrench_unknown_frame', "frame 'no_such_frame' is not in the model"),
+    ('nan_wrench', 'wrench contains NaN or Inf'),
+])
+def test_bad_input_is_dropped_with_a_diagnostic(harness, bad_input, expected):
+    q = harness.configuration()
+    stand(harness, q)
+    names = list(harness.joint_names)
+    harness.clear()
+    bad_stamp = harness.stamp()
+    if bad_input == 'nan_joint':
+        positions = [math.nan] + [0.0] * (len(names) - 1)
+        harness.publish_state(q, STANDING_LOAD_N, bad_stamp, positions=positions)
+    elif bad_input == 'unequal_lengths':
+        harness.publish_state(q, STANDING_LOAD_N, bad_stamp, positions=[0.0] * (len(names) - 1))
+    elif bad_input == 'unknown_joint':
+        harness.publish_state(q, STANDING_LOAD_N, bad_stamp,
+                              joint_names=names[:-1] + ['no_such_joint'])
+    elif bad_input == 'zero_quaternion':
+        zero = q.copy()
+        zero[3:7] = 0.0
+        harness.publish_state(zero, STANDING_LOAD_N, bad_stamp)
+    elif bad_input == 'wrench_unknown_frame':
+        harness.publish_state(q, STANDING_LOAD_N, bad_stamp,
+                              wrench_frames={'left_foot': 'no_such_frame'})
+    else:
+        harness.publish_state(q, {'left_foot': math.nan, 'right_foot': 440.0}, bad_stamp)
+    estimator = harness.nodes[0]
+    assert harness.spin_until(lambda: expected in estimator.health.message), \
+        estimator.health.message
+    if bad_input in ('nan_joint', 'unequal_lengths', 'unknown_joint'):
+        # A rejected joint state produces no output: nothing carries its stamp.
+        assert not any(message.header.stamp == bad_stamp
+                       for message in harness.received['contacts'])
+    harness.received['/diagnostics'].clear()
+    estimator.publish_health()
+    assert harness.spin_until(lambda: any(
+        status.name == 'contact_estimator' and expected in status.message
+        and status.level == b'\x01'
+        for array in harness.received['/diagnostics'] for status in array.status))
+    stand(harness, q)   # the node still works
+    assert expected not in estimator.health.message
+
+
+def test_a_urdf_that_does_not_parse_is_an_error_and_the_model_stays(harness):
+    harness.publish_description('<robot name="broken"><link></robot>')
+    estimator = harness.nodes[0]
+    assert harness.spin_until(lambda: 'robot_description rejected' in estimator.health.message)
+    assert estimator.health.level == 2
+    stand(harness)
+
+
+def test_contacts_in_another_frame_are_rejected(harness):
+    stand(harness)
+    message = harness.last('contacts')
+    message.header.frame_id = 'odom'
+    solver = harness.nodes[1]
+    solver.on_contacts(message)
+    assert "contacts: frame_id 'odom', expected 'world'" in solver.health.message
+
+
+def test_an_infeasible_contact_set_publishes_zero_radii(harness):
+    # Only the left hand loaded: a 400 N ceiling cannot carry 886 N.
+    stand(harness, loads={'left_foot': 0.0, 'right_foot': 0.0, 'left_hand': 100.0},
+          topic='chebyshev/com_radius')
+    solver = harness.nodes[1]
+    assert harness.spin_until(lambda: solver.health.level == 2)
+    assert 'infeasible' in solver.health.message
+    assert harness.last('chebyshev/com_radius').data == 0.0
+
+
+def test_invalid_parameter_update_is_rejected_and_changes_nothing(harness):
+    estimator = harness.nodes[0]
+    before = estimator.get_parameter('contacts.left_foot.force_off_n').value
+    result = estimator.set_parameters([Parameter('contacts.left_foot.force_off_n',
+                                                 value=100.0)])[0]
+    assert not result.successful
+    assert 'must be below force_on_n' in result.reason
+    assert estimator.get_parameter('contacts.left_foot.force_off_n').value == before
+    result = estimator.set_parameters([Parameter('contacts.left_foot.friction', value=-1.0)])[0]
+    assert not result.successful
+    assert 'friction' in result.reason
+    result = estimator.set_parameters([Parameter('contacts.left_foot.friction', value=0.4)])[0]
+    assert result.successful
+    assert estimator.candidates[0].friction == 0.4
+    result = estimator.set_parameters([Parameter('world_frame', value='odom')])[0]
+    assert not result.successful
+
+
+def test_parameters_have_descriptors_with_units_and_ranges(harness):
+    region = harness.nodes[2]
+    described: ParameterDescriptor = region.describe_parameter('precision')
+    assert '[m]' in described.description
+    assert described.floating_point_range[0].from_value > 0.0
+    assert harness.nodes[0].describe_parameter('contacts.names').read_only
+
+
+def test_markers_follow_fig_2_and_never_carry_nan(harness):
+    stand(harness)
+    q = harness.configuration()
+    loads = {**STANDING_LOAD_N, 'left_hand': 100.0}
+    harness.time_ns += 10**9   # past min_hold_s and the markers period
+    assert publish_until(harness, lambda: harness.publish_state(q, loads),
+                         lambda: any(m.ns == 'contacts' and m.action == 3
+                                     for array in harness.received['region/markers']
+                                     for m in array.markers))
+    for array in harness.received['region/markers']:
+        for marker in array.markers:
+            values = [marker.pose.position.x, marker.pose.position.y, marker.pose.position.z,
+                      marker.scale.x] + [v for p in marker.points for v in (p.x, p.y, p.z)]
+            assert all(math.isfinite(v) for v in values)
+            assert marker.pose.orientation.w == 1.0
+            if marker.ns == 'region' and marker.action == 0:
+                assert (marker.points[0].x, marker.points[0].y) == (marker.points[-1].x,
+                                                                    marker.points[-1].y)
+    last = {(m.ns, m.id): m for m in harness.received['region/markers'][-1].markers}
+    colours = {marker_id: (last[('com', marker_id)].color.r, last[('com', marker_id)].color.g,
+                           last[('com', marker_id)].color.b) for marker_id in (0, 2)}
+    assert colours[0][1] > max(colours[0][0], colours[0][2])   # target green
+    assert colours[2][2] > max(colours[2][0], colours[2][1])   # measured blue
+    assert ('com', 1) in last and last[('com', 1)].action == 2  # no commanded CoM: deleted
