@@ -4,16 +4,20 @@
 The ``balance-monitor`` command.
 
 ``balance-monitor analyze SCENARIO.yaml [--com X Y] [--precision M] [--solver S] [--json]
-[--plot FILE.png]`` and ``balance-monitor bench [--json] [--runs N] [--solvers S ...]``.
+[--plot FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
+``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML]`` (the
+live nodes over DDS).
 Bad input exits with status 2 and one line on standard error.
 """
 
 import argparse
 import json
 import math
+from pathlib import Path
 import sys
 
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
+from balance_monitor.config import bundled_config
 from balance_monitor.polygon import DEFAULT_PRECISION_M
 from balance_monitor.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
 from balance_monitor.scenario import load_scenario, ScenarioError
@@ -65,7 +69,29 @@ def build_parser() -> argparse.ArgumentParser:
                               default=list(SOLVER_NAMES))
     bench_parser.add_argument('--contacts', nargs='+', type=int, choices=(1, 2, 3, 4),
                               default=[1, 2, 3, 4], help='numbers of surface contacts')
+    latency_parser = commands.add_parser('latency', help='latency of the live nodes over DDS')
+    latency_parser.add_argument('--layouts', nargs='+', choices=('monitor', 'three_processes'),
+                                default=['monitor', 'three_processes'])
+    latency_parser.add_argument('--duration', type=_positive, default=20.0, metavar='S',
+                                help='feeding time per layout [s] (default 20)')
+    latency_parser.add_argument('--rate', type=_positive, default=500.0, metavar='HZ',
+                                help='joint-state rate [Hz] (default 500)')
+    latency_parser.add_argument('--config', default=None, metavar='YAML',
+                                help='parameter file (default: the bundled talos.yaml)')
+    latency_parser.add_argument('--json', action='store_true', help='print a JSON list')
     return parser
+
+
+def run_latency(arguments) -> int:
+    """Run ``latency``; return the exit status."""
+    from balance_monitor.latency_bench import format_latency, run_latency as measure
+    config = Path(arguments.config) if arguments.config else bundled_config('talos.yaml')
+    if not config.is_file():
+        raise ValueError(f'{config}: no such parameter file')
+    rows = [measure(layout, arguments.duration, arguments.rate, config)
+            for layout in arguments.layouts]
+    print(json.dumps(rows, indent=2) if arguments.json else format_latency(rows))
+    return 0
 
 
 def run_analyze(arguments) -> int:
@@ -104,6 +130,8 @@ def main(argv=None) -> int:
     try:
         if arguments.command == 'analyze':
             return run_analyze(arguments)
+        if arguments.command == 'latency':
+            return run_latency(arguments)
         return run_bench(arguments)
     except (ScenarioError, ValueError) as error:
         print(f'balance-monitor {arguments.command}: {error}', file=sys.stderr)

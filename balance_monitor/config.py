@@ -295,6 +295,22 @@ def stage_values(specs: Sequence[ParameterSpec], lookup: Lookup) -> Dict[str, An
     return values
 
 
+def bundled_config(file_name: str) -> Path:
+    """
+    Return a bundled parameter file: the installed share directory, else the source tree.
+
+    :param file_name: e.g. ``talos.yaml``.
+    """
+    source = Path(__file__).resolve().parent.parent / 'config' / file_name
+    if source.is_file():
+        return source
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('balance_monitor')) / 'config' / file_name
+    except (ImportError, KeyError):  # not installed by colcon: PackageNotFoundError
+        return source
+
+
 def read_parameter_file(path, node_name: str) -> Dict[str, Any]:
     """
     Read a ROS 2 parameter file into a flat ``name -> value`` dict for one node.

@@ -76,7 +76,7 @@ class Contact:
         """Validate every field and cache the rotation matrix."""
         position = _finite_vector(self.name, 'position', self.position_m, 3)
         quaternion = _finite_vector(self.name, 'orientation', self.orientation_xyzw, 4)
-        norm = float(np.linalg.norm(quaternion))
+        norm = math.sqrt(float(quaternion @ quaternion))
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise ContactError(self.name, 'orientation',
                                f'quaternion norm is {norm:.6g}, expected a unit quaternion')
@@ -134,6 +134,16 @@ def _non_negative_finite(contact: str, field_name: str, value) -> float:
 
 
 def _finite_vector(contact: str, field_name: str, value, size: int) -> np.ndarray:
+    if isinstance(value, np.ndarray) and value.dtype.kind in 'fiu' and value.shape == (size,):
+        vector = value.astype(float)   # the fast path of the estimator and the decoders
+    else:
+        vector = _checked_items(contact, field_name, value, size)
+    if not np.all(np.isfinite(vector)):
+        raise ContactError(contact, field_name, f'contains NaN or Inf: {vector.tolist()}')
+    return vector
+
+
+def _checked_items(contact: str, field_name: str, value, size: int) -> np.ndarray:
     try:
         items = list(value)
     except TypeError:
@@ -142,7 +152,4 @@ def _finite_vector(contact: str, field_name: str, value, size: int) -> np.ndarra
     if len(items) != size:
         raise ContactError(contact, field_name,
                            f'expected {size} numbers, got {len(items)}')
-    vector = np.array([_number(contact, field_name, item) for item in items])
-    if not np.all(np.isfinite(vector)):
-        raise ContactError(contact, field_name, f'contains NaN or Inf: {items}')
-    return vector
+    return np.array([_number(contact, field_name, item) for item in items])

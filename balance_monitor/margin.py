@@ -9,6 +9,7 @@ minus the distance to it, zero on it.
 """
 
 from dataclasses import dataclass
+import math
 from typing import Optional
 
 from balance_monitor.polygon import EquilibriumPolygon, STATUS_UNBOUNDED
@@ -18,14 +19,12 @@ _AREA_EPSILON_M2 = 1e-12
 _INSIDE_TOLERANCE_M = 1e-9
 
 
-def _segment_distances(vertices: np.ndarray, point: np.ndarray) -> np.ndarray:
-    starts = vertices
-    edges = np.roll(vertices, -1, axis=0) - starts
+def _boundary_distance(vertices: np.ndarray, edges: np.ndarray, point: np.ndarray) -> float:
+    offsets = point - vertices
     length_sq = np.einsum('ij,ij->i', edges, edges)
-    safe = np.where(length_sq > 0.0, length_sq, 1.0)
-    t = np.clip(np.einsum('ij,ij->i', point - starts, edges) / safe, 0.0, 1.0)
-    nearest = starts + t[:, None] * edges
-    return np.linalg.norm(point - nearest, axis=1)
+    t = np.einsum('ij,ij->i', offsets, edges) / np.where(length_sq > 0.0, length_sq, 1.0)
+    nearest = offsets - np.clip(t, 0.0, 1.0)[:, None] * edges
+    return math.sqrt(float(np.min(np.einsum('ij,ij->i', nearest, nearest))))
 
 
 def signed_distance_m(polygon: EquilibriumPolygon, point_xy) -> Optional[float]:
@@ -42,12 +41,12 @@ def signed_distance_m(polygon: EquilibriumPolygon, point_xy) -> Optional[float]:
     vertices = polygon.vertices_m
     if len(vertices) == 1:
         return -float(np.linalg.norm(point - vertices[0]))
-    boundary_distance = float(np.min(_segment_distances(vertices, point)))
+    edges = polygon.edges_m
+    boundary_distance = _boundary_distance(vertices, edges, point)
     if len(vertices) < 3 or polygon.area_m2 <= _AREA_EPSILON_M2:
         return -boundary_distance
-    edges = np.roll(vertices, -1, axis=0) - vertices
-    cross = edges[:, 0] * (point[1] - vertices[:, 1]) - edges[:, 1] * (point[0] - vertices[:, 0])
-    inside = bool(np.all(cross >= 0.0))
+    offsets = point - vertices
+    inside = bool(np.all(edges[:, 0] * offsets[:, 1] - edges[:, 1] * offsets[:, 0] >= 0.0))
     return boundary_distance if inside else -boundary_distance
 
 

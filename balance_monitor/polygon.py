@@ -17,6 +17,7 @@ the contacts and reported ``unbounded``; two point contacts give a segment, one 
 """
 
 from dataclasses import dataclass, field
+import functools
 import math
 import time
 from typing import Sequence
@@ -64,13 +65,18 @@ class EquilibriumPolygon:
     compute_time_s: float = 0.0
     message: str = ''
 
-    @property
+    @functools.cached_property
     def area_m2(self) -> float:
         """Area of the polygon [m^2] (0 for a point or a segment)."""
         if len(self.vertices_m) < 3:
             return 0.0
         x, y = self.vertices_m[:, 0], self.vertices_m[:, 1]
         return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+    @functools.cached_property
+    def edges_m(self) -> np.ndarray:
+        """Return the k x 2 edge vectors, vertex i to vertex i + 1 (cyclic) [m]."""
+        return np.roll(self.vertices_m, -1, axis=0) - self.vertices_m
 
     @property
     def is_empty(self) -> bool:

@@ -16,6 +16,7 @@ One point per active contact, little-endian, ``height`` 1, fields (all float64 b
 fields up by name, so extra fields are ignored.
 """
 
+import functools
 from typing import Optional, Sequence, Tuple
 
 from balance_monitor.contact import Contact, ContactError
@@ -38,6 +39,15 @@ def contact_name(index: int, names: Optional[Sequence[str]] = None) -> str:
     return f'contact_{index}'
 
 
+@functools.lru_cache(maxsize=8)
+def _point_fields(factory: MessageFactory) -> list:
+    # Messages are built per frame: the constant field list is built once per factory.
+    return [factory.make('sensor_msgs/msg/PointField', name=name,
+                         offset=POINT_DTYPE.fields[name][1],
+                         datatype=_UINT32 if name == INDEX_FIELD else _FLOAT64, count=1)
+            for name in POINT_DTYPE.names]
+
+
 def contacts_to_cloud(factory: MessageFactory, stamp: Stamp, frame_id: str,
                       contacts: Sequence[Contact], indices: Sequence[int]):
     """Return the PointCloud2 of a contact set (``indices``: each one's contact_index)."""
@@ -46,13 +56,9 @@ def contacts_to_cloud(factory: MessageFactory, stamp: Stamp, frame_id: str,
         points[row] = (*contact.position_m, *contact.orientation_xyzw, contact.friction,
                        contact.half_length_m, contact.half_width_m, contact.max_normal_force_n,
                        index)
-    fields = [factory.make('sensor_msgs/msg/PointField', name=name,
-                           offset=POINT_DTYPE.fields[name][1],
-                           datatype=_UINT32 if name == INDEX_FIELD else _FLOAT64, count=1)
-              for name in POINT_DTYPE.names]
     return factory.make('sensor_msgs/msg/PointCloud2', header=header(factory, stamp, frame_id),
-                        height=1, width=len(contacts), fields=fields, is_bigendian=False,
-                        point_step=POINT_DTYPE.itemsize,
+                        height=1, width=len(contacts), fields=_point_fields(factory),
+                        is_bigendian=False, point_step=POINT_DTYPE.itemsize,
                         row_step=POINT_DTYPE.itemsize * len(contacts),
                         data=factory.byte_array(points.tobytes()), is_dense=True)
 
@@ -87,24 +93,24 @@ def contacts_from_cloud(message, names: Optional[Sequence[str]] = None
                       'offsets': [layout[name][0] for name in POINT_DTYPE.names],
                       'itemsize': step})
     points = np.frombuffer(data, dtype=dtype, count=count)
-    contacts = []
-    for point in points:
-        index = int(point[INDEX_FIELD])
-        name = contact_name(index, names)
-        values = np.array([point[field] for field in FLOAT_FIELDS])
-        if not np.all(np.isfinite(values)):
-            bad = [field for field, value in zip(FLOAT_FIELDS, values) if not np.isfinite(value)]
-            raise MessageError(f'contacts: {name}: NaN or Inf in {", ".join(bad)}')
-        try:
-            contacts.append(Contact(name=name, position_m=values[0:3],
-                                    orientation_xyzw=values[3:7], friction=values[7],
-                                    half_length_m=values[8], half_width_m=values[9],
-                                    max_normal_force_n=values[10]))
-        except ContactError as error:
-            raise MessageError(f'contacts: {error}') from None
-    indices = tuple(int(point[INDEX_FIELD]) for point in points)
+    values = np.column_stack([points[field].astype(float) for field in FLOAT_FIELDS]) \
+        if count else np.zeros((0, len(FLOAT_FIELDS)))
+    indices = tuple(int(index) for index in points[INDEX_FIELD])
     if len(set(indices)) != len(indices):
         raise MessageError(f'contacts: contact_index repeats: {list(indices)}')
+    contacts = []
+    for index, row in zip(indices, values):
+        name = contact_name(index, names)
+        if not np.isfinite(row).all():
+            bad = [field for field, value in zip(FLOAT_FIELDS, row) if not np.isfinite(value)]
+            raise MessageError(f'contacts: {name}: NaN or Inf in {", ".join(bad)}')
+        try:
+            contacts.append(Contact(name=name, position_m=row[0:3], orientation_xyzw=row[3:7],
+                                    friction=float(row[7]), half_length_m=float(row[8]),
+                                    half_width_m=float(row[9]),
+                                    max_normal_force_n=float(row[10])))
+        except ContactError as error:
+            raise MessageError(f'contacts: {error}') from None
     return tuple(contacts), indices
 
 

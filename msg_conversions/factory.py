@@ -89,7 +89,7 @@ class RosbagsFactory(MessageFactory):
         """Return a rosbags message, missing fields zero."""
         cls = self.typestore.types[type_name]
         for item in dataclasses.fields(cls):
-            if item.name not in fields:
+            if item.name not in fields and not str(item.type).startswith('ClassVar'):
                 fields[item.name] = self._zero(item.type)
         return cls(**fields)
 

@@ -25,6 +25,7 @@ from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, Paramet
 import rclpy
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
@@ -53,6 +54,7 @@ _UNSET = {'string_array': Parameter.Type.STRING_ARRAY}
 # Configuration errors (bad parameters, unreadable URDF): the node cannot start.
 STARTUP_ERRORS = (ValueError, ParameterException)
 DIAGNOSTICS_PERIOD_S = 1.0
+SPIN_TIMEOUT_S = 0.5
 WARNING_THROTTLE_S = 2.0
 
 
@@ -208,7 +210,10 @@ def run(node_class, args=None) -> int:
     node = None
     try:
         node = node_class()
-        rclpy.spin(node)
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
     except STARTUP_ERRORS as error:
         print(f'{node_class.__name__}: cannot start: {error}', file=sys.stderr)
         return 2

@@ -15,7 +15,8 @@ from balance_monitor.nodes.base import STARTUP_ERRORS
 from balance_monitor.nodes.chebyshev_solver_node import ChebyshevSolverNode
 from balance_monitor.nodes.contact_estimator_node import ContactEstimatorNode
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 
 NODE_CLASSES = (ContactEstimatorNode, ChebyshevSolverNode, BalanceRegionNode)
 
@@ -24,12 +25,13 @@ def main(args=None) -> int:
     """Run the three nodes in this process; return 2 when one cannot start."""
     rclpy.init(args=args)
     nodes = []
-    executor = SingleThreadedExecutor()
+    executor = EventsExecutor()
     try:
         for node_class in NODE_CLASSES:
             nodes.append(node_class())
             executor.add_node(nodes[-1])
-        executor.spin()
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.5)
     except STARTUP_ERRORS as error:
         print(f'monitor: cannot start: {error}', file=sys.stderr)
         return 2

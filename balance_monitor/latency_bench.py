@@ -1,0 +1,175 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+Latency benchmark of the live nodes (``balance-monitor latency``).
+
+Starts ``monitor`` or the three node executables with ``config/talos.yaml``, then feeds them
+from this process, over DDS, the Talos standing in double support and swinging an arm (the CoM
+moves, the contacts do not): both feet's wrenches and a joint state at ``rate_hz``. Latency is
+the time from publishing a joint state to receiving the ``region/margin`` it produced (each
+joint state produces exactly one margin, in order; the figure includes both DDS hops of the
+feeder, so it bounds the latency inside the nodes from above). Also printed: messages dropped
+and the CPU time the node processes used, in % of one core.
+"""
+
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+from typing import Dict, List
+
+from balance_monitor.robot_model import RobotModel
+from balance_monitor.robots import talos_urdf
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64, String
+
+LAYOUTS = {'monitor': ['monitor'],
+           'three_processes': ['contact_estimator', 'chebyshev_solver', 'balance_region']}
+STANDING_BASE_HEIGHT_M = 1.08305
+FEET = {'left_ankle_ft': 'leg_left_6_link', 'right_ankle_ft': 'leg_right_6_link'}
+HANDS = {'left_wrist_ft': 'wrist_left_ft_link', 'right_wrist_ft': 'wrist_right_ft_link'}
+FOOT_LOAD_N = 443.0
+SWING_JOINT = 'arm_left_1_joint'
+
+
+def _cpu_seconds(pid: int) -> float:
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def _percentiles_ms(latencies_s: List[float]) -> Dict[str, float]:
+    values = np.array(latencies_s) * 1e3
+    return {'p50_ms': float(np.percentile(values, 50)), 'p99_ms': float(np.percentile(values, 99)),
+            'max_ms': float(values.max())}
+
+
+class _Feeder:
+    """Publishes the robot's inputs and receives the margins."""
+
+    def __init__(self, context: Context, joint_names: List[str]):
+        self.node = Node('latency_feeder', context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.description = self.node.create_publisher(String, 'robot_description', latched)
+        self.joint_states = self.node.create_publisher(JointState, 'joint_states', 10)
+        self.base_pose = self.node.create_publisher(PoseStamped, 'base_pose', 10)
+        self.wrenches = {topic: (frame, self.node.create_publisher(WrenchStamped, topic, 10))
+                         for topic, frame in {**FEET, **HANDS}.items()}
+        self.joint_names = joint_names
+        self.arrivals_ns: List[int] = []
+        self.node.create_subscription(Float64, 'region/margin',
+                                      lambda _: self.arrivals_ns.append(time.monotonic_ns()),
+                                      QoSProfile(depth=1000,
+                                                 reliability=ReliabilityPolicy.RELIABLE))
+
+    def publish(self, frame: int) -> int:
+        stamp = self.node.get_clock().now().to_msg()
+        pose = PoseStamped()
+        pose.header.stamp, pose.header.frame_id = stamp, 'world'
+        pose.pose.position.z = STANDING_BASE_HEIGHT_M
+        pose.pose.orientation.w = 1.0
+        self.base_pose.publish(pose)
+        for topic, (frame_id, publisher) in self.wrenches.items():
+            wrench = WrenchStamped()
+            wrench.header.stamp, wrench.header.frame_id = stamp, frame_id
+            wrench.wrench.force.z = FOOT_LOAD_N if topic in FEET else 0.0
+            publisher.publish(wrench)
+        state = JointState()
+        state.header.stamp = stamp
+        state.name = self.joint_names
+        positions = [0.0] * len(self.joint_names)
+        positions[self.joint_names.index(SWING_JOINT)] = 0.3 * math.sin(frame * 0.01)
+        state.position = positions
+        sent = time.monotonic_ns()
+        self.joint_states.publish(state)
+        return sent
+
+    def spin(self, seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0.0:
+                return
+            self.executor.spin_once(timeout_sec=remaining)
+
+
+def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) -> dict:
+    """
+    Run one latency measurement.
+
+    :param layout: ``monitor`` or ``three_processes``.
+    :param duration_s: measured feeding time [s].
+    :param rate_hz: joint-state and wrench rate [Hz].
+    :param config: the parameter file of the nodes.
+    :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core].
+    """
+    urdf = talos_urdf()
+    joint_names = list(RobotModel(urdf).joint_names)
+    bin_dir = Path(sys.executable).parent
+    processes = [subprocess.Popen([str(bin_dir / name), '--ros-args', '--params-file',
+                                   str(config), '--log-level', 'warn'])
+                 for name in LAYOUTS[layout]]
+    context = Context()
+    rclpy.init(context=context)
+    feeder = _Feeder(context, joint_names)
+    try:
+        feeder.description.publish(String(data=urdf))
+        warm_until = time.monotonic() + 30.0
+        frame = 0
+        while len(feeder.arrivals_ns) < 50 and time.monotonic() < warm_until:
+            feeder.publish(frame)
+            frame += 1
+            feeder.spin(0.02)
+        if len(feeder.arrivals_ns) < 50:
+            raise RuntimeError('the nodes did not answer within 30 s')
+        feeder.spin(0.5)
+        feeder.arrivals_ns.clear()
+        cpu_before = sum(_cpu_seconds(process.pid) for process in processes)
+        period_ns = int(1e9 / rate_hz)
+        count = int(duration_s * rate_hz)
+        sent_ns = []
+        start = time.monotonic_ns()
+        for index in range(count):
+            next_ns = start + index * period_ns
+            while time.monotonic_ns() < next_ns:
+                feeder.executor.spin_once(timeout_sec=max(0.0, (next_ns - time.monotonic_ns())
+                                                          * 1e-9))
+            sent_ns.append(feeder.publish(frame + index))
+        feeder.spin(1.0)
+        wall_s = (time.monotonic_ns() - start) * 1e-9 - 1.0
+        cpu_s = sum(_cpu_seconds(process.pid) for process in processes) - cpu_before
+    finally:
+        feeder.node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        for process in processes:
+            process.send_signal(signal.SIGINT)
+        for process in processes:
+            process.wait(timeout=10)
+    received = feeder.arrivals_ns[:len(sent_ns)]
+    latencies = [(arrival - sent) * 1e-9 for arrival, sent in zip(received, sent_ns)]
+    return {'layout': layout, 'rate_hz': rate_hz, 'duration_s': duration_s,
+            'sent': len(sent_ns), 'dropped': len(sent_ns) - len(feeder.arrivals_ns),
+            'cpu_percent_of_one_core': 100.0 * cpu_s / wall_s, **_percentiles_ms(latencies)}
+
+
+def format_latency(rows: List[dict]) -> str:
+    """Return the figures as a table."""
+    lines = [f'{"layout":<16} {"p50 ms":>8} {"p99 ms":>8} {"max ms":>8} {"sent":>6} '
+             f'{"dropped":>7} {"CPU %":>6}']
+    for row in rows:
+        lines.append(f'{row["layout"]:<16} {row["p50_ms"]:>8.2f} {row["p99_ms"]:>8.2f} '
+                     f'{row["max_ms"]:>8.2f} {row["sent"]:>6} {row["dropped"]:>7} '
+                     f'{row["cpu_percent_of_one_core"]:>6.1f}')
+    return '\n'.join(lines)

@@ -1,0 +1,131 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""msg_conversions for rclpy and rosbags messages, and the parameter checks they rely on."""
+
+import math
+
+from balance_monitor.config import (ConfigError, contact_candidates, read_parameter_file,
+                                    stage_values, SOLVER_PARAMETERS)
+from balance_monitor.contact import Contact
+from balance_monitor.contact_estimator import ContactSwitch
+from balance_monitor.polygon import PolygonComputer
+from balance_monitor.region_tracker import RegionTracker
+from conftest import quaternion
+from msg_conversions.common import MessageError, Stamp
+from msg_conversions.contacts import contacts_from_cloud, contacts_to_cloud
+from msg_conversions.factory import RclpyFactory, RosbagsFactory
+from msg_conversions.region import MarkerBuilder, MarkerScene
+import numpy as np
+import pytest
+from rosbags.typesys import get_typestore, Stores
+from ros_harness import TALOS_CONFIG
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+FACTORIES = {'rclpy': RclpyFactory(), 'rosbags': RosbagsFactory(TYPESTORE)}
+CONTACTS = (
+    Contact('left', (0.1, 0.2, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),
+    Contact('hand', (0.5, 0.0, 1.0), tuple(quaternion((0.0, 1.0, 0.0), -math.pi / 2)), 0.5,
+            0.0, 0.0, 300.0),
+)
+
+
+@pytest.mark.parametrize('library', sorted(FACTORIES))
+def test_contacts_round_trip_through_the_cloud(library):
+    factory = FACTORIES[library]
+    cloud = contacts_to_cloud(factory, Stamp(12, 345), 'world', CONTACTS, (0, 3))
+    if library == 'rosbags':   # a valid Jazzy message: it serialises
+        raw = TYPESTORE.serialize_cdr(cloud, 'sensor_msgs/msg/PointCloud2')
+        cloud = TYPESTORE.deserialize_cdr(raw, 'sensor_msgs/msg/PointCloud2')
+    contacts, indices = contacts_from_cloud(cloud, ['left', 'a', 'b', 'hand'])
+    assert indices == (0, 3)
+    assert contacts == CONTACTS
+    assert cloud.point_step == 92 and cloud.header.stamp.nanosec == 345
+
+
+def test_a_cloud_without_a_field_or_with_nan_is_rejected():
+    factory = FACTORIES['rclpy']
+    cloud = contacts_to_cloud(factory, Stamp(0, 0), 'world', CONTACTS, (0, 1))
+    cloud.fields = [field for field in cloud.fields if field.name != 'friction']
+    with pytest.raises(MessageError, match='missing fields friction'):
+        contacts_from_cloud(cloud)
+    cloud = contacts_to_cloud(factory, Stamp(0, 0), 'world', CONTACTS, (0, 1))
+    data = bytearray(cloud.data)
+    data[7 * 8:8 * 8] = np.float64(math.nan).tobytes()   # friction of the first contact
+    cloud.data = bytes(data)
+    with pytest.raises(MessageError, match='contact_0: NaN or Inf in friction'):
+        contacts_from_cloud(cloud)
+    cloud.data = bytes(data[:-4])
+    with pytest.raises(MessageError, match='data bytes for 2 points'):
+        contacts_from_cloud(cloud)
+
+
+@pytest.mark.parametrize('library', sorted(FACTORIES))
+def test_markers_serialise_and_carry_no_nan(library):
+    factory = FACTORIES[library]
+    polygon = PolygonComputer().compute(CONTACTS[:1], 60.0, 9.81)
+    builder = MarkerBuilder(factory, 'world')
+    scene = MarkerScene(polygon, CONTACTS, np.array([0.1, 0.2, 0.9]),
+                        np.array([0.1, 0.2, 0.9]), None, 0.02)
+    first = builder.build(Stamp(1, 0), scene)
+    second = builder.build(Stamp(2, 0), scene)
+    assert [m.action for m in first.markers if m.ns == 'contacts'][0] == 3   # DELETEALL
+    assert all(m.action != 3 for m in second.markers)    # same count: no DELETEALL
+    if library == 'rosbags':
+        TYPESTORE.serialize_cdr(first, 'visualization_msgs/msg/MarkerArray')
+    for marker in first.markers:
+        values = [v for p in marker.points for v in (p.x, p.y, p.z)]
+        assert all(math.isfinite(v) for v in values)
+    circle = next(m for m in first.markers if m.ns == 'chebyshev_circle')
+    radii = [math.hypot(p.x - 0.1, p.y - 0.2) for p in circle.points]
+    assert radii == pytest.approx([0.02] * len(radii))
+
+
+def test_hysteresis_needs_both_thresholds_and_the_hold_time():
+    candidate = contact_candidates(read_parameter_file(TALOS_CONFIG, 'x').__getitem__)[2]
+    switch = ContactSwitch(candidate)
+    on, off, hold = candidate.force_on_n, candidate.force_off_n, candidate.min_hold_s
+    assert switch.update(on, 0.0) and switch.active
+    assert not switch.update(0.0, hold / 2)            # held
+    assert not switch.update((on + off) / 2, hold * 2)  # inside the band
+    assert switch.update(off - 0.1, hold * 2) and not switch.active
+
+
+def test_region_is_recomputed_only_beyond_the_tolerance():
+    tracker = RegionTracker(PolygonComputer(), contact_tolerance=1e-3)
+    assert tracker.update(CONTACTS[:1], 60.0, 9.81)
+    moved = Contact('left', (0.1005, 0.2, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)
+    assert not tracker.update((moved,), 60.0, 9.81)
+    far = Contact('left', (0.102, 0.2, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)
+    assert tracker.update((far,), 60.0, 9.81)
+    assert tracker.update((far,), 61.0, 9.81)           # the weight changed
+
+
+@pytest.mark.parametrize('changes, message', [
+    ({'contacts.left_foot.frame': ''}, "'contacts.left_foot.frame': required"),
+    ({'contacts.left_foot.half_width': 0.0}, 'both 0'),
+    ({'contacts.left_foot.activation': 'sometimes'}, "expected 'always' or 'force'"),
+    ({'contacts.left_foot.wrench_topic': ''}, "required when activation is 'force'"),
+    ({'contacts.left_foot.friction': math.nan}, 'must be finite'),
+    ({'contacts.left_foot.friction': 'high'}, 'expected a number'),
+    ({'contacts.names': ['left_foot', 'left_foot']}, 'names repeat'),
+    ({'contacts.names': ['left.foot']}, 'not a valid name'),
+])
+def test_invalid_contact_parameters_name_the_parameter(changes, message):
+    values = read_parameter_file(TALOS_CONFIG, 'x')
+    values.update(changes)
+    with pytest.raises(ConfigError, match=message):
+        contact_candidates(values.__getitem__)
+
+
+def test_solver_name_is_checked():
+    with pytest.raises(ConfigError, match="expected 'daqp', 'highs' or 'osqp'"):
+        stage_values(SOLVER_PARAMETERS, {'solver': 'cplex'}.__getitem__)
+
+
+def test_parameter_file_errors_are_clear(tmp_path):
+    broken = tmp_path / 'broken.yaml'
+    broken.write_text('/**:\n  parameters: {}\n')
+    with pytest.raises(ConfigError, match='no ros__parameters mapping'):
+        read_parameter_file(broken, 'x')
+    with pytest.raises(ConfigError, match='cannot read parameter file'):
+        read_parameter_file(tmp_path / 'missing.yaml', 'x')

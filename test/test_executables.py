@@ -1,0 +1,53 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""The node executables as separate processes: same outputs, clean shutdown, clear start errors."""
+
+from pathlib import Path
+import signal
+import subprocess
+import sys
+
+from balance_monitor.margin import signed_distance_m
+from balance_monitor.polygon import PolygonComputer
+from msg_conversions.contacts import contacts_from_cloud
+import pytest
+from ros_harness import Harness, TALOS_CONFIG
+from test_nodes import stand
+
+BIN = Path(sys.executable).parent
+LAYOUTS = {'monitor': [['monitor']],
+           'three_processes': [['contact_estimator'], ['chebyshev_solver'], ['balance_region']]}
+
+
+@pytest.mark.parametrize('layout', sorted(LAYOUTS))
+def test_executables_publish_the_margin_of_the_core(layout):
+    processes = [subprocess.Popen([str(BIN / command[0]), '--ros-args', '--params-file',
+                                   str(TALOS_CONFIG)], stderr=subprocess.PIPE, text=True)
+                 for command in LAYOUTS[layout]]
+    live = Harness([])
+    try:
+        live.publish_description()
+        stand(live, topic='region/margin')
+        assert live.spin_until(lambda: live.last('chebyshev/com_radius') is not None
+                               and live.last('chebyshev/com_radius').data > 0.03)
+        contacts, _ = contacts_from_cloud(live.last('contacts'))
+        polygon = PolygonComputer().compute(contacts, 90.272192, 9.81)
+        com = live.last('com').point
+        assert live.last('region/margin').data == pytest.approx(
+            signed_distance_m(polygon, (com.x, com.y)), abs=1e-6)
+    finally:
+        live.close()
+        for process in processes:
+            process.send_signal(signal.SIGINT)
+        codes = [process.wait(timeout=10) for process in processes]
+    assert codes == [0] * len(processes), [process.stderr.read() for process in processes]
+
+
+def test_a_node_with_invalid_parameters_exits_2_with_the_reason():
+    completed = subprocess.run(
+        [str(BIN / 'contact_estimator'), '--ros-args', '--params-file', str(TALOS_CONFIG),
+         '-p', 'contacts.left_foot.force_off_n:=500.0'],
+        capture_output=True, text=True, timeout=30)
+    assert completed.returncode == 2
+    assert "parameter 'contacts.left_foot.force_off_n': 500.0 N must be below force_on_n" in \
+        completed.stderr
