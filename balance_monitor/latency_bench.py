@@ -4,15 +4,17 @@
 Latency benchmark of the live nodes (``balance-monitor latency``).
 
 Starts ``monitor`` or the three node executables with ``config/talos.yaml``, then feeds them
-from this process, over DDS, the Talos standing in double support and swinging an arm (the CoM
-moves, the contacts do not): both feet's wrenches and a joint state at ``rate_hz``. Latency is
-the time from publishing a joint state to receiving the ``region/margin`` it produced (each
-joint state produces exactly one margin, in order; the figure includes both DDS hops of the
-feeder, so it bounds the latency inside the nodes from above). Also printed: messages dropped
-and the CPU time the node processes used, in % of one core.
+from this process, over DDS, the Talos standing in double support and raising an arm (the CoM
+moves, the contacts do not): the four force sensors' wrenches, the base pose and a joint state
+at ``rate_hz``. Latency is the time from publishing a joint state to receiving the
+``region/margin`` it produced; it includes both DDS hops of the feeder, so it bounds the
+latency inside the nodes from above. The arm rises monotonically, so the margin falls
+monotonically: each received margin is matched to its joint state by value (the margins are
+precomputed with the core), and a joint state without a margin counts as dropped. Also
+printed: the CPU time of the node processes, in % of one core.
 """
 
-import math
+import dataclasses
 import os
 from pathlib import Path
 import signal
@@ -21,6 +23,10 @@ import sys
 import time
 from typing import Dict, List
 
+from balance_monitor.config import ALWAYS, contact_candidates, read_parameter_file
+from balance_monitor.contact_estimator import ContactEstimator
+from balance_monitor.margin import signed_distance_m
+from balance_monitor.polygon import PolygonComputer
 from balance_monitor.robot_model import RobotModel
 from balance_monitor.robots import talos_urdf
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -39,7 +45,10 @@ STANDING_BASE_HEIGHT_M = 1.08305
 FEET = {'left_ankle_ft': 'leg_left_6_link', 'right_ankle_ft': 'leg_right_6_link'}
 HANDS = {'left_wrist_ft': 'wrist_left_ft_link', 'right_wrist_ft': 'wrist_right_ft_link'}
 FOOT_LOAD_N = 443.0
+GRAVITY = 9.81
 SWING_JOINT = 'arm_left_1_joint'
+SWING_RAD = 0.6      # raised from 0 to this over the run: the margin falls by ~8 mm
+MATCH_TOLERANCE_M = 1e-10
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -68,13 +77,13 @@ class _Feeder:
         self.wrenches = {topic: (frame, self.node.create_publisher(WrenchStamped, topic, 10))
                          for topic, frame in {**FEET, **HANDS}.items()}
         self.joint_names = joint_names
-        self.arrivals_ns: List[int] = []
-        self.node.create_subscription(Float64, 'region/margin',
-                                      lambda _: self.arrivals_ns.append(time.monotonic_ns()),
-                                      QoSProfile(depth=1000,
-                                                 reliability=ReliabilityPolicy.RELIABLE))
+        self.arrivals: List[tuple] = []
+        self.node.create_subscription(
+            Float64, 'region/margin',
+            lambda message: self.arrivals.append((time.monotonic_ns(), message.data)),
+            QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
 
-    def publish(self, frame: int) -> int:
+    def publish(self, swing_rad: float) -> int:
         stamp = self.node.get_clock().now().to_msg()
         pose = PoseStamped()
         pose.header.stamp, pose.header.frame_id = stamp, 'world'
@@ -90,7 +99,7 @@ class _Feeder:
         state.header.stamp = stamp
         state.name = self.joint_names
         positions = [0.0] * len(self.joint_names)
-        positions[self.joint_names.index(SWING_JOINT)] = 0.3 * math.sin(frame * 0.01)
+        positions[self.joint_names.index(SWING_JOINT)] = swing_rad
         state.position = positions
         sent = time.monotonic_ns()
         self.joint_states.publish(state)
@@ -103,6 +112,26 @@ class _Feeder:
             if remaining <= 0.0:
                 return
             self.executor.spin_once(timeout_sec=remaining)
+
+
+def expected_margins_m(urdf: str, config: Path, swings_rad: np.ndarray) -> np.ndarray:
+    """Return the margin of each swing angle, computed with the core (feet always active)."""
+    model = RobotModel(urdf)
+    model.set_base_pose((0.0, 0.0, STANDING_BASE_HEIGHT_M), (0.0, 0.0, 0.0, 1.0))
+    feet = [dataclasses.replace(candidate, activation=ALWAYS) for candidate in
+            contact_candidates(read_parameter_file(config, 'contact_estimator').__getitem__)
+            if candidate.name.endswith('foot')]
+    estimator = ContactEstimator(model, feet, 1.0)
+    names = list(model.joint_names)
+    positions = np.zeros(len(names))
+    estimator.set_joint_state(names, positions)
+    polygon = PolygonComputer().compute(estimator.estimate(0.0).contacts, model.mass_kg, GRAVITY)
+    margins = []
+    for swing in swings_rad:
+        positions[names.index(SWING_JOINT)] = swing
+        model.set_joint_positions(names, positions)
+        margins.append(signed_distance_m(polygon, model.com_m()))
+    return np.array(margins)
 
 
 def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) -> dict:
@@ -127,18 +156,17 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
     try:
         feeder.description.publish(String(data=urdf))
         warm_until = time.monotonic() + 30.0
-        frame = 0
-        while len(feeder.arrivals_ns) < 50 and time.monotonic() < warm_until:
-            feeder.publish(frame)
-            frame += 1
+        while len(feeder.arrivals) < 50 and time.monotonic() < warm_until:
+            feeder.publish(0.0)
             feeder.spin(0.02)
-        if len(feeder.arrivals_ns) < 50:
+        if len(feeder.arrivals) < 50:
             raise RuntimeError('the nodes did not answer within 30 s')
         feeder.spin(0.5)
-        feeder.arrivals_ns.clear()
+        feeder.arrivals.clear()
         cpu_before = sum(_cpu_seconds(process.pid) for process in processes)
         period_ns = int(1e9 / rate_hz)
         count = int(duration_s * rate_hz)
+        swings = np.linspace(SWING_RAD / count, SWING_RAD, count)
         sent_ns = []
         start = time.monotonic_ns()
         for index in range(count):
@@ -146,7 +174,7 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
             while time.monotonic_ns() < next_ns:
                 feeder.executor.spin_once(timeout_sec=max(0.0, (next_ns - time.monotonic_ns())
                                                           * 1e-9))
-            sent_ns.append(feeder.publish(frame + index))
+            sent_ns.append(feeder.publish(swings[index]))
         feeder.spin(1.0)
         wall_s = (time.monotonic_ns() - start) * 1e-9 - 1.0
         cpu_s = sum(_cpu_seconds(process.pid) for process in processes) - cpu_before
@@ -157,10 +185,15 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
             process.send_signal(signal.SIGINT)
         for process in processes:
             process.wait(timeout=10)
-    received = feeder.arrivals_ns[:len(sent_ns)]
-    latencies = [(arrival - sent) * 1e-9 for arrival, sent in zip(received, sent_ns)]
+    expected = expected_margins_m(urdf, config, swings)[::-1]   # increasing
+    latencies = []
+    for arrival_ns, margin_m in feeder.arrivals:
+        position = int(np.clip(np.searchsorted(expected, margin_m), 1, count - 1))
+        nearest = min((position - 1, position), key=lambda i: abs(expected[i] - margin_m))
+        if abs(expected[nearest] - margin_m) <= MATCH_TOLERANCE_M:
+            latencies.append((arrival_ns - sent_ns[count - 1 - nearest]) * 1e-9)
     return {'layout': layout, 'rate_hz': rate_hz, 'duration_s': duration_s,
-            'sent': len(sent_ns), 'dropped': len(sent_ns) - len(feeder.arrivals_ns),
+            'sent': count, 'dropped': count - len(latencies),
             'cpu_percent_of_one_core': 100.0 * cpu_s / wall_s, **_percentiles_ms(latencies)}
 
 

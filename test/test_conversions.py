@@ -5,7 +5,7 @@
 import math
 
 from balance_monitor.config import (ConfigError, contact_candidates, read_parameter_file,
-                                    stage_values, SOLVER_PARAMETERS)
+                                    SOLVER_PARAMETERS, stage_values)
 from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import ContactSwitch
 from balance_monitor.polygon import PolygonComputer
@@ -17,8 +17,8 @@ from msg_conversions.factory import RclpyFactory, RosbagsFactory
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np
 import pytest
-from rosbags.typesys import get_typestore, Stores
 from ros_harness import TALOS_CONFIG
+from rosbags.typesys import get_typestore, Stores
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 FACTORIES = {'rclpy': RclpyFactory(), 'rosbags': RosbagsFactory(TYPESTORE)}

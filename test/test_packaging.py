@@ -8,6 +8,8 @@ import sys
 
 from ament_flake8.main import main_with_errors as flake8_main
 from ament_pep257.main import main as pep257_main
+from balance_monitor.config import (CONTACT_PARAMETERS, ESTIMATOR_PARAMETERS, REGION_PARAMETERS,
+                                    SOLVER_PARAMETERS)
 from catkin_pkg.package import parse_package
 from conftest import REPOSITORY
 import pytest
@@ -78,3 +80,11 @@ def test_colcon_build_gives_the_install_tree_ros2_run_needs(tmp_path):
                          env=dict(os.environ, PYTHONPATH=str(next(prefix.rglob(
                              'site-packages')))))
     assert run.returncode == 0, run.stderr
+
+
+def test_readme_documents_every_parameter():
+    readme = (REPOSITORY / 'README.md').read_text()
+    specs = ESTIMATOR_PARAMETERS + CONTACT_PARAMETERS + SOLVER_PARAMETERS + REGION_PARAMETERS
+    missing = [spec.name for spec in specs
+               if f"| `{spec.name.replace('{name}', '<name>')}` |" not in readme]
+    assert not missing

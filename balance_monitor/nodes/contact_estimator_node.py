@@ -109,8 +109,8 @@ class ContactEstimatorNode(BalanceNode):
 
     def on_wrench(self, contact: str, message: WrenchStamped) -> None:
         """Take a force reading of a contact's sensor; log switches."""
-        if self.estimator is None:
-            return
+        if self.estimator is None or not self.estimator.has_joint_state:
+            return  # nothing to rotate it with yet
         try:
             switched = self.estimator.add_wrench(contact, message.header.frame_id,
                                                  read_force(message), Stamp.of(message).seconds)
