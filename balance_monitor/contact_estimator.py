@@ -15,6 +15,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from balance_monitor.config import ALWAYS, ContactCandidate
 from balance_monitor.contact import Contact
+from balance_monitor.input_error import InputError
 from balance_monitor.robot_model import quaternion_xyzw, RobotModel, RobotModelError
 import numpy as np
 
@@ -79,7 +80,7 @@ class ContactEstimate:
     warnings: Tuple[str, ...] = ()
 
 
-class EstimatorInputError(ValueError):
+class EstimatorInputError(InputError):
     """An input message is unusable; the message says which field and why."""
 
 

@@ -11,11 +11,12 @@ from dataclasses import dataclass
 import math
 from typing import Tuple
 
+from balance_monitor.input_error import InputError
 from msg_conversions.factory import MessageFactory
 import numpy as np
 
 
-class MessageError(ValueError):
+class MessageError(InputError):
     """An input message is unusable; the text names the field and why."""
 
 

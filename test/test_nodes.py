@@ -29,9 +29,9 @@ def harness():
     live = Harness([lambda context, cls=cls: cls(context=context, parameter_overrides=overrides)
                     for cls in NODE_CLASSES])
     live.publish_description()
-    assert live.spin_until(lambda: live.nodes[0].estimator is not None
-                           and live.nodes[1].mass_kg is not None
-                           and live.nodes[2].mass_kg is not None)
+    assert live.spin_until(lambda: live.nodes[0].stage.estimator is not None
+                           and live.nodes[1].stage.mass_kg is not None
+                           and live.nodes[2].stage.mass_kg is not None)
     yield live
     live.close()
 
@@ -95,7 +95,7 @@ def test_target_and_radius_equal_the_core(harness):
     assert harness.spin_until(lambda: harness.last('com_target') is not None)
     contacts, _ = contacts_from_cloud(harness.last('contacts'))
     com = harness.last('com').point
-    core = ChebyshevSolver().solve(contacts, harness.nodes[1].mass_kg, GRAVITY,
+    core = ChebyshevSolver().solve(contacts, harness.nodes[1].stage.mass_kg, GRAVITY,
                                    (com.x, com.y, com.z))
     target = harness.last('com_target')
     assert target.header.stamp == harness.last('contacts').header.stamp
@@ -109,7 +109,7 @@ def test_target_and_radius_equal_the_core(harness):
 def test_polygon_and_margin_equal_the_core(harness):
     stand(harness)
     contacts, _ = contacts_from_cloud(harness.last('contacts'))
-    core = PolygonComputer().compute(contacts, harness.nodes[2].mass_kg, GRAVITY)
+    core = PolygonComputer().compute(contacts, harness.nodes[2].stage.mass_kg, GRAVITY)
     assert harness.spin_until(lambda: harness.last('region/polygon') is not None)
     published = np.array([(p.x, p.y) for p in harness.last('region/polygon').polygon.points])
     np.testing.assert_allclose(published, core.vertices_m, atol=1e-6)  # float32 on the wire
@@ -127,7 +127,7 @@ def test_margin_changes_sign_when_the_base_tilts(harness):
     stand(harness, tilted)
     assert harness.spin_until(lambda: harness.last('region/margin').data < 0.0)
     contacts, _ = contacts_from_cloud(harness.last('contacts'))
-    core = PolygonComputer().compute(contacts, harness.nodes[2].mass_kg, GRAVITY)
+    core = PolygonComputer().compute(contacts, harness.nodes[2].stage.mass_kg, GRAVITY)
     com = harness.last('com').point
     assert signed_distance_m(core, (com.x, com.y)) == pytest.approx(
         harness.last('region/margin').data, abs=1e-9)
@@ -136,7 +136,7 @@ def test_margin_changes_sign_when_the_base_tilts(harness):
 def test_hand_contact_switches_with_hysteresis(harness):
     q = harness.configuration()
     stand(harness, q)
-    candidate = next(c for c in harness.nodes[0].candidates if c.name == 'left_hand')
+    candidate = next(c for c in harness.nodes[0].stage.candidates if c.name == 'left_hand')
     on, off = candidate.force_on_n, candidate.force_off_n
     hold_ns = int(candidate.min_hold_s * 1e9)
     readings = [  # (normal force [N], ms since previous reading, left hand active after it)
@@ -227,7 +227,7 @@ def test_contacts_in_another_frame_are_rejected(harness):
     message = harness.last('contacts')
     message.header.frame_id = 'odom'
     solver = harness.nodes[1]
-    solver.on_contacts(message)
+    solver.feed(solver.stage.on_contacts, message)
     assert "contacts: frame_id 'odom', expected 'world'" in solver.health.message
 
 
@@ -254,7 +254,7 @@ def test_invalid_parameter_update_is_rejected_and_changes_nothing(harness):
     assert 'friction' in result.reason
     result = estimator.set_parameters([Parameter('contacts.left_foot.friction', value=0.4)])[0]
     assert result.successful
-    assert estimator.candidates[0].friction == 0.4
+    assert estimator.stage.candidates[0].friction == 0.4
     result = estimator.set_parameters([Parameter('world_frame', value='odom')])[0]
     assert not result.successful
 

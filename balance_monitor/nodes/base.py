@@ -15,10 +15,11 @@ import time
 from typing import Any, Callable, Dict, Optional, Sequence
 
 from balance_monitor.config import check_value, ConfigError, ParameterSpec
-from balance_monitor.robot_model import RobotModel, RobotModelError
+from balance_monitor.input_error import InputError
+from balance_monitor.stages import Stage
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
-from msg_conversions.diagnostics import diagnostic_array, ERROR, Health, OK, STALE, WARN
+from msg_conversions.diagnostics import diagnostic_array, ERROR, Health, STALE, WARN
 from msg_conversions.factory import RclpyFactory
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
@@ -38,10 +39,6 @@ OUTPUT_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# Inputs between the nodes: reliable, a few deep, so a burst is not lost.
-INPUT_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                       history=HistoryPolicy.KEEP_LAST)
-
 _TYPES = {
     'bool': ParameterType.PARAMETER_BOOL,
     'int': ParameterType.PARAMETER_INTEGER,
@@ -72,7 +69,7 @@ def descriptor(spec: ParameterSpec, contact: str = '') -> ParameterDescriptor:
 
 class BalanceNode(Node):
     """
-    A balance_monitor node.
+    A balance_monitor node: a :class:`~balance_monitor.stages.Stage` behind DDS.
 
     :param node_name: default node name.
     :param kwargs: passed to :class:`rclpy.node.Node` (``parameter_overrides``, ``context``).
@@ -82,16 +79,17 @@ class BalanceNode(Node):
         """Create the health publisher and its timer."""
         super().__init__(node_name, **kwargs)
         self.factory = RclpyFactory()
-        self.health = Health()
+        self.stage: Optional[Stage] = None
         self._specs: Dict[str, tuple] = {}
+        self._outputs: Dict[str, Any] = {}
         self._last_input_s: Optional[float] = None
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_health)
 
-    def watch_parameters(self) -> None:
-        """Start validating and applying updates (call once every parameter is declared)."""
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.add_post_set_parameters_callback(self._after_set_parameters)
+    @property
+    def health(self) -> Health:
+        """Return the stage's health."""
+        return self.stage.health
 
     def declare_specs(self, specs: Sequence[ParameterSpec], contact: str = '') -> None:
         """Declare parameters from specs (validated by :func:`config.check_value` too)."""
@@ -121,38 +119,53 @@ class BalanceNode(Node):
                 value, 'tolist') else value
         return value_of
 
-    def track_mass(self) -> None:
-        """Take the mass from the ``mass`` parameter, or from robot_description when it is 0."""
-        self.mass_kg: Optional[float] = self.get_parameter('mass').value or None
-        if self.mass_kg is None:
-            self.create_subscription(String, 'robot_description', self._on_robot_description,
-                                     LATCHED_QOS)
+    def value(self, name: str):
+        """Return a parameter's current value."""
+        return self.get_parameter(name).value
 
-    def _on_robot_description(self, message: String) -> None:
+    def advertise(self, outputs: Dict[str, tuple]) -> None:
+        """Create the publishers of the stage's outputs: ``topic -> (type, qos)``."""
+        for topic, (message_type, qos) in outputs.items():
+            self._outputs[topic] = self.create_publisher(message_type, topic, qos)
+
+    def subscribe(self, message_type, topic: str, handler, qos, *args) -> None:
+        """Feed a topic's messages to a stage handler (``handler(*args, message)``)."""
+        self.create_subscription(message_type, topic,
+                                 lambda message: self.feed(handler, *args, message), qos)
+
+    def feed(self, handler, *args) -> None:
+        """Run a stage handler: publish its outputs, or drop the input and report why."""
         try:
-            mass = RobotModel(message.data).mass_kg
-        except RobotModelError as error:
-            self.get_logger().error(f'robot_description rejected: {error}')
-            self.health.update(ERROR, f'robot_description rejected: {error}')
+            outputs = handler(*args)
+        except InputError as error:
+            self.get_logger().warning(f'rejected input: {error}',
+                                      throttle_duration_sec=WARNING_THROTTLE_S)
+            self.stage.health.update(WARN, f'rejected input: {error}')
             return
-        if not self.get_parameter('mass').value:
-            self.mass_kg = mass
-            self.get_logger().info(f'mass from robot_description: {mass:.3f} kg')
+        self._last_input_s = time.monotonic()
+        for topic, message in outputs:
+            self._outputs[topic].publish(message)
+        for event in self.stage.drain_events():
+            self.get_logger().info(event)
+        if self.stage.health.level == ERROR:
+            self.get_logger().error(self.stage.health.message,
+                                    throttle_duration_sec=WARNING_THROTTLE_S)
 
-    def weight(self) -> Optional[tuple]:
-        """Return (mass [kg], gravity [m/s^2]), or None while the mass is unknown."""
-        if self.mass_kg is None:
-            self.health.update(STALE, 'waiting for robot_description (or set the mass parameter)')
-            return None
-        return self.mass_kg, self.get_parameter('gravity').value
+    def subscribe_description(self) -> None:
+        """Feed robot_description (transient-local) to the stage."""
+        self.subscribe(String, 'robot_description', self.stage.on_robot_description,
+                       LATCHED_QOS)
+
+    def watch_parameters(self) -> None:
+        """Start validating and applying updates (call once every parameter is declared)."""
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
 
     def check_parameters(self, lookup: Callable[[str], Any]) -> None:
         """Build the node's configuration from ``lookup``; raise ConfigError if invalid."""
 
     def apply_parameters(self) -> None:
         """Rebuild what depends on parameters after an accepted update."""
-        if self.has_parameter('mass') and self.get_parameter('mass').value:
-            self.mass_kg = self.get_parameter('mass').value
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         proposed = {}
@@ -172,30 +185,16 @@ class BalanceNode(Node):
         if any(parameter.name in self._specs for parameter in parameters):
             self.apply_parameters()
 
-    def input_received(self) -> None:
-        """Note that a valid input arrived now (for STALE)."""
-        self._last_input_s = time.monotonic()
-
-    def reject(self, error: Exception) -> None:
-        """Drop a bad input: throttled warning and a WARN diagnostic with the reason."""
-        self.get_logger().warning(f'rejected input: {error}',
-                                  throttle_duration_sec=WARNING_THROTTLE_S)
-        self.health.update(WARN, f'rejected input: {error}')
-
     def publish_health(self) -> None:
         """Publish the node's DiagnosticArray (STALE when inputs stopped)."""
-        timeout = self.get_parameter('input_timeout_s').value
-        if self._last_input_s is not None and self.health.level != STALE and \
+        timeout = self.value('input_timeout_s')
+        health = self.stage.health
+        if self._last_input_s is not None and health.level != STALE and \
                 time.monotonic() - self._last_input_s > timeout:
-            self.health.update(STALE, f'no input for more than {timeout:g} s')
+            health.update(STALE, f'no input for more than {timeout:g} s')
         now = self.get_clock().now().seconds_nanoseconds()
-        self._diagnostics.publish(diagnostic_array(self.factory, Stamp(*now),
-                                                   self.get_name(), self.get_namespace(),
-                                                   self.health))
-
-    def healthy(self, message: str = 'ok') -> None:
-        """Set OK with a message."""
-        self.health.update(OK, message)
+        self._diagnostics.publish(diagnostic_array(self.factory, Stamp(*now), self.get_name(),
+                                                   self.get_namespace(), health))
 
 
 def run(node_class, args=None) -> int:

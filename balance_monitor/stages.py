@@ -1,0 +1,343 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+The three stages of the pipeline, message in, messages out, without ROS.
+
+Each stage is what one node does: it reads input messages (rclpy or rosbags), calls the core
+and returns the messages to publish as ``(topic, message)`` pairs, built with a message factory.
+The nodes publish them over DDS; the replay writes them to a bag. An unusable input raises
+:class:`~balance_monitor.input_error.InputError` (the caller drops it and reports it); the
+stage's :class:`~msg_conversions.diagnostics.Health` says how it is doing, and ``events``
+collects what is worth logging (contact switches, a model loaded).
+"""
+
+from typing import List, Optional, Sequence, Tuple
+
+from balance_monitor.chebyshev import ChebyshevResult, ChebyshevSolver, FEASIBLE
+from balance_monitor.config import ContactCandidate
+from balance_monitor.contact_estimator import ContactEstimator
+from balance_monitor.equilibrium import EmptyContactSetError
+from balance_monitor.margin import Margin
+from balance_monitor.polygon import FEASIBLE as REGION_FEASIBLE, STATUS_UNBOUNDED
+from balance_monitor.region_tracker import RegionTracker
+from balance_monitor.robot_model import RobotModel, RobotModelError
+from msg_conversions.common import (float64, MessageError, point_stamped, read_force,
+                                    read_joint_state, read_point, read_pose, require_frame,
+                                    Stamp)
+from msg_conversions.contacts import contact_frames, contacts_from_cloud, contacts_to_cloud
+from msg_conversions.diagnostics import ERROR, Health, OK, STALE, WARN
+from msg_conversions.factory import MessageFactory
+from msg_conversions.region import (MarkerBuilder, MarkerScene, plane_height_m,
+                                    polygon_stamped)
+import numpy as np
+
+Output = Tuple[str, object]
+
+
+class Stage:
+    """
+    What every stage has: a factory, the world frame, health and events.
+
+    :param factory: builds the output messages.
+    :param world_frame: frame_id of inputs and outputs.
+    """
+
+    def __init__(self, factory: MessageFactory, world_frame: str):
+        """Start STALE, waiting for input."""
+        self.factory = factory
+        self.world_frame = world_frame
+        self.health = Health()
+        self.events: List[str] = []
+
+    def drain_events(self) -> List[str]:
+        """Return and forget the events since the last call."""
+        events, self.events = self.events, []
+        return events
+
+    def _contacts(self, message):
+        require_frame(message, self.world_frame, 'contacts')
+        contacts, _ = contacts_from_cloud(message)
+        return contacts
+
+
+class WeightedStage(Stage):
+    """
+    A stage that needs m g: from ``mass_kg``, or from robot_description when it is 0.
+
+    :param mass_kg: robot mass [kg]; 0 takes it from robot_description.
+    :param gravity_mps2: gravity [m/s^2].
+    """
+
+    def __init__(self, factory: MessageFactory, world_frame: str, mass_kg: float,
+                 gravity_mps2: float):
+        """Keep the mass source."""
+        super().__init__(factory, world_frame)
+        self.mass_parameter_kg = mass_kg
+        self.mass_kg: Optional[float] = mass_kg or None
+        self.gravity_mps2 = gravity_mps2
+        if self.mass_kg is None:
+            self.health.update(STALE, 'waiting for robot_description (or set the mass)')
+
+    def set_weight(self, mass_kg: float, gravity_mps2: float) -> None:
+        """Take new parameter values (mass 0: keep the mass from robot_description)."""
+        self.mass_parameter_kg = mass_kg
+        self.gravity_mps2 = gravity_mps2
+        if mass_kg:
+            self.mass_kg = mass_kg
+
+    def on_robot_description(self, message) -> List[Output]:
+        """Take the mass from the URDF (unless the mass is set); a bad URDF is an ERROR."""
+        try:
+            mass = RobotModel(message.data).mass_kg
+        except RobotModelError as error:
+            self.health.update(ERROR, f'robot_description rejected: {error}')
+            return []
+        if not self.mass_parameter_kg:
+            self.mass_kg = mass
+            self.events.append(f'mass from robot_description: {mass:.3f} kg')
+        return []
+
+    def weight(self) -> Optional[Tuple[float, float]]:
+        """Return (mass [kg], gravity [m/s^2]), or None (and STALE) while the mass is unknown."""
+        if self.mass_kg is None:
+            self.health.update(STALE, 'waiting for robot_description (or set the mass)')
+            return None
+        return self.mass_kg, self.gravity_mps2
+
+
+class EstimatorStage(Stage):
+    """
+    contact_estimator: active contacts, their frames and the measured CoM.
+
+    :param candidates: candidate contacts.
+    :param fixed_base: the model has no floating base.
+    :param input_timeout_s: sensor readings older than this are reported stale [s].
+    """
+
+    def __init__(self, factory: MessageFactory, world_frame: str,
+                 candidates: Sequence[ContactCandidate], fixed_base: bool,
+                 input_timeout_s: float):
+        """Start without a model."""
+        super().__init__(factory, world_frame)
+        self.candidates = tuple(candidates)
+        self.fixed_base = fixed_base
+        self.input_timeout_s = input_timeout_s
+        self.estimator: Optional[ContactEstimator] = None
+        self.health.update(STALE, 'waiting for robot_description')
+
+    def load_model(self, urdf: str) -> None:
+        """
+        Build the model and the estimator.
+
+        :raises RobotModelError: the URDF does not parse, or lacks a contact frame.
+        """
+        model = RobotModel(urdf, fixed_base=self.fixed_base)
+        self.estimator = ContactEstimator(model, self.candidates, self.input_timeout_s)
+        self.events.append(f'robot model: {len(model.joint_names)} joints, '
+                           f'{model.mass_kg:.2f} kg')
+        self.health.update(STALE, 'waiting for joint_states')
+
+    def update_candidates(self, candidates: Sequence[ContactCandidate],
+                          input_timeout_s: float) -> None:
+        """Take updated thresholds, sizes and timeout (contact states are kept)."""
+        self.candidates = tuple(candidates)
+        self.input_timeout_s = input_timeout_s
+        if self.estimator is not None:
+            self.estimator.update_candidates(self.candidates, input_timeout_s)
+
+    def on_robot_description(self, message) -> List[Output]:
+        """Build the model; a URDF that does not parse is an ERROR and the old model stays."""
+        try:
+            self.load_model(message.data)
+        except RobotModelError as error:
+            self.health.update(ERROR, f'robot_description rejected: {error}')
+        return []
+
+    def on_base_pose(self, message) -> List[Output]:
+        """Take the base pose (world frame)."""
+        if self.estimator is not None:
+            require_frame(message, self.world_frame, 'base_pose')
+            position, orientation = read_pose(message)
+            self.estimator.set_base_pose(position, orientation, Stamp.of(message).seconds)
+        return []
+
+    def on_wrench(self, contact: str, message) -> List[Output]:
+        """Take a reading of a contact's force sensor (ignored before the first joint state)."""
+        if self.estimator is None or not self.estimator.has_joint_state:
+            return []
+        if self.estimator.add_wrench(contact, message.header.frame_id, read_force(message),
+                                     Stamp.of(message).seconds):
+            state = 'on' if self.estimator.is_active(contact) else 'off'
+            self.events.append(f'contact {contact} {state}')
+        return []
+
+    def on_joint_state(self, message) -> List[Output]:
+        """Estimate contacts, frames and CoM, stamped with the joint state."""
+        if self.estimator is None:
+            return []
+        stamp = Stamp.of(message)
+        names, positions = read_joint_state(message)
+        self.estimator.set_joint_state(names, positions)
+        estimate = self.estimator.estimate(stamp.seconds)
+        factory, frame = self.factory, self.world_frame
+        active = ', '.join(contact.name for contact in estimate.contacts) or 'none'
+        self.health.values = {'active_contacts': active,
+                              'com_m': ' '.join(f'{value:.4f}' for value in estimate.com_m)}
+        if estimate.warnings:
+            self.health.update(WARN, '; '.join(estimate.warnings))
+        else:
+            self.health.update(OK, f'{len(estimate.contacts)} active contacts')
+        return [('contacts', contacts_to_cloud(factory, stamp, frame, estimate.contacts,
+                                               estimate.contact_indices)),
+                ('contacts/frames', contact_frames(factory, stamp, frame, estimate.contacts)),
+                ('com', point_stamped(factory, stamp, frame, estimate.com_m))]
+
+
+class SolverStage(WeightedStage):
+    """
+    chebyshev_solver: CoM target and radii of each contact set.
+
+    :param solver: the Chebyshev solver (kept: warm-started between frames).
+    """
+
+    def __init__(self, factory: MessageFactory, world_frame: str, solver: ChebyshevSolver,
+                 mass_kg: float, gravity_mps2: float):
+        """Start without a reference CoM."""
+        super().__init__(factory, world_frame, mass_kg, gravity_mps2)
+        self.solver = solver
+        self.reference_m: Optional[np.ndarray] = None
+        self.result: Optional[ChebyshevResult] = None
+
+    def on_com(self, message) -> List[Output]:
+        """Keep the measured CoM as the reference of the next solve."""
+        require_frame(message, self.world_frame, 'com')
+        self.reference_m = read_point(message, 'com')
+        return []
+
+    def on_contacts(self, message) -> List[Output]:
+        """Solve; publish target and radii (radii 0 and no target when infeasible)."""
+        stamp = Stamp.of(message)
+        contacts = self._contacts(message)
+        weight = self.weight()
+        if weight is None:
+            return []
+        reference = self.reference_m
+        if reference is None:
+            reference = np.mean([contact.position_m for contact in contacts], axis=0) \
+                if contacts else np.zeros(3)
+        try:
+            result = self.result = self.solver.solve(contacts, weight[0], weight[1], reference)
+        except EmptyContactSetError as error:
+            self.result = None
+            self.health.update(ERROR, str(error))
+            return self._radii(0.0, 0.0)
+        self.health.values = {'status': result.status, 'radius_n': f'{result.radius_n:.3f}',
+                              'com_radius_m': f'{result.r_com_m:.4f}',
+                              'com_radius_bound': result.com_radius.bound,
+                              'solve_time_us': f'{result.solve_time_s * 1e6:.0f}'}
+        if not result.ok:
+            self.health.update(ERROR, f'{result.status}: {result.message}')
+            return self._radii(0.0, 0.0)
+        if result.status == FEASIBLE and result.target_is_closest:
+            self.health.update(OK, f'r = {result.radius_n:.1f} N, r_com = {result.r_com_m:.4f} m')
+        else:
+            self.health.update(WARN, f'{result.status}: {result.message}')
+        return [('com_target', point_stamped(self.factory, stamp, self.world_frame,
+                                             result.com_target_m))] + \
+            self._radii(result.radius_n, result.r_com_m)
+
+    def _radii(self, radius_n: float, com_radius_m: float) -> List[Output]:
+        return [('chebyshev/radius', float64(self.factory, radius_n)),
+                ('chebyshev/com_radius', float64(self.factory, com_radius_m))]
+
+
+class RegionStage(WeightedStage):
+    """
+    balance_region: polygon (recomputed when the contacts change), margins, markers.
+
+    :param tracker: the polygon cache.
+    :param markers_rate_hz: largest rate of ``region/markers`` (by input stamps) [Hz].
+    """
+
+    def __init__(self, factory: MessageFactory, world_frame: str, tracker: RegionTracker,
+                 mass_kg: float, gravity_mps2: float, markers_rate_hz: float):
+        """Start with nothing known."""
+        super().__init__(factory, world_frame, mass_kg, gravity_mps2)
+        self.tracker = tracker
+        self.markers_rate_hz = markers_rate_hz
+        self.markers = MarkerBuilder(factory, world_frame)
+        self.com_m: Optional[np.ndarray] = None
+        self.target_m: Optional[np.ndarray] = None
+        self.commanded_m: Optional[np.ndarray] = None
+        self.com_radius_m = 0.0
+        self.margin: Optional[Margin] = None
+        self._markers_stamp_s: Optional[float] = None
+
+    def on_contacts(self, message) -> List[Output]:
+        """Recompute the polygon when the contact set changed, and publish it then."""
+        stamp = Stamp.of(message)
+        contacts = self._contacts(message)
+        weight = self.weight()
+        if weight is None:
+            return []
+        try:
+            changed = self.tracker.update(contacts, weight[0], weight[1])
+        except EmptyContactSetError as error:
+            self.health.update(ERROR, str(error))
+            return []
+        polygon = self.tracker.polygon
+        self.health.values = {'status': polygon.status, 'vertices': str(len(polygon.vertices_m)),
+                              'area_m2': f'{polygon.area_m2:.4f}',
+                              'compute_time_ms': f'{polygon.compute_time_s * 1e3:.2f}'}
+        if polygon.status == REGION_FEASIBLE:
+            self.health.update(OK, f'region of {len(contacts)} contacts, '
+                                   f'{polygon.area_m2:.4f} m^2')
+        elif polygon.status == STATUS_UNBOUNDED:
+            self.health.update(WARN, polygon.message or 'unbounded region (clipped)')
+        else:
+            self.health.update(ERROR, f'{polygon.status}: {polygon.message}')
+        if not changed:
+            return []
+        return [('region/polygon', polygon_stamped(self.factory, stamp, self.world_frame,
+                                                   polygon, plane_height_m(contacts)))]
+
+    def on_com(self, message) -> List[Output]:
+        """Publish the measured CoM's margin, and the markers at most at markers_rate."""
+        require_frame(message, self.world_frame, 'com')
+        self.com_m = read_point(message, 'com')
+        outputs: List[Output] = []
+        self.margin = self.tracker.margin(self.com_m, self.target_m, self.com_radius_m)
+        if self.margin is not None and self.margin.distance_m is not None:
+            outputs.append(('region/margin', float64(self.factory, self.margin.distance_m)))
+            self.health.values['margin_m'] = f'{self.margin.distance_m:.4f}'
+        stamp = Stamp.of(message)
+        if self._markers_stamp_s is None or \
+                not 0.0 <= stamp.seconds - self._markers_stamp_s < 1.0 / self.markers_rate_hz:
+            self._markers_stamp_s = stamp.seconds
+            outputs.append(('region/markers', self.markers.build(stamp, MarkerScene(
+                self.tracker.polygon, self.tracker.contacts, self.com_m, self.target_m,
+                self.commanded_m, self.com_radius_m))))
+        return outputs
+
+    def on_target(self, message) -> List[Output]:
+        """Publish the target's margin."""
+        require_frame(message, self.world_frame, 'com_target')
+        self.target_m = read_point(message, 'com_target')
+        result = self.tracker.margin(self.target_m)
+        if result is None or result.distance_m is None:
+            return []
+        return [('region/target_margin', float64(self.factory, result.distance_m))]
+
+    def on_com_radius(self, message) -> List[Output]:
+        """Keep r_com for the circle."""
+        value = float(message.data)
+        if not np.isfinite(value) or value < 0.0:
+            raise MessageError(f'chebyshev/com_radius: {value} is not a radius')
+        self.com_radius_m = value
+        return []
+
+    def on_commanded(self, message) -> List[Output]:
+        """Keep the commanded CoM for the markers."""
+        require_frame(message, self.world_frame, 'com_commanded')
+        self.commanded_m = read_point(message, 'com_commanded')
+        return []
