@@ -40,7 +40,7 @@
         friction: 0.5
         half_length: 0.03
         half_width: 0.03
-        max_normal_force: 400.0
+        max_normal_force: 150.0
         activation: force
         wrench_topic: left_wrist_ft
         force_on_n: 20.0
@@ -52,7 +52,7 @@
         friction: 0.5
         half_length: 0.03
         half_width: 0.03
-        max_normal_force: 400.0
+        max_normal_force: 150.0
         activation: force
         wrench_topic: right_wrist_ft
         force_on_n: 20.0
