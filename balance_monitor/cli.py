@@ -79,7 +79,60 @@ def build_parser() -> argparse.ArgumentParser:
     latency_parser.add_argument('--config', default=None, metavar='YAML',
                                 help='parameter file (default: the bundled talos.yaml)')
     latency_parser.add_argument('--json', action='store_true', help='print a JSON list')
+    make_parser = commands.add_parser('make-recording',
+                                      help='generate the Talos multi-contact recording')
+    make_parser.add_argument('out', help='bag folder to create')
+    make_parser.add_argument('--timeline', choices=('lean_on_wall', 'single_support'),
+                             default='lean_on_wall')
+    make_parser.add_argument('--seed', type=int, default=1, help='noise seed (default 1)')
+    make_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    make_parser.add_argument('--config', default=None, metavar='YAML',
+                             help='parameter file (default: the bundled talos.yaml)')
+    make_parser.add_argument('--truth', default=None, metavar='FILE.json',
+                             help='write the ground truth (time, true margin)')
+    replay_parser = commands.add_parser('replay', help='replay a rosbag2 recording offline')
+    replay_parser.add_argument('bag', help='rosbag2 folder or file (MCAP or sqlite3)')
+    replay_parser.add_argument('-o', '--out', required=True, help='output bag folder (new)')
+    replay_parser.add_argument('--config', default=None, metavar='YAML',
+                               help='parameter file (default: the bundled talos.yaml)')
+    replay_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    replay_parser.add_argument('--plot', default=None, metavar='DIR', help='write PNG plots')
+    replay_parser.add_argument('--report', default=None, metavar='FILE.json',
+                               help='write the JSON report')
     return parser
+
+
+def run_make_recording(arguments) -> int:
+    """Run ``make-recording``; return the exit status."""
+    from balance_monitor.recording import make_recording
+    out = Path(arguments.out)
+    if out.exists():
+        raise ValueError(f'{out}: already exists')
+    config = Path(arguments.config) if arguments.config else bundled_config('talos.yaml')
+    truth = make_recording(out, config, arguments.timeline, arguments.seed,
+                           storage=arguments.storage)
+    if arguments.truth:
+        Path(arguments.truth).write_text(json.dumps(truth))
+    crossing = truth['first_negative_s']
+    print(f'wrote {out} ({arguments.timeline}, seed {arguments.seed}); true margin below zero '
+          f'from t = {crossing:.3f} s' if crossing is not None else
+          f'wrote {out}; the true margin stays positive')
+    return 0
+
+
+def run_replay(arguments) -> int:
+    """Run ``replay``; return the exit status."""
+    from balance_monitor.replay import Replay, replay_summary
+    replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
+                    arguments.storage)
+    report = replay.run(progress=sys.stderr.isatty())
+    if arguments.report:
+        Path(arguments.report).write_text(json.dumps(report, indent=2))
+    if arguments.plot:
+        from balance_monitor.replay_plots import save_replay_plots
+        save_replay_plots(Path(arguments.plot), replay.timeline)
+    print(replay_summary(report, Path(arguments.out)))
+    return 0
 
 
 def run_latency(arguments) -> int:
@@ -132,8 +185,12 @@ def main(argv=None) -> int:
             return run_analyze(arguments)
         if arguments.command == 'latency':
             return run_latency(arguments)
+        if arguments.command == 'make-recording':
+            return run_make_recording(arguments)
+        if arguments.command == 'replay':
+            return run_replay(arguments)
         return run_bench(arguments)
-    except (ScenarioError, ValueError) as error:
+    except (ScenarioError, ValueError, OSError) as error:
         print(f'balance-monitor {arguments.command}: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
 

@@ -23,21 +23,29 @@ import math
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from balance_monitor.config import ALWAYS, ContactCandidate, contact_candidates, \
-    read_parameter_file
+from balance_monitor.config import contact_candidates, ContactCandidate, read_parameter_file
 from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import rotation_from_rpy
 from balance_monitor.equilibrium import build_equilibrium, least_norm_solution
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.polygon import PolygonComputer
+from balance_monitor.region_tracker import RegionTracker
 from balance_monitor.qp_backends import DaqpBackend, INFINITY, OPTIMAL, QpProblem
 from balance_monitor.robots import talos_urdf
+from msg_conversions.common import header, pose, Stamp
+from msg_conversions.factory import RosbagsFactory
 import numpy as np
 import pinocchio as pin
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                QosTime)
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import get_typestore, Stores
 
 IK_RATE_HZ = 50.0
 IK_ITERATIONS = 6
+GROUND_TRUTH_TOLERANCE_M = 1e-5   # the true region follows the true contacts this closely
 HAND_SPEED_MPS = 0.25   # a free hand moves towards its target no faster (quasi-static)
+HAND_TURN_RATE_RADPS = 1.0
 HALF_SITTING = {
     'leg_left_3_joint': -0.411354, 'leg_left_4_joint': 0.859395, 'leg_left_5_joint': -0.448041,
     'leg_left_6_joint': -0.001708, 'leg_right_3_joint': -0.411354,
@@ -88,6 +96,8 @@ class Frame:
     :ivar wrenches: contact name -> 6-D wrench on the robot in its contact frame [N, N m].
     :ivar com_m: the CoM [m].
     :ivar margin_m: the true margin of the CoM (negative outside).
+    :ivar balanced: a distribution inside the cones exists (else the wrenches are the
+        least-norm ones that balance gravity).
     """
 
     time_s: float
@@ -96,6 +106,7 @@ class Frame:
     wrenches: Dict[str, np.ndarray]
     com_m: np.ndarray
     margin_m: float
+    balanced: bool
 
 
 class TalosScene:
@@ -223,9 +234,11 @@ class InverseKinematics:
         current = self.scene.contact_placement(self.q, 'left_hand')
         step = pin.log6(current.inverse() * pin.SE3(wall_rotation(),
                                                     np.asarray(waypoint.hand_xyz_m))).vector
-        limit = HAND_SPEED_MPS / IK_RATE_HZ
-        norm = float(np.linalg.norm(step))
-        return current * pin.exp6(step * min(1.0, limit / norm) if norm > 0.0 else step)
+        for part, limit in ((slice(0, 3), HAND_SPEED_MPS), (slice(3, 6), HAND_TURN_RATE_RADPS)):
+            norm = float(np.linalg.norm(step[part]))
+            if norm > limit / IK_RATE_HZ:
+                step[part] *= limit / IK_RATE_HZ / norm
+        return current * pin.exp6(step)
 
 
 def interpolate_waypoints(waypoints: Sequence[Waypoint], time_s: float) -> Waypoint:
@@ -280,8 +293,8 @@ class ForceDistribution:
                             variable_lower, np.full(size, INFINITY))
         solution = self._backend.solve(problem)
         balanced = solution.status == OPTIMAL
-        stacked = solution.x if balanced else least_norm_solution(model.grasp,
-                                                                   model.equilibrium_rhs())
+        stacked = solution.x if balanced else \
+            least_norm_solution(model.grasp, model.equilibrium_rhs())
         return model.contact_wrenches(stacked), balanced
 
 
@@ -307,7 +320,7 @@ def generate_frames(scene: TalosScene, waypoints: Sequence[Waypoint], rate_hz: f
     key_times = np.arange(0.0, duration + 1.0 / IK_RATE_HZ, 1.0 / IK_RATE_HZ)
     keys = [ik.solve(interpolate_waypoints(waypoints, t)) for t in key_times]
     distribution = ForceDistribution()
-    polygons: Dict[tuple, object] = {}
+    truth = RegionTracker(PolygonComputer(), GROUND_TRUTH_TOLERANCE_M)
     frames = []
     count = int(round(duration * rate_hz))
     for index in range(count):
@@ -319,12 +332,10 @@ def generate_frames(scene: TalosScene, waypoints: Sequence[Waypoint], rate_hz: f
         contacts = true_contacts(scene, q, waypoint)
         com = scene.com_m(q)
         least = {'left_hand': waypoint.hand_share * scene.mass_kg * 9.81}
-        wrenches, _ = distribution.solve(contacts, scene.mass_kg, 9.81, com, least)
-        names = tuple(contact.name for contact in contacts)
-        if names not in polygons:
-            polygons[names] = PolygonComputer().compute(contacts, scene.mass_kg, 9.81)
+        wrenches, balanced = distribution.solve(contacts, scene.mass_kg, 9.81, com, least)
+        truth.update(contacts, scene.mass_kg, 9.81)
         frames.append(Frame(time_s, q, contacts, wrenches, com,
-                            signed_distance_m(polygons[names], com[:2])))
+                            signed_distance_m(truth.polygon, com[:2]), balanced))
         if progress is not None and index % 500 == 0:
             progress(index / count)
     return frames
@@ -346,7 +357,8 @@ def default_timeline(scene: TalosScene) -> List[Waypoint]:
     Return the bundled 20 s timeline.
 
     Double support (0-2 s); the CoM shifts left and forward (2-4.5 s); the left hand reaches a
-    wall in front (4.5-8 s, at most at ``HAND_SPEED_MPS``) and touches it; the hand takes load (8-10 s); the robot leans on it,
+    wall in front (4.5-8 s, at most at ``HAND_SPEED_MPS``) and touches it; the hand takes load
+    (8-10 s); the robot leans on it,
     the CoM moving forward past the toes (10-15 s); the CoM is pushed on until it leaves the
     region (15-20 s).
     """
@@ -402,8 +414,6 @@ START_TIME_NS = 1_765_000_000 * 10**9
 
 
 def _qos(transient_local: bool):
-    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
-                                    QosReliability, QosTime)
     zero = QosTime(0, 0)
     return Qos(QosHistory.KEEP_LAST, 1 if transient_local else 10, QosReliability.RELIABLE,
                QosDurability.TRANSIENT_LOCAL if transient_local else QosDurability.VOLATILE,
@@ -421,10 +431,6 @@ def write_recording(path: Path, scene: TalosScene, frames: Sequence[Frame], seed
     :param seed: noise seed.
     :param storage: ``mcap`` (the Jazzy default of ``ros2 bag record``) or ``sqlite3``.
     """
-    from msg_conversions.common import header, pose, Stamp
-    from msg_conversions.factory import RosbagsFactory
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    from rosbags.typesys import get_typestore, Stores
     typestore = get_typestore(Stores.ROS2_JAZZY)
     factory = RosbagsFactory(typestore)
     rng = np.random.default_rng(seed)
@@ -473,3 +479,29 @@ def write_recording(path: Path, scene: TalosScene, frames: Sequence[Frame], seed
                 'sensor_msgs/msg/JointState', header=header(factory, stamp, ''),
                 name=list(scene.joint_names), position=factory.float_array(positions),
                 velocity=factory.float_array([]), effort=factory.float_array([])))
+
+
+TIMELINES = {'lean_on_wall': default_timeline, 'single_support': single_support_timeline}
+
+
+def make_recording(path: Path, config: Path, timeline: str = 'lean_on_wall', seed: int = 1,
+                   rate_hz: float = 500.0, storage: str = 'mcap') -> dict:
+    """
+    Generate and write a recording; return its ground truth.
+
+    :param path: bag folder to create.
+    :param config: the nodes' parameter file (contacts and sensors).
+    :param timeline: ``lean_on_wall`` (the bundled 20 s) or ``single_support`` (analytic).
+    :param seed: noise seed.
+    :param rate_hz: recording rate [Hz].
+    :param storage: ``mcap`` or ``sqlite3``.
+    :return: ``{'time_s': [...], 'margin_m': [...], 'first_negative_s': t or None}``.
+    """
+    scene = TalosScene(config)
+    frames = generate_frames(scene, TIMELINES[timeline](scene), rate_hz)
+    write_recording(path, scene, frames, seed, storage)
+    negative = [frame.time_s for frame in frames if frame.margin_m < 0.0]
+    return {'timeline': timeline, 'seed': seed, 'rate_hz': rate_hz,
+            'time_s': [frame.time_s for frame in frames],
+            'margin_m': [frame.margin_m for frame in frames],
+            'first_negative_s': negative[0] if negative else None}

@@ -14,11 +14,14 @@ collects what is worth logging (contact switches, a model loaded).
 from typing import List, Optional, Sequence, Tuple
 
 from balance_monitor.chebyshev import ChebyshevResult, ChebyshevSolver, FEASIBLE
-from balance_monitor.config import ContactCandidate
+from balance_monitor.config import (contact_candidates, ContactCandidate,
+                                    ESTIMATOR_PARAMETERS, REGION_PARAMETERS, SOLVER_PARAMETERS,
+                                    stage_values)
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.equilibrium import EmptyContactSetError
 from balance_monitor.margin import Margin
-from balance_monitor.polygon import FEASIBLE as REGION_FEASIBLE, STATUS_UNBOUNDED
+from balance_monitor.polygon import (FEASIBLE as REGION_FEASIBLE, PolygonComputer,
+                                     STATUS_UNBOUNDED)
 from balance_monitor.region_tracker import RegionTracker
 from balance_monitor.robot_model import RobotModel, RobotModelError
 from msg_conversions.common import (float64, MessageError, point_stamped, read_force,
@@ -48,6 +51,10 @@ class Stage:
         self.world_frame = world_frame
         self.health = Health()
         self.events: List[str] = []
+
+    def reject(self, error: Exception) -> None:
+        """Note a dropped input: WARN with the reason."""
+        self.health.update(WARN, f'rejected input: {error}')
 
     def drain_events(self) -> List[str]:
         """Return and forget the events since the last call."""
@@ -341,3 +348,35 @@ class RegionStage(WeightedStage):
         require_frame(message, self.world_frame, 'com_commanded')
         self.commanded_m = read_point(message, 'com_commanded')
         return []
+
+
+def build_estimator_stage(factory: MessageFactory, lookup) -> EstimatorStage:
+    """
+    Return the estimator stage for parameter values (a ``name -> value`` lookup).
+
+    :raises ConfigError: an invalid value.
+    """
+    values = stage_values(ESTIMATOR_PARAMETERS, lookup)
+    return EstimatorStage(factory, values['world_frame'], contact_candidates(lookup),
+                          values['fixed_base'], values['input_timeout_s'])
+
+
+def build_solver_stage(factory: MessageFactory, lookup) -> SolverStage:
+    """Return the solver stage for parameter values; raise ConfigError if invalid."""
+    values = stage_values(SOLVER_PARAMETERS, lookup)
+    return SolverStage(factory, values['world_frame'],
+                       ChebyshevSolver(values['solver'], values['radius_tolerance']),
+                       values['mass'], values['gravity'])
+
+
+def build_region_tracker(values: dict) -> RegionTracker:
+    """Return the polygon cache for validated region parameters."""
+    return RegionTracker(PolygonComputer(values['solver'], values['precision']),
+                         values['contact_tolerance'])
+
+
+def build_region_stage(factory: MessageFactory, lookup) -> RegionStage:
+    """Return the region stage for parameter values; raise ConfigError if invalid."""
+    values = stage_values(REGION_PARAMETERS, lookup)
+    return RegionStage(factory, values['world_frame'], build_region_tracker(values),
+                       values['mass'], values['gravity'], values['markers_rate'])

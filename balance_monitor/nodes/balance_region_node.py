@@ -13,9 +13,7 @@ transient-local), the margins (Float64 [m], positive inside) and ``region/marker
 
 from balance_monitor.config import REGION_PARAMETERS, stage_values
 from balance_monitor.nodes.base import BalanceNode, LATCHED_QOS, OUTPUT_QOS, run, SENSOR_QOS
-from balance_monitor.polygon import PolygonComputer
-from balance_monitor.region_tracker import RegionTracker
-from balance_monitor.stages import RegionStage
+from balance_monitor.stages import build_region_stage, build_region_tracker
 from geometry_msgs.msg import PointStamped, PolygonStamped
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64
@@ -33,10 +31,7 @@ class BalanceRegionNode(BalanceNode):
         """Declare parameters, create the polygon computer and subscribe."""
         super().__init__('balance_region', **kwargs)
         self.declare_specs(REGION_PARAMETERS)
-        stage_values(REGION_PARAMETERS, self.lookup())
-        self.stage = RegionStage(self.factory, self.value('world_frame'), self._make_tracker(),
-                                 self.value('mass'), self.value('gravity'),
-                                 self.value('markers_rate'))
+        self.stage = build_region_stage(self.factory, self.lookup())
         self.advertise({'region/polygon': (PolygonStamped, LATCHED_QOS),
                         'region/margin': (Float64, OUTPUT_QOS),
                         'region/target_margin': (Float64, OUTPUT_QOS),
@@ -51,17 +46,14 @@ class BalanceRegionNode(BalanceNode):
         self.subscribe(PointStamped, 'com_commanded', stage.on_commanded, SENSOR_QOS)
         self.watch_parameters()
 
-    def _make_tracker(self) -> RegionTracker:
-        return RegionTracker(PolygonComputer(self.value('solver'), self.value('precision')),
-                             self.value('contact_tolerance'))
-
     def check_parameters(self, lookup) -> None:
         """Validate the top-level values."""
         stage_values(REGION_PARAMETERS, lookup)
 
     def apply_parameters(self) -> None:
         """Take new values: the polygon is recomputed on the next contact set."""
-        self.stage.tracker = self._make_tracker()
+        self.stage.tracker = build_region_tracker(stage_values(REGION_PARAMETERS,
+                                                               self.lookup()))
         self.stage.markers_rate_hz = self.value('markers_rate')
         self.stage.set_weight(self.value('mass'), self.value('gravity'))
 

@@ -19,7 +19,7 @@ from balance_monitor.input_error import InputError
 from balance_monitor.stages import Stage
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
-from msg_conversions.diagnostics import diagnostic_array, ERROR, Health, STALE, WARN
+from msg_conversions.diagnostics import diagnostic_array, ERROR, Health, STALE
 from msg_conversions.factory import RclpyFactory
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
@@ -140,7 +140,7 @@ class BalanceNode(Node):
         except InputError as error:
             self.get_logger().warning(f'rejected input: {error}',
                                       throttle_duration_sec=WARNING_THROTTLE_S)
-            self.stage.health.update(WARN, f'rejected input: {error}')
+            self.stage.reject(error)
             return
         self._last_input_s = time.monotonic()
         for topic, message in outputs:

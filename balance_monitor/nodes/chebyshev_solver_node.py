@@ -14,7 +14,7 @@ publishes both radii as 0 and no target. The work is
 from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.config import SOLVER_PARAMETERS, stage_values
 from balance_monitor.nodes.base import BalanceNode, OUTPUT_QOS, run, SENSOR_QOS
-from balance_monitor.stages import SolverStage
+from balance_monitor.stages import build_solver_stage
 from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64
@@ -31,9 +31,7 @@ class ChebyshevSolverNode(BalanceNode):
         """Declare parameters, create the solver and subscribe."""
         super().__init__('chebyshev_solver', **kwargs)
         self.declare_specs(SOLVER_PARAMETERS)
-        stage_values(SOLVER_PARAMETERS, self.lookup())
-        self.stage = SolverStage(self.factory, self.value('world_frame'), self._make_solver(),
-                                 self.value('mass'), self.value('gravity'))
+        self.stage = build_solver_stage(self.factory, self.lookup())
         self.advertise({'com_target': (PointStamped, OUTPUT_QOS),
                         'chebyshev/radius': (Float64, OUTPUT_QOS),
                         'chebyshev/com_radius': (Float64, OUTPUT_QOS)})
@@ -43,16 +41,13 @@ class ChebyshevSolverNode(BalanceNode):
         self.subscribe(PointCloud2, 'contacts', self.stage.on_contacts, SENSOR_QOS)
         self.watch_parameters()
 
-    def _make_solver(self) -> ChebyshevSolver:
-        return ChebyshevSolver(self.value('solver'), self.value('radius_tolerance'))
-
     def check_parameters(self, lookup) -> None:
         """Validate the top-level values."""
         stage_values(SOLVER_PARAMETERS, lookup)
 
     def apply_parameters(self) -> None:
         """Take a new radius tolerance, mass or gravity."""
-        self.stage.solver = self._make_solver()
+        self.stage.solver = ChebyshevSolver(self.value('solver'), self.value('radius_tolerance'))
         self.stage.set_weight(self.value('mass'), self.value('gravity'))
 
 

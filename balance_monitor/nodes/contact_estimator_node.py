@@ -16,7 +16,7 @@ from balance_monitor.config import (contact_candidates, contact_names, CONTACT_P
                                     ESTIMATOR_PARAMETERS, FORCE)
 from balance_monitor.nodes.base import BalanceNode, OUTPUT_QOS, run, SENSOR_QOS
 from balance_monitor.robot_model import RobotModelError
-from balance_monitor.stages import EstimatorStage
+from balance_monitor.stages import build_estimator_stage
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, WrenchStamped
 from sensor_msgs.msg import JointState, PointCloud2
 
@@ -36,9 +36,7 @@ class ContactEstimatorNode(BalanceNode):
         self.declare_specs(ESTIMATOR_PARAMETERS)
         for name in contact_names(self.lookup()):
             self.declare_specs(CONTACT_PARAMETERS, name)
-        candidates = contact_candidates(self.lookup())
-        self.stage = EstimatorStage(self.factory, self.value('world_frame'), candidates,
-                                    self.value('fixed_base'), self.value('input_timeout_s'))
+        self.stage = build_estimator_stage(self.factory, self.lookup())
         self.advertise({'contacts': (PointCloud2, OUTPUT_QOS),
                         'contacts/frames': (PoseArray, OUTPUT_QOS),
                         'com': (PointStamped, OUTPUT_QOS)})
@@ -53,7 +51,7 @@ class ContactEstimatorNode(BalanceNode):
         self.subscribe(JointState, 'joint_states', self.stage.on_joint_state, SENSOR_QOS)
         if not self.value('fixed_base'):
             self.subscribe(PoseStamped, 'base_pose', self.stage.on_base_pose, SENSOR_QOS)
-        for candidate in candidates:
+        for candidate in self.stage.candidates:
             if candidate.activation == FORCE:
                 self.subscribe(WrenchStamped, candidate.wrench_topic, self.stage.on_wrench,
                                SENSOR_QOS, candidate.name)

@@ -1,0 +1,103 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+The three stages wired as the live nodes are, without DDS: deterministic, in recorded order.
+
+An input message goes to the stage that subscribes to its topic; every output goes, in order of
+publication (breadth first), to the stages that subscribe to it, as it would over DDS. The
+replay feeds recordings through it; the nodes use the same stages one by one.
+"""
+
+from collections import deque
+from dataclasses import dataclass
+from typing import Callable, Dict, List, Sequence, Tuple
+
+from balance_monitor.config import FORCE
+from balance_monitor.input_error import InputError
+from balance_monitor.stages import (build_estimator_stage, build_region_stage,
+                                    build_solver_stage, Output, Stage)
+from msg_conversions.factory import MessageFactory
+
+INPUT_TOPICS = ('robot_description', 'joint_states', 'base_pose', 'com_commanded')
+OUTPUT_TOPICS = ('contacts', 'contacts/frames', 'com', 'com_target', 'chebyshev/radius',
+                 'chebyshev/com_radius', 'region/polygon', 'region/margin',
+                 'region/target_margin', 'region/markers')
+
+
+@dataclass(frozen=True)
+class Rejection:
+    """
+    An input dropped by a stage.
+
+    :ivar stage: ``contact_estimator``, ``chebyshev_solver`` or ``balance_region``.
+    :ivar topic: the input's topic.
+    :ivar reason: why.
+    """
+
+    stage: str
+    topic: str
+    reason: str
+
+
+class Pipeline:
+    """
+    contact_estimator, chebyshev_solver and balance_region in one process.
+
+    :param factory: builds the output messages (rosbags for the replay).
+    :param lookup: parameter name -> value, as in the nodes' parameter file.
+    :raises ConfigError: an invalid parameter.
+    """
+
+    def __init__(self, factory: MessageFactory, lookup: Callable):
+        """Build the stages and their subscriptions."""
+        self.estimator = build_estimator_stage(factory, lookup)
+        self.solver = build_solver_stage(factory, lookup)
+        self.region = build_region_stage(factory, lookup)
+        self.stages: Dict[str, Stage] = {'contact_estimator': self.estimator,
+                                         'chebyshev_solver': self.solver,
+                                         'balance_region': self.region}
+        routes: Dict[str, List[Tuple[str, Callable]]] = {
+            'robot_description': [('contact_estimator', self.estimator.on_robot_description),
+                                  ('chebyshev_solver', self.solver.on_robot_description),
+                                  ('balance_region', self.region.on_robot_description)],
+            'joint_states': [('contact_estimator', self.estimator.on_joint_state)],
+            'base_pose': [('contact_estimator', self.estimator.on_base_pose)],
+            'contacts': [('chebyshev_solver', self.solver.on_contacts),
+                         ('balance_region', self.region.on_contacts)],
+            'com': [('chebyshev_solver', self.solver.on_com),
+                    ('balance_region', self.region.on_com)],
+            'com_target': [('balance_region', self.region.on_target)],
+            'chebyshev/com_radius': [('balance_region', self.region.on_com_radius)],
+            'com_commanded': [('balance_region', self.region.on_commanded)],
+        }
+        for candidate in self.estimator.candidates:
+            if candidate.activation == FORCE:
+                routes.setdefault(candidate.wrench_topic, []).append(
+                    ('contact_estimator',
+                     lambda message, name=candidate.name: self.estimator.on_wrench(name,
+                                                                                   message)))
+        self.routes = routes
+        self.rejections: List[Rejection] = []
+
+    @property
+    def input_topics(self) -> Sequence[str]:
+        """Return the topics the pipeline reads (wrench topics included)."""
+        return [topic for topic in self.routes if topic in INPUT_TOPICS
+                or topic not in OUTPUT_TOPICS]
+
+    def feed(self, topic: str, message) -> List[Output]:
+        """Process one input message; return every output it caused, in publication order."""
+        outputs: List[Output] = []
+        pending = deque([(topic, message)])
+        while pending:
+            current_topic, current = pending.popleft()
+            for stage_name, handler in self.routes.get(current_topic, ()):
+                try:
+                    produced = handler(current)
+                except InputError as error:
+                    self.stages[stage_name].reject(error)
+                    self.rejections.append(Rejection(stage_name, current_topic, str(error)))
+                    continue
+                outputs.extend(produced)
+                pending.extend(produced)
+        return outputs

@@ -1,0 +1,403 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+Offline replay of a rosbag2 recording through the pipeline (``balance-monitor replay``).
+
+The bag (a folder or a file, MCAP or sqlite3) is read with rosbags in recorded order and fed to
+:class:`~balance_monitor.pipeline.Pipeline`: the same stages the nodes run, deterministically
+and without DDS. Every output the nodes would publish is written to a new bag, stamped with the
+log time of the input it came from, plus ``/diagnostics`` once a second of bag time. The output
+is written under a temporary name and renamed at the end, so a failed run leaves nothing.
+"""
+
+from dataclasses import dataclass, field, replace
+import os
+from pathlib import Path
+import shutil
+import struct
+import sys
+import time
+from typing import Dict, List, Optional
+
+from balance_monitor.config import bundled_config, ConfigError, read_parameter_file
+from balance_monitor.margin import Margin
+from balance_monitor.pipeline import Pipeline
+from msg_conversions.common import Stamp
+from msg_conversions.contacts import contact_name, contacts_from_cloud
+from msg_conversions.diagnostics import diagnostic_array
+from msg_conversions.factory import RosbagsFactory
+import numpy as np
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                QosTime)
+from rosbags.rosbag2 import ReaderError, StoragePlugin, Writer, WriterError
+from rosbags.typesys import get_typestore, Stores
+
+NODE_NAMES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
+OUTPUT_TYPES = {
+    'contacts': 'sensor_msgs/msg/PointCloud2',
+    'contacts/frames': 'geometry_msgs/msg/PoseArray',
+    'com': 'geometry_msgs/msg/PointStamped',
+    'com_target': 'geometry_msgs/msg/PointStamped',
+    'chebyshev/radius': 'std_msgs/msg/Float64',
+    'chebyshev/com_radius': 'std_msgs/msg/Float64',
+    'region/polygon': 'geometry_msgs/msg/PolygonStamped',
+    'region/margin': 'std_msgs/msg/Float64',
+    'region/target_margin': 'std_msgs/msg/Float64',
+    'region/markers': 'visualization_msgs/msg/MarkerArray',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+INPUT_TYPES = {
+    'robot_description': 'std_msgs/msg/String',
+    'joint_states': 'sensor_msgs/msg/JointState',
+    'base_pose': 'geometry_msgs/msg/PoseStamped',
+    'com_commanded': 'geometry_msgs/msg/PointStamped',
+}
+WRENCH_TYPE = 'geometry_msgs/msg/WrenchStamped'
+DIAGNOSTICS_PERIOD_NS = 10**9
+# What a bad bag makes rosbags raise, besides its own errors.
+_CORRUPT = (ReaderError, AnyReaderError, struct.error, EOFError, KeyError, IndexError,
+            ValueError, AssertionError)
+
+
+class ReplayError(ValueError):
+    """The replay cannot run; the message is one line naming what is wrong."""
+
+
+@dataclass
+class Snapshot:
+    """
+    The state at one instant, for the top-view plots.
+
+    :ivar time_s: seconds from the bag's first message.
+    :ivar label: why this instant (start, first hand contact, lowest margin).
+    :ivar polygon: the equilibrium polygon.
+    :ivar contacts: the active contacts.
+    :ivar com_m: measured CoM [m].
+    :ivar target_m: CoM target [m] or None.
+    :ivar commanded_m: commanded CoM [m] or None.
+    :ivar com_radius_m: r_com [m].
+    """
+
+    time_s: float
+    label: str
+    polygon: object
+    contacts: tuple
+    com_m: np.ndarray
+    target_m: Optional[np.ndarray]
+    commanded_m: Optional[np.ndarray]
+    com_radius_m: float
+
+
+@dataclass
+class Timeline:
+    """
+    Per-frame series of a replay (times in seconds from the bag's first message).
+
+    :ivar margin: (t, margin [m]) of the measured CoM.
+    :ivar target_margin: (t, margin [m]) of the target.
+    :ivar com_radius: (t, r_com [m]).
+    :ivar solve_us: (t, Chebyshev solve time [us]).
+    :ivar contact_sets: (t, active contact names) at each change.
+    :ivar snapshots: the instants to draw.
+    """
+
+    margin: List[tuple] = field(default_factory=list)
+    target_margin: List[tuple] = field(default_factory=list)
+    com_radius: List[tuple] = field(default_factory=list)
+    solve_us: List[tuple] = field(default_factory=list)
+    contact_sets: List[tuple] = field(default_factory=list)
+    snapshots: Dict[str, Snapshot] = field(default_factory=dict)
+
+
+def _qos(latched: bool) -> Qos:
+    zero = QosTime(0, 0)
+    return Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE,
+               QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+               zero, zero, QosLiveliness.AUTOMATIC, zero, False)
+
+
+def read_config(path: Optional[Path]) -> dict:
+    """Return the three nodes' parameters from one parameter file (default: talos.yaml)."""
+    path = Path(path) if path else bundled_config('talos.yaml')
+    values: dict = {}
+    for node in NODE_NAMES:
+        values.update(read_parameter_file(path, node))
+    return values
+
+
+class _Progress:
+    """A one-line progress bar on a terminal; silent otherwise."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.enabled, self.shown = max(total, 1), enabled, -1
+
+    def update(self, done: int) -> None:
+        percent = 100 * done // self.total
+        if self.enabled and percent != self.shown:
+            self.shown = percent
+            bar = '#' * (percent // 4)
+            sys.stderr.write(f'\rreplay [{bar:<25}] {percent:3d}%')
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            sys.stderr.write('\n')
+
+
+class Replay:
+    """
+    One replay run.
+
+    :param bag: input bag (folder or file).
+    :param out: output bag folder (must not exist).
+    :param config: parameter file (default: the bundled talos.yaml).
+    :param storage: output storage, ``mcap`` or ``sqlite3``.
+    """
+
+    def __init__(self, bag: Path, out: Path, config: Optional[Path] = None,
+                 storage: str = 'mcap'):
+        """Check the arguments (nothing is read or written yet)."""
+        self.bag, self.out, self.storage = Path(bag), Path(out), storage
+        if storage not in ('mcap', 'sqlite3'):
+            raise ReplayError(f"--storage: expected 'mcap' or 'sqlite3', got {storage!r}")
+        if not self.bag.exists():
+            raise ReplayError(f'{self.bag}: no such bag')
+        if self.out.exists():
+            raise ReplayError(f'{self.out}: already exists (the replay never overwrites)')
+        try:
+            self.parameters = read_config(config)
+        except ConfigError as error:
+            raise ReplayError(str(error)) from None
+        self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.factory = RosbagsFactory(self.typestore)
+        try:
+            self.pipeline = Pipeline(self.factory, self.parameters.__getitem__)
+        except ConfigError as error:
+            raise ReplayError(str(error)) from None
+        self.names = list(self.parameters.get('contacts.names', []))
+        self.timeline = Timeline()
+        self.counts: Dict[str, int] = {}
+        self.wall_s = 0.0
+        self.duration_s = 0.0
+        self.lowest_margin_m = float('inf')
+
+    def _needed(self) -> Dict[str, str]:
+        needed = {'joint_states': INPUT_TYPES['joint_states']}
+        if not self.parameters.get('urdf_path'):
+            needed['robot_description'] = INPUT_TYPES['robot_description']
+        if not self.parameters.get('fixed_base', False):
+            needed['base_pose'] = INPUT_TYPES['base_pose']
+        for topic in self.pipeline.input_topics:
+            if topic not in INPUT_TYPES:
+                needed[topic] = WRENCH_TYPE
+        return needed
+
+    def run(self, progress: bool = False) -> dict:
+        """Replay the bag; return the report. Raise :class:`ReplayError` on bad input."""
+        partial = self.out.parent / f'.{self.out.name}.partial-{os.getpid()}'
+        try:
+            self._replay(partial, progress)
+            partial.rename(self.out)
+        finally:
+            if partial.exists():
+                shutil.rmtree(partial, ignore_errors=True)
+        return self.report()
+
+    def _open(self) -> AnyReader:
+        try:
+            reader = AnyReader([self.bag], default_typestore=self.typestore)
+            reader.open()
+        except _CORRUPT + (OSError,) as error:
+            raise ReplayError(f'{self.bag}: not a readable rosbag2 recording ({error})') \
+                from None
+        return reader
+
+    def _connections(self, reader: AnyReader) -> list:
+        available = {connection.topic.lstrip('/'): connection
+                     for connection in reader.connections}
+        needed = self._needed()
+        missing = [topic for topic in needed if topic not in available]
+        if missing:
+            listing = ', '.join(f'{topic} ({connection.msgtype})' for topic, connection in
+                                sorted(available.items())) or 'nothing'
+            raise ReplayError(f'{self.bag}: missing topics {", ".join(missing)}; the bag has '
+                              f'{listing}')
+        for topic, msgtype in needed.items():
+            if available[topic].msgtype != msgtype:
+                raise ReplayError(f'{self.bag}: topic {topic} has type '
+                                  f'{available[topic].msgtype}, expected {msgtype}')
+        optional = [available[topic] for topic in ('com_commanded',) if topic in available
+                    and available[topic].msgtype == INPUT_TYPES['com_commanded']]
+        return [available[topic] for topic in needed] + optional
+
+    def _replay(self, partial: Path, progress: bool) -> None:
+        reader = self._open()
+        try:
+            connections = self._connections(reader)
+            total = sum(connection.msgcount for connection in connections)
+            plugin = StoragePlugin.MCAP if self.storage == 'mcap' else StoragePlugin.SQLITE3
+            try:
+                writer = Writer(partial, version=9, storage_plugin=plugin)
+                writer.open()
+            except (WriterError, OSError) as error:
+                raise ReplayError(f'{self.out}: cannot write: {error}') from None
+            try:
+                outputs = {topic: writer.add_connection(
+                    topic, msgtype, typestore=self.typestore,
+                    offered_qos_profiles=[_qos(topic == 'region/polygon')])
+                    for topic, msgtype in OUTPUT_TYPES.items()}
+                self._loop(reader, connections, writer, outputs, _Progress(total, progress))
+            finally:
+                writer.close()
+        finally:
+            reader.close()
+
+    def _loop(self, reader, connections, writer, outputs, bar: _Progress) -> None:
+        start_ns = reader.start_time
+        next_diagnostics_ns = start_ns
+        serialize = self.typestore.serialize_cdr
+        started = time.perf_counter()
+        done = 0
+        try:
+            for connection, time_ns, raw in reader.messages(connections=connections):
+                message = reader.deserialize(raw, connection.msgtype)
+                topic = connection.topic.lstrip('/')
+                for out_topic, out_message in self.pipeline.feed(topic, message):
+                    writer.write(outputs[out_topic], time_ns,
+                                 serialize(out_message, OUTPUT_TYPES[out_topic]))
+                    self.counts[out_topic] = self.counts.get(out_topic, 0) + 1
+                    self._observe(out_topic, out_message, (time_ns - start_ns) * 1e-9)
+                if time_ns >= next_diagnostics_ns:
+                    self._write_diagnostics(writer, outputs['/diagnostics'], time_ns)
+                    next_diagnostics_ns = time_ns + DIAGNOSTICS_PERIOD_NS
+                done += 1
+                if done % 200 == 0:
+                    bar.update(done)
+        except _CORRUPT as error:
+            raise ReplayError(f'{self.bag}: corrupt or truncated recording '
+                              f'({type(error).__name__}: {error})') from None
+        finally:
+            bar.close()
+        self.wall_s = time.perf_counter() - started
+        self.duration_s = (reader.end_time - start_ns) * 1e-9
+        self._name_snapshots()
+
+    def _write_diagnostics(self, writer, connection, time_ns: int) -> None:
+        stamp = Stamp(time_ns // 10**9, time_ns % 10**9)
+        for name, stage in self.pipeline.stages.items():
+            message = diagnostic_array(self.factory, stamp, name, 'replay', stage.health)
+            writer.write(connection, time_ns,
+                         self.typestore.serialize_cdr(message, OUTPUT_TYPES['/diagnostics']))
+            self.counts['/diagnostics'] = self.counts.get('/diagnostics', 0) + 1
+
+    def _observe(self, topic: str, message, time_s: float) -> None:
+        timeline, solver = self.timeline, self.pipeline.solver
+        if topic == 'region/margin':
+            timeline.margin.append((time_s, float(message.data)))
+            self._snapshot(time_s)
+        elif topic == 'region/target_margin':
+            timeline.target_margin.append((time_s, float(message.data)))
+        elif topic == 'chebyshev/com_radius':
+            timeline.com_radius.append((time_s, float(message.data)))
+            if solver.result is not None:
+                timeline.solve_us.append((time_s, solver.result.solve_time_s * 1e6))
+        elif topic == 'contacts':
+            _, indices = contacts_from_cloud(message)
+            names = tuple(contact_name(index, self.names) for index in indices)
+            if not timeline.contact_sets or timeline.contact_sets[-1][1] != names:
+                timeline.contact_sets.append((time_s, names))
+
+    def _snapshot(self, time_s: float) -> None:
+        region = self.pipeline.region
+        if region.tracker.polygon is None:
+            return
+        snapshots = self.timeline.snapshots
+        labels = [] if 'start' in snapshots else ['start']
+        if 'first hand contact' not in snapshots and any(
+                'hand' in self._name(contact) for contact in region.tracker.contacts):
+            labels.append('first hand contact')
+        margin: Optional[Margin] = region.margin
+        if margin is not None and margin.distance_m is not None and \
+                margin.distance_m < self.lowest_margin_m:
+            self.lowest_margin_m = margin.distance_m
+            labels.append('lowest margin')
+        for label in labels:
+            snapshots[label] = Snapshot(time_s, label, region.tracker.polygon,
+                                        region.tracker.contacts, region.com_m, region.target_m,
+                                        region.commanded_m, region.com_radius_m)
+
+    def _name(self, contact) -> str:
+        return contact_name(int(contact.name.rsplit('_', 1)[1]), self.names)
+
+    def _name_snapshots(self) -> None:
+        for label, snapshot in self.timeline.snapshots.items():
+            self.timeline.snapshots[label] = replace(snapshot, contacts=tuple(
+                replace(contact, name=self._name(contact)) for contact in snapshot.contacts))
+
+    def report(self) -> dict:
+        """Return the report (see the README for its fields)."""
+        margins = np.array([value for _, value in self.timeline.margin])
+        times = np.array([time_s for time_s, _ in self.timeline.margin])
+        conservativeness = []
+        radii = dict(self.timeline.com_radius)
+        for time_s, target_margin in self.timeline.target_margin:
+            if target_margin > 0.0 and time_s in radii:
+                conservativeness.append(radii[time_s] / target_margin)
+        solve = np.array([value for _, value in self.timeline.solve_us])
+        return {
+            'topics': dict(sorted(self.counts.items())),
+            'margin': {
+                'min': _stat(np.min, margins), 'p01': _percentile(margins, 1),
+                'p50': _percentile(margins, 50),
+                'negative_intervals': negative_intervals(times, margins),
+            },
+            'conservativeness': {'p50': _percentile(np.array(conservativeness), 50),
+                                 'max': _stat(np.max, np.array(conservativeness))},
+            'contact_switches': [[round(time_s, 4), *names]
+                                 for time_s, names in self.timeline.contact_sets],
+            'solve_us': {'p50': _percentile(solve, 50), 'p99': _percentile(solve, 99)},
+            'speed_x_realtime': self.duration_s / self.wall_s if self.wall_s else None,
+            'rejected_inputs': len(self.pipeline.rejections),
+        }
+
+
+def _stat(function, values: np.ndarray) -> Optional[float]:
+    return float(function(values)) if len(values) else None
+
+
+def _percentile(values: np.ndarray, percent: float) -> Optional[float]:
+    return float(np.percentile(values, percent)) if len(values) else None
+
+
+def negative_intervals(times_s: np.ndarray, margins_m: np.ndarray) -> List[List[float]]:
+    """Return the [start, end] times [s] of the runs of negative margins."""
+    intervals: List[List[float]] = []
+    start = None
+    for time_s, value in zip(times_s, margins_m):
+        if value < 0.0 and start is None:
+            start = time_s
+        elif value >= 0.0 and start is not None:
+            intervals.append([round(float(start), 4), round(float(previous), 4)])
+            start = None
+        previous = time_s
+    if start is not None:
+        intervals.append([round(float(start), 4), round(float(times_s[-1]), 4)])
+    return intervals
+
+
+def replay_summary(report: dict, out: Path) -> str:
+    """Return the few lines printed after a replay."""
+    margin = report['margin']
+    crossing = margin['negative_intervals'][0][0] if margin['negative_intervals'] else None
+    lines = [f'replayed into {out}: {sum(report["topics"].values())} messages',
+             f'margin: min {margin["min"]:.4f} m, p50 {margin["p50"]:.4f} m'
+             if margin['min'] is not None else 'margin: none (no region)',
+             f'margin below zero from t = {crossing:.3f} s' if crossing is not None
+             else 'margin never below zero',
+             f'speed: {report["speed_x_realtime"]:.2f}x real time'
+             if report['speed_x_realtime'] else 'speed: n/a']
+    if report['rejected_inputs']:
+        lines.append(f'rejected inputs: {report["rejected_inputs"]}')
+    return '\n'.join(lines)
+
