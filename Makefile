@@ -5,7 +5,9 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT := out
 
-.PHONY: venv demo test bench clean
+ROS_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+
+.PHONY: venv demo scenarios test bench clean
 
 venv: $(STAMP)
 
@@ -16,10 +18,13 @@ $(STAMP): requirements.txt constraints.txt setup.py setup.cfg
 	touch $@
 
 demo: $(STAMP)
-	$(BIN)/python -m balance_monitor.demo --scenarios config/scenarios --out $(OUT)
+	ROS_DOMAIN_ID=76 $(ROS_ENV) $(BIN)/python -m balance_monitor.demo --out $(OUT)
+
+scenarios: $(STAMP)
+	$(BIN)/python -m balance_monitor.scenario_demo --scenarios config/scenarios --out $(OUT)
 
 test: $(STAMP)
-	ROS_DOMAIN_ID=77 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST $(BIN)/python -m pytest -q test
+	ROS_DOMAIN_ID=77 $(ROS_ENV) $(BIN)/python -m pytest -q test
 
 bench: $(STAMP)
 	$(BIN)/balance-monitor bench

@@ -6,7 +6,8 @@ The ``balance-monitor`` command.
 ``balance-monitor analyze SCENARIO.yaml [--com X Y] [--precision M] [--solver S] [--json]
 [--plot FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
 ``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML]`` (the
-live nodes over DDS).
+live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
+OUT``, ``balance-monitor play BAG`` and ``balance-monitor record OUT --topics ...``.
 Bad input exits with status 2 and one line on standard error.
 """
 
@@ -99,7 +100,36 @@ def build_parser() -> argparse.ArgumentParser:
     replay_parser.add_argument('--plot', default=None, metavar='DIR', help='write PNG plots')
     replay_parser.add_argument('--report', default=None, metavar='FILE.json',
                                help='write the JSON report')
+    play_parser = commands.add_parser('play', help='publish a bag into DDS at recorded timing')
+    play_parser.add_argument('bag', help='rosbag2 folder or file')
+    play_parser.add_argument('--rate', type=_positive, default=1.0, help='speed factor')
+    play_parser.add_argument('--loop', action='store_true', help='play again at the end')
+    record_parser = commands.add_parser('record', help='record topics from DDS to MCAP')
+    record_parser.add_argument('out', help='bag folder to create')
+    record_parser.add_argument('--topics', nargs='+', required=True, help='topics to record')
+    record_parser.add_argument('--duration', type=_positive, default=None, metavar='S',
+                               help='stop after S seconds (default: at Ctrl-C)')
     return parser
+
+
+def run_play(arguments) -> int:
+    """Run ``play``; return the exit status."""
+    from balance_monitor.bag_tools import play
+    try:
+        sent = play(Path(arguments.bag), arguments.rate, arguments.loop)
+    except KeyboardInterrupt:
+        return 0
+    print(f'published {sent} messages')
+    return 0
+
+
+def run_record(arguments) -> int:
+    """Run ``record``; return the exit status."""
+    from balance_monitor.bag_tools import record
+    counts = record(Path(arguments.out), arguments.topics, arguments.duration)
+    print(f'wrote {arguments.out}: ' + ', '.join(f'{topic} {count}'
+                                                 for topic, count in counts.items()))
+    return 0
 
 
 def run_make_recording(arguments) -> int:
@@ -180,16 +210,11 @@ def run_bench(arguments) -> int:
 def main(argv=None) -> int:
     """Entry point of ``balance-monitor``."""
     arguments = build_parser().parse_args(argv)
+    commands = {'analyze': run_analyze, 'bench': run_bench, 'latency': run_latency,
+                'make-recording': run_make_recording, 'replay': run_replay, 'play': run_play,
+                'record': run_record}
     try:
-        if arguments.command == 'analyze':
-            return run_analyze(arguments)
-        if arguments.command == 'latency':
-            return run_latency(arguments)
-        if arguments.command == 'make-recording':
-            return run_make_recording(arguments)
-        if arguments.command == 'replay':
-            return run_replay(arguments)
-        return run_bench(arguments)
+        return commands[arguments.command](arguments)
     except (ScenarioError, ValueError, OSError) as error:
         print(f'balance-monitor {arguments.command}: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -1,62 +1,106 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
 """
-``make demo``: analyse every bundled scenario, print a table, write the plots and the JSON.
+``make demo``: the whole pipeline on the bundled Talos recording, live and offline.
 
-Usage: ``python -m balance_monitor.demo --scenarios DIR --out DIR``.
+1. Makes the recording (``OUT/recording``, with its ground truth) unless it is there.
+2. Live: starts the three node executables, records their outputs (``OUT/live``) while
+   ``play`` feeds them the recording over DDS.
+3. Offline: replays the recording (``OUT/replay``, ``OUT/report.json``, ``OUT/plots``).
+4. Checks that the live and offline margins agree, and prints a short summary.
+
+Usage: ``python -m balance_monitor.demo --out DIR``. Exit status 1 when they disagree.
 """
 
 import argparse
 import json
 from pathlib import Path
+import shutil
+import signal
+import subprocess
 import sys
+import time
 
-from balance_monitor.analysis import analysis_to_dict, analyze
-from balance_monitor.plotting import save_top_view
-from balance_monitor.scenario import load_scenario, ScenarioError
+from balance_monitor.bag_tools import play
+from balance_monitor.compare import compare_margins
+from balance_monitor.config import bundled_config
+from balance_monitor.recording import make_recording
+from balance_monitor.replay import Replay
+from balance_monitor.replay_plots import save_replay_plots
+
+NODES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
+RECORDED = ('com', 'contacts', 'com_target', 'chebyshev/com_radius', 'region/margin',
+            'region/target_margin', 'region/polygon')
+# Live and offline polygons may come from different noisy samples when the live graph drops
+# messages: margins then differ by the sensor noise, far below the polygon's 1 mm precision.
+AGREEMENT_TOLERANCE_M = 2e-4
 
 
-def _cell(value, scale: float = 1.0, digits: int = 1) -> str:
-    return '-' if value is None else f'{value * scale:.{digits}f}'
+def _recording(out: Path, config: Path) -> Path:
+    bag = out / 'recording'
+    truth = out / 'recording_truth.json'
+    if bag.exists() and truth.exists():
+        print(f'using {bag}')
+        return bag
+    shutil.rmtree(bag, ignore_errors=True)
+    started = time.perf_counter()
+    truth.write_text(json.dumps(make_recording(bag, config)))
+    print(f'made {bag} in {time.perf_counter() - started:.1f} s')
+    return bag
+
+
+def _live(bag: Path, live: Path, config: Path) -> None:
+    binaries = Path(sys.executable).parent
+    nodes = [subprocess.Popen([str(binaries / name), '--ros-args', '--params-file', str(config),
+                               '--log-level', 'warn']) for name in NODES]
+    recorder = subprocess.Popen([str(binaries / 'balance-monitor'), 'record', str(live),
+                                 '--topics', *RECORDED], stdout=subprocess.DEVNULL)
+    try:
+        time.sleep(3.0)   # nodes up and discovered
+        started = time.perf_counter()
+        sent = play(bag)
+        time.sleep(1.0)   # the last outputs
+        print(f'live: played {sent} messages in {time.perf_counter() - started:.1f} s into '
+              'the three nodes')
+    finally:
+        for process in [recorder] + nodes:
+            process.send_signal(signal.SIGINT)
+        for process in [recorder] + nodes:
+            process.wait(timeout=20)
 
 
 def main(argv=None) -> int:
     """Run the demo; return the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--scenarios', type=Path, required=True)
-    parser.add_argument('--out', type=Path, required=True)
+    parser.add_argument('--out', type=Path, default=Path('out'))
     arguments = parser.parse_args(argv)
-    files = sorted(arguments.scenarios.glob('*.yaml'))
-    if not files:
-        print(f'demo: no scenario files in {arguments.scenarios}', file=sys.stderr)
-        return 2
-    plots = arguments.out / 'plots'
-    plots.mkdir(parents=True, exist_ok=True)
-    header = (f'{"scenario":<24} {"status":<10} {"verts":>5} {"area m2":>8} {"r N":>9}'
-              f' {"r_com mm":>9} {"bound":<26} {"margin mm":>9} {"cons.":>6} {"cheb ms":>7}'
-              f' {"poly ms":>7}')
-    print(header)
-    print('-' * len(header))
-    results = []
-    for path in files:
-        try:
-            scenario = load_scenario(path)
-        except ScenarioError as error:
-            print(f'demo: {error}', file=sys.stderr)
-            return 2
-        analysis = analyze(scenario)
-        results.append(analysis_to_dict(analysis))
-        chebyshev, polygon, margins = analysis.chebyshev, analysis.polygon, analysis.margin
-        print(f'{scenario.name:<24} {analysis.status:<10} {len(polygon.vertices_m):>5}'
-              f' {polygon.area_m2:>8.4f} {chebyshev.radius_n:>9.3f}'
-              f' {chebyshev.r_com_m * 1e3:>9.1f} {chebyshev.com_radius.bound:<26}'
-              f' {_cell(margins.distance_m, 1e3):>9} {_cell(margins.conservativeness, 1, 3):>6}'
-              f' {chebyshev.solve_time_s * 1e3:>7.3f} {polygon.compute_time_s * 1e3:>7.3f}')
-        target = chebyshev.com_target_m if chebyshev.ok else None
-        save_top_view(plots / f'{scenario.name}.png', polygon, scenario.contacts, target,
-                      chebyshev.r_com_m, title=f'{scenario.name} ({analysis.status})')
-    (arguments.out / 'analysis.json').write_text(json.dumps(results, indent=2) + '\n')
-    print(f'\nwrote {arguments.out / "analysis.json"} and {len(files)} plots in {plots}')
+    out = arguments.out
+    out.mkdir(parents=True, exist_ok=True)
+    config = bundled_config('talos.yaml')
+    bag = _recording(out, config)
+    for stale in ('live', 'replay', 'plots'):
+        shutil.rmtree(out / stale, ignore_errors=True)
+    _live(bag, out / 'live', config)
+    replay = Replay(bag, out / 'replay', config)
+    report = replay.run()
+    (out / 'report.json').write_text(json.dumps(report, indent=2))
+    save_replay_plots(out / 'plots', replay.timeline)
+    agreement = compare_margins(out / 'live', out / 'replay', AGREEMENT_TOLERANCE_M)
+    truth = json.loads((out / 'recording_truth.json').read_text())
+    margin = report['margin']
+    crossing = margin['negative_intervals'][0][0] if margin['negative_intervals'] else None
+    print(f'offline: margin min {margin["min"] * 1e3:.1f} mm, below zero from t = '
+          f'{crossing:.3f} s (ground truth {truth["first_negative_s"]:.3f} s); replay '
+          f'{report["speed_x_realtime"]:.2f}x real time' if crossing is not None else
+          f'offline: margin min {margin["min"] * 1e3:.1f} mm, never below zero')
+    print(f'live vs offline: {agreement.live_count} live margins of {agreement.offline_count}, '
+          f'{agreement.within_tolerance * 100:.1f} % within '
+          f'{agreement.tolerance_m * 1e3:.1f} mm (largest difference '
+          f'{agreement.max_difference_m * 1e3:.3f} mm)')
+    print(f'wrote {out}/replay, {out}/live, {out}/report.json and {out}/plots')
+    if not agreement.agree:
+        print('demo: live and offline margins disagree', file=sys.stderr)
+        return 1
     return 0
 
 

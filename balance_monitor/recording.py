@@ -46,11 +46,11 @@ IK_ITERATIONS = 6
 GROUND_TRUTH_TOLERANCE_M = 1e-5   # the true region follows the true contacts this closely
 HAND_SPEED_MPS = 0.25   # a free hand moves towards its target no faster (quasi-static)
 HAND_TURN_RATE_RADPS = 1.0
+# Talos' half-sitting posture (its SRDF), ankle rolls zero so that the soles are level.
 HALF_SITTING = {
     'leg_left_3_joint': -0.411354, 'leg_left_4_joint': 0.859395, 'leg_left_5_joint': -0.448041,
-    'leg_left_6_joint': -0.001708, 'leg_right_3_joint': -0.411354,
-    'leg_right_4_joint': 0.859395, 'leg_right_5_joint': -0.448041,
-    'leg_right_6_joint': -0.001708, 'torso_2_joint': 0.006761,
+    'leg_right_3_joint': -0.411354, 'leg_right_4_joint': 0.859395,
+    'leg_right_5_joint': -0.448041, 'torso_2_joint': 0.006761,
     'arm_left_1_joint': 0.25847, 'arm_left_2_joint': 0.173046, 'arm_left_3_joint': -0.0002,
     'arm_left_4_joint': -0.525366, 'arm_left_7_joint': 0.1,
     'arm_right_1_joint': -0.25847, 'arm_right_2_joint': -0.173046, 'arm_right_3_joint': 0.0002,
@@ -495,7 +495,8 @@ def make_recording(path: Path, config: Path, timeline: str = 'lean_on_wall', see
     :param seed: noise seed.
     :param rate_hz: recording rate [Hz].
     :param storage: ``mcap`` or ``sqlite3``.
-    :return: ``{'time_s': [...], 'margin_m': [...], 'first_negative_s': t or None}``.
+    :return: ``time_s``, the true ``margin_m`` and CoM (``com_x_m``, ``com_y_m``) of every
+        frame, and ``first_negative_s`` (None when the margin stays positive).
     """
     scene = TalosScene(config)
     frames = generate_frames(scene, TIMELINES[timeline](scene), rate_hz)
@@ -504,4 +505,6 @@ def make_recording(path: Path, config: Path, timeline: str = 'lean_on_wall', see
     return {'timeline': timeline, 'seed': seed, 'rate_hz': rate_hz,
             'time_s': [frame.time_s for frame in frames],
             'margin_m': [frame.margin_m for frame in frames],
+            'com_x_m': [float(frame.com_m[0]) for frame in frames],
+            'com_y_m': [float(frame.com_m[1]) for frame in frames],
             'first_negative_s': negative[0] if negative else None}

@@ -70,6 +70,7 @@ class RobotModel:
                 self._joint_index[self._model.names[joint_id]] = joint.idx_q
         self.mass_kg = float(sum(inertia.mass for inertia in self._model.inertias))
         self._placements_stale = True
+        self._placements: Dict[str, FramePlacement] = {}
 
     @property
     def joint_names(self) -> Sequence[str]:
@@ -128,6 +129,7 @@ class RobotModel:
         if self._placements_stale:
             pin.forwardKinematics(self._model, self._data, self._q)
             pin.centerOfMass(self._model, self._data, self._q, False)
+            self._placements.clear()
             self._placements_stale = False
 
     def frame_placement(self, frame: str) -> FramePlacement:
@@ -136,12 +138,16 @@ class RobotModel:
 
         :raises RobotModelError: unknown frame.
         """
-        if not self._model.existFrame(frame):
-            raise RobotModelError(f'unknown frame {frame!r}')
         self._update()
-        placement = pin.updateFramePlacement(self._model, self._data,
-                                             self._model.getFrameId(frame))
-        return FramePlacement(placement.translation.copy(), placement.rotation.copy())
+        cached = self._placements.get(frame)
+        if cached is None:
+            if not self._model.existFrame(frame):
+                raise RobotModelError(f'unknown frame {frame!r}')
+            placement = pin.updateFramePlacement(self._model, self._data,
+                                                 self._model.getFrameId(frame))
+            cached = self._placements[frame] = FramePlacement(placement.translation.copy(),
+                                                              placement.rotation.copy())
+        return cached
 
     def com_m(self) -> np.ndarray:
         """Return the centre of mass in the world frame [m]."""

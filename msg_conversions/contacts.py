@@ -68,11 +68,24 @@ def contacts_from_cloud(message, names: Optional[Sequence[str]] = None
     """
     Return the contacts and their indices from a ``contacts`` PointCloud2.
 
+    The same cloud is often read by several stages (solver and region in one process): a
+    small cache of decoded clouds, keyed by their bytes, decodes it once.
+
     :param message: the PointCloud2 (rclpy or rosbags).
     :param names: the estimator's ``contacts.names``, to name the contacts (optional).
     :raises MessageError: missing fields, wrong sizes, NaN/Inf, or an invalid contact.
     """
-    layout = {field.name: (int(field.offset), int(field.datatype)) for field in message.fields}
+    fields = tuple((field.name, int(field.offset), int(field.datatype))
+                   for field in message.fields)
+    return _decode(fields, bool(message.is_bigendian), int(message.width) * int(message.height),
+                   int(message.point_step), np.asarray(message.data, dtype=np.uint8).tobytes(),
+                   None if names is None else tuple(names))
+
+
+@functools.lru_cache(maxsize=16)
+def _decode(fields: tuple, bigendian: bool, count: int, step: int, data: bytes,
+            names: Optional[tuple]) -> Tuple[Tuple[Contact, ...], Tuple[int, ...]]:
+    layout = {name: (offset, datatype) for name, offset, datatype in fields}
     missing = [name for name in POINT_DTYPE.names if name not in layout]
     if missing:
         raise MessageError(f'contacts: missing fields {", ".join(missing)}')
@@ -80,11 +93,8 @@ def contacts_from_cloud(message, names: Optional[Sequence[str]] = None
              if layout[name][1] != (_UINT32 if name == INDEX_FIELD else _FLOAT64)]
     if wrong:
         raise MessageError(f'contacts: fields {", ".join(wrong)} have the wrong datatype')
-    if message.is_bigendian:
+    if bigendian:
         raise MessageError('contacts: big-endian clouds are not supported')
-    count = int(message.width) * int(message.height)
-    step = int(message.point_step)
-    data = np.asarray(message.data, dtype=np.uint8).tobytes()
     if step < POINT_DTYPE.itemsize or len(data) != count * step:
         raise MessageError(f'contacts: {len(data)} data bytes for {count} points of '
                            f'{step} bytes')

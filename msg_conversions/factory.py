@@ -84,13 +84,20 @@ class RosbagsFactory(MessageFactory):
     def __init__(self, typestore):
         """Keep the typestore."""
         self.typestore = typestore
+        self._layouts: Dict[str, tuple] = {}
 
     def make(self, type_name: str, **fields):
         """Return a rosbags message, missing fields zero."""
-        cls = self.typestore.types[type_name]
-        for item in dataclasses.fields(cls):
-            if item.name not in fields and not str(item.type).startswith('ClassVar'):
-                fields[item.name] = self._zero(item.type)
+        layout = self._layouts.get(type_name)
+        if layout is None:
+            cls = self.typestore.types[type_name]
+            layout = self._layouts[type_name] = (cls, tuple(
+                (item.name, item.type) for item in dataclasses.fields(cls)
+                if not str(item.type).startswith('ClassVar')))
+        cls, members = layout
+        for name, annotation in members:
+            if name not in fields:
+                fields[name] = self._zero(annotation)
         return cls(**fields)
 
     def _zero(self, annotation: str):

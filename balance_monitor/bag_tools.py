@@ -1,0 +1,178 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+``balance-monitor play`` and ``record``: rosbag2 into DDS and back, where ``ros2 bag`` is absent.
+
+``play`` publishes a bag's messages (serialized, as recorded) at their recorded timing, with
+each topic's recorded QoS (``robot_description`` transient-local). ``record`` subscribes to
+topics and writes what it hears, serialized as received, to MCAP with rosbags, stamped with
+the receive time (as ``ros2 bag record`` does).
+"""
+
+from pathlib import Path
+import signal
+import time
+from typing import Dict, List, Optional, Sequence
+
+from msg_conversions.factory import RclpyFactory
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
+                       ReliabilityPolicy)
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.interfaces import QosDurability, QosReliability
+from rosbags.rosbag2 import ReaderError, StoragePlugin, Writer
+from rosbags.typesys import get_typestore, Stores
+
+LATCHED_TOPICS = ('robot_description', 'region/polygon')
+DISCOVERY_TIMEOUT_S = 10.0
+
+
+class BagToolError(ValueError):
+    """play or record cannot run; the message is one line."""
+
+
+def _recorded_qos(connection) -> QoSProfile:
+    profiles = getattr(connection.ext, 'offered_qos_profiles', None) or []
+    latched = connection.topic.lstrip('/') in LATCHED_TOPICS or any(
+        profile.durability == QosDurability.TRANSIENT_LOCAL for profile in profiles)
+    best_effort = bool(profiles) and all(
+        profile.reliability == QosReliability.BEST_EFFORT for profile in profiles)
+    return QoSProfile(
+        depth=1 if latched else 100, history=HistoryPolicy.KEEP_LAST,
+        reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def play(bag: Path, rate: float = 1.0, loop: bool = False,
+         context: Optional[Context] = None) -> int:
+    """
+    Publish a bag at its recorded timing (times ``1 / rate``); return the messages sent.
+
+    :param bag: rosbag2 folder or file.
+    :param rate: playback speed factor (2: twice as fast).
+    :param loop: start again at the end, until interrupted.
+    :param context: rclpy context (initialised here when None).
+    :raises BagToolError: unreadable bag, or a message type rclpy does not know.
+    """
+    if not rate > 0.0:
+        raise BagToolError(f'--rate must be positive, got {rate}')
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    factory = RclpyFactory()
+    own_context = context is None
+    context = context or Context()
+    if own_context:
+        rclpy.init(context=context)
+    node = Node('balance_monitor_play', context=context)
+    sent = 0
+    try:
+        try:
+            reader = AnyReader([Path(bag)], default_typestore=typestore)
+            reader.open()
+        except (ReaderError, AnyReaderError, OSError, ValueError, KeyError) as error:
+            raise BagToolError(f'{bag}: not a readable rosbag2 recording ({error})') from None
+        try:
+            publishers = {}
+            for connection in reader.connections:
+                try:
+                    message_type = factory.message_class(connection.msgtype)
+                except (ImportError, AttributeError, ValueError):
+                    raise BagToolError(f'{bag}: unknown message type {connection.msgtype} '
+                                       f'on {connection.topic}') from None
+                publishers[connection.id] = node.create_publisher(
+                    message_type, connection.topic, _recorded_qos(connection))
+            time.sleep(0.5)   # let subscribers discover the publishers
+            while rclpy.ok(context=context):
+                start_wall, start_bag = time.monotonic(), reader.start_time
+                for connection, time_ns, raw in reader.messages():
+                    due = start_wall + (time_ns - start_bag) * 1e-9 / rate
+                    delay = due - time.monotonic()
+                    if delay > 0.0:
+                        time.sleep(delay)
+                    publishers[connection.id].publish(bytes(raw))
+                    sent += 1
+                if not loop:
+                    break
+        finally:
+            reader.close()
+    finally:
+        node.destroy_node()
+        if own_context:
+            rclpy.try_shutdown(context=context)
+    return sent
+
+
+def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
+           context: Optional[Context] = None) -> Dict[str, int]:
+    """
+    Record topics to a new MCAP bag until ``duration_s`` passes or SIGINT/SIGTERM.
+
+    :param out: bag folder to create (must not exist).
+    :param topics: topic names (relative ones resolve in the root namespace).
+    :param duration_s: stop after this long [s] (None: until interrupted).
+    :param context: rclpy context (initialised here when None).
+    :return: messages written per topic.
+    :raises BagToolError: output exists, or a topic never appeared within 10 s.
+    """
+    out = Path(out)
+    if out.exists():
+        raise BagToolError(f'{out}: already exists')
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    own_context = context is None
+    context = context or Context()
+    if own_context:
+        rclpy.init(context=context)
+    node = Node('balance_monitor_record', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    names = ['/' + topic.lstrip('/') for topic in topics]
+    counts = {name: 0 for name in names}
+    stop: List[bool] = [False]
+    previous = {number: signal.signal(number, lambda *_: stop.__setitem__(0, True))
+                for number in (signal.SIGINT, signal.SIGTERM)} if own_context else {}
+    try:
+        types = _discover(node, executor, names)
+        writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
+        with writer:
+            connections = {name: writer.add_connection(name, types[name], typestore=typestore)
+                           for name in names}
+            factory = RclpyFactory()
+            for name in names:
+                latched = name.lstrip('/') in LATCHED_TOPICS
+                qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                 durability=DurabilityPolicy.TRANSIENT_LOCAL) if latched \
+                    else qos_profile_sensor_data
+
+                def write(raw, name=name):
+                    writer.write(connections[name], time.time_ns(), raw)
+                    counts[name] += 1
+                node.create_subscription(factory.message_class(types[name]), name, write, qos,
+                                         raw=True)
+            deadline = None if duration_s is None else time.monotonic() + duration_s
+            while not stop[0] and rclpy.ok(context=context) and (
+                    deadline is None or time.monotonic() < deadline):
+                executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+        executor.shutdown()
+        node.destroy_node()
+        if own_context:
+            rclpy.try_shutdown(context=context)
+    return counts
+
+
+def _discover(node: Node, executor, names: Sequence[str]) -> Dict[str, str]:
+    deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
+    types: Dict[str, str] = {}
+    while time.monotonic() < deadline:
+        types = {name: kinds[0] for name, kinds in node.get_topic_names_and_types()}
+        if all(name in types for name in names):
+            return {name: types[name] for name in names}
+        executor.spin_once(timeout_sec=0.1)
+    missing = [name for name in names if name not in types]
+    raise BagToolError(f'no publisher of {", ".join(missing)} within {DISCOVERY_TIMEOUT_S:g} s')

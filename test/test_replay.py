@@ -1,0 +1,201 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""The generated recording and the offline replay: round trips, ground truth, bad input."""
+
+import json
+import math
+import shutil
+
+from balance_monitor.cli import main
+from balance_monitor.recording import make_recording, TalosScene
+from balance_monitor.replay import negative_intervals, Replay, ReplayError
+from conftest import REPOSITORY
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import get_typestore, Stores
+
+CONFIG = REPOSITORY / 'config' / 'talos.yaml'
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+RATE_HZ = 250.0
+
+
+@pytest.fixture(scope='module')
+def single_support(tmp_path_factory):
+    """Return (bag, ground truth) of the analytic single-support recording."""
+    folder = tmp_path_factory.mktemp('single_support')
+    bag = folder / 'bag'
+    truth = make_recording(bag, CONFIG, 'single_support', seed=3, rate_hz=RATE_HZ)
+    return bag, truth
+
+
+def rectangle_margin_m(centre_xy, half_length, half_width, point_xy) -> float:
+    """Return the signed distance of a point to an axis-aligned rectangle (positive inside)."""
+    offset = np.abs(np.asarray(point_xy) - centre_xy) - (half_length, half_width)
+    outside = np.linalg.norm(np.maximum(offset, 0.0))
+    return -outside if outside > 0.0 else -float(np.max(offset))
+
+
+def read_outputs(bag, topic):
+    """Return [(log time ns, message)] of a topic of a bag."""
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+        connections = [c for c in reader.connections if c.topic == topic]
+        return [(time_ns, reader.deserialize(raw, connection.msgtype))
+                for connection, time_ns, raw in reader.messages(connections=connections)]
+
+
+def test_single_support_margin_crosses_zero_where_the_foot_edge_is(single_support, tmp_path):
+    bag, truth = single_support
+    scene = TalosScene(CONFIG)
+    foot = scene.contact(scene.q_reference, 'left_foot')
+    # The sole is flat and level: its region is its rectangle (analytic, not the polygon).
+    assert foot.rotation[:, 2] == pytest.approx([0.0, 0.0, 1.0], abs=1e-3)
+    analytic = [rectangle_margin_m(np.asarray(foot.position_m[:2]), foot.half_length_m,
+                                   foot.half_width_m, (x, y))
+                for x, y in zip(truth['com_x_m'], truth['com_y_m'])]
+    crossing = next(t for t, value in zip(truth['time_s'], analytic) if value < 0.0)
+    assert truth['first_negative_s'] == pytest.approx(crossing, abs=2.0 / RATE_HZ)
+    report = Replay(bag, tmp_path / 'out').run()
+    replayed = report['margin']['negative_intervals']
+    assert len(replayed) == 1
+    assert replayed[0][0] == pytest.approx(crossing, abs=3.0 / RATE_HZ)   # sensor noise
+    assert report['contact_switches'][-1][1:] == ['left_foot']
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_replay_round_trip_writes_every_output_with_input_stamps(single_support, tmp_path,
+                                                                  storage):
+    bag, _ = single_support
+    source = bag
+    if storage == 'sqlite3':   # the same recording in the other storage
+        source = tmp_path / 'sqlite_bag'
+        with AnyReader([bag], default_typestore=TYPESTORE) as reader, \
+                Writer(source, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
+            connections = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=TYPESTORE)
+                           for c in reader.connections}
+            for connection, time_ns, raw in reader.messages():
+                writer.write(connections[connection.id], time_ns, raw)
+    out = tmp_path / 'out'
+    report = Replay(source, out, storage=storage).run()
+    assert (out / 'metadata.yaml').is_file()
+    assert not list(tmp_path.glob('.out.partial-*'))
+    frames = int(4.0 * RATE_HZ)
+    for topic in ('contacts', 'com', 'chebyshev/radius', 'chebyshev/com_radius'):
+        assert report['topics'][topic] == frames
+    assert report['topics']['region/markers'] < frames / 5   # throttled to 30 Hz
+    joint_times = [t for t, _ in read_outputs(source, 'joint_states')]
+    contacts = read_outputs(out, 'contacts')
+    assert [t for t, _ in contacts] == joint_times
+    for time_ns, message in contacts[::97]:
+        assert message.header.stamp.sec * 10**9 + message.header.stamp.nanosec == time_ns
+    polygons = read_outputs(out, 'region/polygon')
+    assert polygons and all(len(m.polygon.points) >= 3 for _, m in polygons)
+    diagnostics = read_outputs(out, '/diagnostics')
+    assert {m.status[0].name for _, m in diagnostics} == {'contact_estimator',
+                                                          'chebyshev_solver', 'balance_region'}
+    assert report['solve_us']['p50'] > 0.0 and report['speed_x_realtime'] > 0.0
+
+
+def test_replay_is_deterministic(single_support, tmp_path):
+    bag, _ = single_support
+    first = Replay(bag, tmp_path / 'a').run()
+    second = Replay(bag, tmp_path / 'b').run()
+    for key in ('topics', 'margin', 'conservativeness', 'contact_switches'):
+        assert first[key] == second[key]
+
+
+def test_negative_intervals():
+    times = np.arange(6) * 0.5
+    assert negative_intervals(times, np.array([1, -1, -1, 1, -1, -1])) == [[0.5, 1.0],
+                                                                         [2.0, 2.5]]
+    assert negative_intervals(times, np.ones(6)) == []
+
+
+def run_cli(capsys, *arguments):
+    """Run the command; return (status, stdout, stderr)."""
+    status = main(list(arguments))
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def test_replay_refuses_an_existing_output(single_support, tmp_path, capsys):
+    out = tmp_path / 'exists'
+    out.mkdir()
+    status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o', str(out))
+    assert status == 2
+    assert error.strip().endswith('already exists (the replay never overwrites)')
+    assert len(error.strip().splitlines()) == 1
+
+
+def test_a_truncated_bag_exits_2_and_leaves_nothing(single_support, tmp_path, capsys):
+    broken = tmp_path / 'broken'
+    shutil.copytree(single_support[0], broken)
+    mcap = next(broken.glob('*.mcap'))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[:len(data) // 2])
+    status, _, error = run_cli(capsys, 'replay', str(broken), '-o', str(tmp_path / 'out'))
+    assert status == 2
+    assert 'broken' in error and ('corrupt' in error or 'not a readable' in error)
+    assert not (tmp_path / 'out').exists()
+    assert not list(tmp_path.glob('.out.partial-*'))
+
+
+def write_bag(path, topics):
+    """Write a bag with one message per topic: {topic: (msgtype, message)}."""
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        for topic, (msgtype, message) in topics.items():
+            connection = writer.add_connection(topic, msgtype, typestore=TYPESTORE)
+            writer.write(connection, 1, TYPESTORE.serialize_cdr(message, msgtype))
+
+
+def test_a_bag_without_the_needed_topics_lists_what_it_has(tmp_path, capsys):
+    string = TYPESTORE.types['std_msgs/msg/String'](data='x')
+    write_bag(tmp_path / 'bag', {'chatter': ('std_msgs/msg/String', string)})
+    status, _, error = run_cli(capsys, 'replay', str(tmp_path / 'bag'), '-o',
+                               str(tmp_path / 'out'))
+    assert status == 2
+    assert 'missing topics joint_states, robot_description, base_pose' in error
+    assert 'the bag has chatter (std_msgs/msg/String)' in error
+
+
+def test_a_topic_of_the_wrong_type_is_named(single_support, tmp_path, capsys):
+    string = TYPESTORE.types['std_msgs/msg/String'](data='x')
+    topics = {topic: ('std_msgs/msg/String', string) for topic in
+              ('robot_description', 'base_pose', 'left_ankle_ft', 'right_ankle_ft',
+               'left_wrist_ft', 'right_wrist_ft', 'joint_states')}
+    write_bag(tmp_path / 'bag', topics)
+    status, _, error = run_cli(capsys, 'replay', str(tmp_path / 'bag'), '-o',
+                               str(tmp_path / 'out'))
+    assert status == 2
+    assert 'topic joint_states has type std_msgs/msg/String, expected ' \
+        'sensor_msgs/msg/JointState' in error
+
+
+def test_replay_command_writes_report_and_plots(single_support, tmp_path, capsys):
+    report_path = tmp_path / 'report.json'
+    status, output, _ = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                                str(tmp_path / 'out'), '--report', str(report_path),
+                                '--plot', str(tmp_path / 'plots'))
+    assert status == 0
+    assert 'margin below zero from t =' in output
+    report = json.loads(report_path.read_text())
+    assert set(report) >= {'topics', 'margin', 'conservativeness', 'contact_switches',
+                           'solve_us', 'speed_x_realtime'}
+    assert math.isfinite(report['margin']['min'])
+    names = sorted(path.name for path in (tmp_path / 'plots').iterdir())
+    assert names == ['time_series.png', 'top_view_lowest_margin.png', 'top_view_start.png']
+
+
+def test_config_errors_are_one_line(single_support, tmp_path, capsys):
+    config = tmp_path / 'bad.yaml'
+    config.write_text(CONFIG.read_text().replace('force_off_n: 30.0', 'force_off_n: 90.0', 1))
+    status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                               str(tmp_path / 'out'), '--config', str(config))
+    assert status == 2
+    assert "'contacts.left_foot.force_off_n': 90.0 N must be below force_on_n" in error
+
+
+def test_replay_error_for_an_unknown_storage(single_support, tmp_path):
+    with pytest.raises(ReplayError, match="expected 'mcap' or 'sqlite3'"):
+        Replay(single_support[0], tmp_path / 'out', storage='rosbag1')
