@@ -128,7 +128,7 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     names = ['/' + topic.lstrip('/') for topic in topics]
-    counts = {name: 0 for name in names}
+    counts = dict.fromkeys(names, 0)
     stop: List[bool] = [False]
     previous = {number: signal.signal(number, lambda *_: stop.__setitem__(0, True))
                 for number in (signal.SIGINT, signal.SIGTERM)} if own_context else {}

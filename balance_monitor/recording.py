@@ -29,8 +29,8 @@ from balance_monitor.contact_estimator import rotation_from_rpy
 from balance_monitor.equilibrium import build_equilibrium, least_norm_solution
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.polygon import PolygonComputer
-from balance_monitor.region_tracker import RegionTracker
 from balance_monitor.qp_backends import DaqpBackend, INFINITY, OPTIMAL, QpProblem
+from balance_monitor.region_tracker import RegionTracker
 from balance_monitor.robots import talos_urdf
 from msg_conversions.common import header, pose, Stamp
 from msg_conversions.factory import RosbagsFactory

@@ -336,7 +336,7 @@ class Replay:
                 replace(contact, name=self._name(contact)) for contact in snapshot.contacts))
 
     def report(self) -> dict:
-        """Return the report (see the README for its fields)."""
+        """Build the summary of the run (fields described in the README)."""
         margins = np.array([value for _, value in self.timeline.margin])
         times = np.array([time_s for time_s, _ in self.timeline.margin])
         conservativeness = []
@@ -371,19 +371,11 @@ def _percentile(values: np.ndarray, percent: float) -> Optional[float]:
 
 
 def negative_intervals(times_s: np.ndarray, margins_m: np.ndarray) -> List[List[float]]:
-    """Return the [start, end] times [s] of the runs of negative margins."""
-    intervals: List[List[float]] = []
-    start = None
-    for time_s, value in zip(times_s, margins_m):
-        if value < 0.0 and start is None:
-            start = time_s
-        elif value >= 0.0 and start is not None:
-            intervals.append([round(float(start), 4), round(float(previous), 4)])
-            start = None
-        previous = time_s
-    if start is not None:
-        intervals.append([round(float(start), 4), round(float(times_s[-1]), 4)])
-    return intervals
+    """Return the [first, last] times [s] of each run of negative margins."""
+    negative = np.asarray(margins_m) < 0.0
+    edges = np.flatnonzero(np.diff(np.concatenate([[False], negative, [False]]).astype(int)))
+    return [[round(float(times_s[first]), 4), round(float(times_s[last - 1]), 4)]
+            for first, last in zip(edges[::2], edges[1::2])]
 
 
 def replay_summary(report: dict, out: Path) -> str:
@@ -400,4 +392,3 @@ def replay_summary(report: dict, out: Path) -> str:
     if report['rejected_inputs']:
         lines.append(f'rejected inputs: {report["rejected_inputs"]}')
     return '\n'.join(lines)
-

@@ -65,7 +65,7 @@ def test_single_support_margin_crosses_zero_where_the_foot_edge_is(single_suppor
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_replay_round_trip_writes_every_output_with_input_stamps(single_support, tmp_path,
-                                                                  storage):
+                                                                 storage):
     bag, _ = single_support
     source = bag
     if storage == 'sqlite3':   # the same recording in the other storage
@@ -107,8 +107,8 @@ def test_replay_is_deterministic(single_support, tmp_path):
 
 def test_negative_intervals():
     times = np.arange(6) * 0.5
-    assert negative_intervals(times, np.array([1, -1, -1, 1, -1, -1])) == [[0.5, 1.0],
-                                                                         [2.0, 2.5]]
+    runs = negative_intervals(times, np.array([1, -1, -1, 1, -1, -1]))
+    assert runs == [[0.5, 1.0], [2.0, 2.5]]
     assert negative_intervals(times, np.ones(6)) == []
 
 

@@ -1,0 +1,68 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""play -> live nodes -> record, against the offline replay of the same recording."""
+
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from balance_monitor.bag_tools import BagToolError, play
+from balance_monitor.cli import main
+from balance_monitor.compare import compare_margins
+from balance_monitor.demo import AGREEMENT_TOLERANCE_M, RECORDED
+from balance_monitor.recording import make_recording
+from balance_monitor.replay import Replay
+from conftest import REPOSITORY
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+
+BIN = Path(sys.executable).parent
+CONFIG = REPOSITORY / 'config' / 'talos.yaml'
+
+
+def test_live_nodes_and_offline_replay_agree(tmp_path):
+    bag = tmp_path / 'recording'
+    make_recording(bag, CONFIG, 'single_support', seed=5, rate_hz=100.0)
+    nodes = subprocess.Popen([str(BIN / 'monitor'), '--ros-args', '--params-file', str(CONFIG),
+                              '--log-level', 'warn'])
+    recorder = subprocess.Popen([str(BIN / 'balance-monitor'), 'record', str(tmp_path / 'live'),
+                                 '--topics', *RECORDED], stdout=subprocess.PIPE, text=True)
+    try:
+        time.sleep(3.0)
+        assert play(bag) == 6 * 400 + 1
+        time.sleep(1.0)
+    finally:
+        for process in (recorder, nodes):
+            process.send_signal(signal.SIGINT)
+        codes = [process.wait(timeout=20) for process in (recorder, nodes)]
+    assert codes == [0, 0]
+    assert 'wrote' in recorder.stdout.read()
+    Replay(bag, tmp_path / 'offline').run()
+    agreement = compare_margins(tmp_path / 'live', tmp_path / 'offline', AGREEMENT_TOLERANCE_M)
+    assert agreement.live_count >= 0.9 * agreement.offline_count
+    assert agreement.agree, agreement
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([tmp_path / 'live'], default_typestore=typestore) as reader:
+        topics = {connection.topic for connection in reader.connections}
+    assert topics == {'/' + topic for topic in RECORDED}
+
+
+def test_play_rejects_what_is_not_a_bag(tmp_path):
+    (tmp_path / 'empty').mkdir()
+    with pytest.raises(BagToolError, match='not a readable rosbag2 recording'):
+        play(tmp_path / 'empty')
+
+
+def test_play_and_record_errors_exit_2(tmp_path, capsys):
+    (tmp_path / 'exists').mkdir()
+    assert main(['record', str(tmp_path / 'exists'), '--topics', 'com']) == 2
+    assert 'already exists' in capsys.readouterr().err
+    with pytest.raises(SystemExit) as usage:
+        main(['play', str(tmp_path / 'nothing'), '--rate', '0'])
+    assert usage.value.code == 2
+    assert 'expected a positive number' in capsys.readouterr().err
+    assert main(['play', str(tmp_path / 'nothing')]) == 2
+    assert 'not a readable rosbag2 recording' in capsys.readouterr().err
