@@ -16,6 +16,7 @@ from typing import Any, Callable, Dict, Optional, Sequence
 
 from balance_monitor.config import check_value, ConfigError, ParameterSpec
 from balance_monitor.input_error import InputError
+from balance_monitor.nodes.local_bus import LocalBus
 from balance_monitor.stages import Stage
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
@@ -72,12 +73,14 @@ class BalanceNode(Node):
     A balance_monitor node: a :class:`~balance_monitor.stages.Stage` behind DDS.
 
     :param node_name: default node name.
+    :param bus: in-process delivery to the other nodes of ``monitor`` (None: DDS only).
     :param kwargs: passed to :class:`rclpy.node.Node` (``parameter_overrides``, ``context``).
     """
 
-    def __init__(self, node_name: str, **kwargs):
+    def __init__(self, node_name: str, bus: Optional[LocalBus] = None, **kwargs):
         """Create the health publisher and its timer."""
         super().__init__(node_name, **kwargs)
+        self.bus = bus
         self.factory = RclpyFactory()
         self.stage: Optional[Stage] = None
         self._specs: Dict[str, tuple] = {}
@@ -126,12 +129,20 @@ class BalanceNode(Node):
     def advertise(self, outputs: Dict[str, tuple]) -> None:
         """Create the publishers of the stage's outputs: ``topic -> (type, qos)``."""
         for topic, (message_type, qos) in outputs.items():
-            self._outputs[topic] = self.create_publisher(message_type, topic, qos)
+            publisher = self.create_publisher(message_type, topic, qos)
+            self._outputs[topic] = (publisher, publisher.topic_name)
+            if self.bus is not None:
+                self.bus.produces(publisher.topic_name)
 
     def subscribe(self, message_type, topic: str, handler, qos, *args) -> None:
         """Feed a topic's messages to a stage handler (``handler(*args, message)``)."""
-        self.create_subscription(message_type, topic,
-                                 lambda message: self.feed(handler, *args, message), qos)
+        def deliver(message):
+            self.feed(handler, *args, message)
+        resolved = self.resolve_topic_name(topic)
+        if self.bus is not None and self.bus.carries(resolved):
+            self.bus.subscribe(resolved, deliver)
+        else:
+            self.create_subscription(message_type, topic, deliver, qos)
 
     def feed(self, handler, *args) -> None:
         """Run a stage handler: publish its outputs, or drop the input and report why."""
@@ -144,7 +155,10 @@ class BalanceNode(Node):
             return
         self._last_input_s = time.monotonic()
         for topic, message in outputs:
-            self._outputs[topic].publish(message)
+            publisher, resolved = self._outputs[topic]
+            publisher.publish(message)
+            if self.bus is not None:
+                self.bus.publish(resolved, message)
         for event in self.stage.drain_events():
             self.get_logger().info(event)
         if self.stage.health.level == ERROR:
