@@ -83,7 +83,7 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
                                        f'on {connection.topic}') from None
                 publishers[connection.id] = node.create_publisher(
                     message_type, connection.topic, _recorded_qos(connection))
-            time.sleep(0.5)   # let subscribers discover the publishers
+            _await_subscribers(publishers.values())
             while rclpy.ok(context=context):
                 start_wall, start_bag = time.monotonic(), reader.start_time
                 for connection, time_ns, raw in reader.messages():
@@ -102,6 +102,14 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
         if own_context:
             rclpy.try_shutdown(context=context)
     return sent
+
+
+def _await_subscribers(publishers, timeout_s: float = 3.0) -> None:
+    """Wait until every publisher is matched (the first messages would be lost otherwise)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and any(
+            publisher.get_subscription_count() == 0 for publisher in publishers):
+        time.sleep(0.05)
 
 
 def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,

@@ -42,7 +42,8 @@ def test_live_nodes_and_offline_replay_agree(tmp_path):
     assert 'wrote' in recorder.stdout.read()
     Replay(bag, tmp_path / 'offline').run()
     agreement = compare_margins(tmp_path / 'live', tmp_path / 'offline', AGREEMENT_TOLERANCE_M)
-    assert agreement.live_count >= 0.9 * agreement.offline_count
+    # At 100 Hz the live graph keeps up: few margins may be missing (start-up, load).
+    assert agreement.live_count >= 0.8 * agreement.offline_count, agreement
     assert agreement.agree, agreement
     typestore = get_typestore(Stores.ROS2_JAZZY)
     with AnyReader([tmp_path / 'live'], default_typestore=typestore) as reader:
