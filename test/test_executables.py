@@ -12,7 +12,7 @@ from balance_monitor.polygon import PolygonComputer
 from msg_conversions.contacts import contacts_from_cloud
 import pytest
 from ros_harness import Harness, TALOS_CONFIG
-from test_nodes import stand
+from test_nodes import publish_until, stand, STANDING_LOAD_N
 
 BIN = Path(sys.executable).parent
 LAYOUTS = {'monitor': [['monitor']],
@@ -28,10 +28,15 @@ def test_executables_publish_the_margin_of_the_core(layout):
     try:
         live.publish_description()
         stand(live, topic='region/margin')
-        assert live.spin_until(lambda: live.last('chebyshev/com_radius') is not None
-                               and live.last('chebyshev/com_radius').data > 0.03)
+        # Between processes the sensor-data subscriptions may drop a message under load: the
+        # state is constant, so publish it again until the solver has answered.
+        assert publish_until(live, lambda: live.publish_state(live.configuration(),
+                                                              STANDING_LOAD_N),
+                             lambda: live.last('chebyshev/com_radius') is not None
+                             and live.last('chebyshev/com_radius').data > 0.03)
         contacts, _ = contacts_from_cloud(live.last('contacts'))
-        polygon = PolygonComputer().compute(contacts, 90.272192, 9.81)
+        mass_kg = sum(inertia.mass for inertia in live.model.inertias)
+        polygon = PolygonComputer().compute(contacts, mass_kg, 9.81)
         com = live.last('com').point
         assert live.last('region/margin').data == pytest.approx(
             signed_distance_m(polygon, (com.x, com.y)), abs=1e-6)
