@@ -190,6 +190,10 @@ class ContactEstimator:
         frame = self.model.frame_placement(self.candidates[index].frame)
         return frame.rotation @ self._offset_rotations[index]
 
+    def unread_sensors(self) -> List[str]:
+        """Return the force-activated contacts whose sensor has not been read yet."""
+        return [contact for contact in self._switches if contact not in self._wrench_stamps_s]
+
     def is_active(self, contact: str) -> bool:
         """Whether a candidate contact is active now."""
         switch = self._switches.get(contact)

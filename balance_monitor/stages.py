@@ -19,6 +19,7 @@ from balance_monitor.config import (contact_candidates, ContactCandidate,
                                     stage_values)
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.equilibrium import EmptyContactSetError
+from balance_monitor.input_error import InputError
 from balance_monitor.margin import Margin
 from balance_monitor.polygon import (FEASIBLE as REGION_FEASIBLE, PolygonComputer,
                                      STATUS_UNBOUNDED)
@@ -130,6 +131,8 @@ class EstimatorStage(Stage):
         self.fixed_base = fixed_base
         self.input_timeout_s = input_timeout_s
         self.estimator: Optional[ContactEstimator] = None
+        self._first_joint_state_s: Optional[float] = None
+        self._early_wrenches: dict = {}
         self.health.update(STALE, 'waiting for robot_description')
 
     def load_model(self, urdf: str) -> None:
@@ -169,8 +172,11 @@ class EstimatorStage(Stage):
         return []
 
     def on_wrench(self, contact: str, message) -> List[Output]:
-        """Take a reading of a contact's force sensor (ignored before the first joint state)."""
-        if self.estimator is None or not self.estimator.has_joint_state:
+        """Take a reading of a contact's force sensor (kept until the first joint state)."""
+        if self.estimator is None:
+            return []
+        if not self.estimator.has_joint_state:   # nothing to rotate it with yet
+            self._early_wrenches[contact] = message
             return []
         if self.estimator.add_wrench(contact, message.header.frame_id, read_force(message),
                                      Stamp.of(message).seconds):
@@ -185,6 +191,20 @@ class EstimatorStage(Stage):
         stamp = Stamp.of(message)
         names, positions = read_joint_state(message)
         self.estimator.set_joint_state(names, positions)
+        if self._first_joint_state_s is None:
+            self._first_joint_state_s = stamp.seconds
+            for contact, reading in self._early_wrenches.items():
+                try:
+                    self.on_wrench(contact, reading)
+                except InputError as error:
+                    self.reject(error)
+            self._early_wrenches.clear()
+        unread = self.estimator.unread_sensors()
+        if unread and stamp.seconds - self._first_joint_state_s < self.input_timeout_s:
+            # At start-up, sensors that have not spoken yet would make a contact set that is
+            # wrong (often empty): wait for them, for input_timeout_s at most.
+            self.health.update(STALE, f'waiting for the wrenches of {", ".join(unread)}')
+            return []
         estimate = self.estimator.estimate(stamp.seconds)
         factory, frame = self.factory, self.world_frame
         active = ', '.join(contact.name for contact in estimate.contacts) or 'none'

@@ -19,7 +19,8 @@ from rclpy.time import Time
 from ros_harness import Harness, talos_parameters
 
 GRAVITY = 9.81
-STANDING_LOAD_N = {'left_foot': 440.0, 'right_foot': 440.0}
+STANDING_LOAD_N = {'left_foot': 440.0, 'right_foot': 440.0, 'left_hand': 0.0,
+                   'right_hand': 0.0}
 
 
 @pytest.fixture

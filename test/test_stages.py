@@ -1,0 +1,61 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""The estimator stage at start-up: it waits for silent sensors, and keeps early readings."""
+
+from balance_monitor.config import read_parameter_file
+from balance_monitor.robots import talos_urdf
+from balance_monitor.stages import build_estimator_stage
+from msg_conversions.common import header, Stamp
+from msg_conversions.contacts import contacts_from_cloud
+from msg_conversions.diagnostics import STALE
+from msg_conversions.factory import RosbagsFactory
+import numpy as np
+from ros_harness import TALOS_CONFIG
+from rosbags.typesys import get_typestore, Stores
+
+FACTORY = RosbagsFactory(get_typestore(Stores.ROS2_JAZZY))
+SENSORS = {'left_foot': 'leg_left_6_link', 'right_foot': 'leg_right_6_link',
+           'left_hand': 'wrist_left_ft_link', 'right_hand': 'wrist_right_ft_link'}
+
+
+def estimator():
+    """Return the Talos estimator stage with its model loaded."""
+    stage = build_estimator_stage(FACTORY, read_parameter_file(TALOS_CONFIG, 'x').__getitem__)
+    stage.load_model(talos_urdf())
+    return stage
+
+
+def joint_state(stage, seconds: float):
+    """Return a neutral joint state at a time."""
+    names = list(stage.estimator.model.joint_names)
+    return FACTORY.make('sensor_msgs/msg/JointState',
+                        header=header(FACTORY, Stamp.from_seconds(seconds), ''), name=names,
+                        position=np.zeros(len(names)))
+
+
+def wrench(contact: str, seconds: float, force_z_n: float):
+    """Return a sensor reading along the sensor's z axis."""
+    vector = FACTORY.make('geometry_msgs/msg/Vector3', x=0.0, y=0.0, z=force_z_n)
+    return FACTORY.make('geometry_msgs/msg/WrenchStamped',
+                        header=header(FACTORY, Stamp.from_seconds(seconds), SENSORS[contact]),
+                        wrench=FACTORY.make('geometry_msgs/msg/Wrench', force=vector))
+
+
+def test_silent_sensors_hold_the_first_outputs_for_input_timeout():
+    stage = estimator()
+    assert stage.on_joint_state(joint_state(stage, 10.0)) == []
+    assert stage.health.level == STALE
+    assert 'waiting for the wrenches of left_foot, right_foot, left_hand, right_hand' in \
+        stage.health.message
+    outputs = stage.on_joint_state(joint_state(stage, 10.0 + stage.input_timeout_s))
+    assert [topic for topic, _ in outputs] == ['contacts', 'contacts/frames', 'com']
+    assert 'no wrench for left_foot yet' in stage.health.message
+
+
+def test_readings_before_the_first_joint_state_count():
+    stage = estimator()
+    for contact in SENSORS:
+        stage.on_wrench(contact, wrench(contact, 5.0, 400.0 if 'foot' in contact else 0.0))
+    outputs = dict(stage.on_joint_state(joint_state(stage, 5.0)))
+    contacts, indices = contacts_from_cloud(outputs['contacts'])
+    assert indices == (0, 1)   # both feet on at the very first joint state
