@@ -34,16 +34,6 @@ def _cached_cone(friction: float, half_length_m: float, half_width_m: float,
     return wrench_cone(contact)
 
 
-def cone_of(contact: Contact) -> WrenchCone:
-    """
-    Return a contact's wrench cone, cached by its parameters (poses change, cones rarely do).
-
-    :param contact: the contact.
-    """
-    return _cached_cone(contact.friction, contact.half_length_m, contact.half_width_m,
-                        contact.max_normal_force_n)
-
-
 def least_norm_solution(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     """
     Return the minimum-norm solution of ``matrix @ x = rhs`` for a wide matrix.
@@ -140,6 +130,30 @@ class EquilibriumModel:
         return wrenches
 
 
+@functools.lru_cache(maxsize=64)
+def _stacked_cones(shape: tuple) -> tuple:
+    """
+    Return the block-diagonal cone data of a contact-set shape (poses change, shapes rarely).
+
+    :param shape: per contact, ``(friction, half_length, half_width, max_normal_force)``.
+    :return: ``(cone_matrix, cone_bound [N], row_norms, wrench_slices)``, read-only arrays.
+    """
+    cones = [_cached_cone(*parameters) for parameters in shape]
+    sizes = [3 if parameters[1] == 0.0 else 6 for parameters in shape]
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    row_offsets = np.concatenate([[0], np.cumsum([len(cone.bound) for cone in cones])])
+    cone_matrix = np.zeros((row_offsets[-1], offsets[-1]))
+    for index, cone in enumerate(cones):
+        cone_matrix[row_offsets[index]:row_offsets[index + 1],
+                    offsets[index]:offsets[index + 1]] = cone.matrix
+    arrays = (cone_matrix, np.concatenate([cone.bound for cone in cones]),
+              np.concatenate([cone.row_norms for cone in cones]))
+    for array in arrays:
+        array.flags.writeable = False
+    slices = tuple(slice(offsets[i], offsets[i + 1]) for i in range(len(shape)))
+    return arrays + (slices,)
+
+
 def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2: float,
                       reference_m) -> EquilibriumModel:
     """
@@ -156,23 +170,19 @@ def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2:
         raise EmptyContactSetError('the contact set is empty: no wrench can balance gravity')
     weight_n = float(mass_kg) * float(gravity_mps2)
     reference = np.asarray(reference_m, dtype=float)
-    cones = [cone_of(contact) for contact in contacts]
-    sizes = [contact.wrench_size for contact in contacts]
-    offsets = np.concatenate([[0], np.cumsum(sizes)])
-    row_offsets = np.concatenate([[0], np.cumsum([len(cone.bound) for cone in cones])])
-    cone_matrix = np.zeros((row_offsets[-1], offsets[-1]))
-    grasp = np.zeros((6, offsets[-1]))
-    for index, (contact, cone) in enumerate(zip(contacts, cones)):
-        cols = slice(offsets[index], offsets[index + 1])
-        cone_matrix[row_offsets[index]:row_offsets[index + 1], cols] = cone.matrix
-        grasp[:, cols] = grasp_block(contact, reference)
+    cone_matrix, cone_bound, row_norms, slices = _stacked_cones(tuple(
+        (contact.friction, contact.half_length_m, contact.half_width_m,
+         contact.max_normal_force_n) for contact in contacts))
+    grasp = np.zeros((6, cone_matrix.shape[1]))
+    for contact, part in zip(contacts, slices):
+        grasp[:, part] = grasp_block(contact, reference)
     return EquilibriumModel(
         contacts=contacts,
         weight_n=weight_n,
         reference_m=reference,
-        wrench_slices=tuple(slice(offsets[i], offsets[i + 1]) for i in range(len(contacts))),
+        wrench_slices=slices,
         cone_matrix=cone_matrix,
-        cone_bound=np.concatenate([cone.bound for cone in cones]) / weight_n,
-        cone_row_norms=np.concatenate([cone.row_norms for cone in cones]),
+        cone_bound=cone_bound / weight_n,
+        cone_row_norms=row_norms,
         grasp=grasp,
     )

@@ -23,6 +23,8 @@ import osqp
 import scipy.sparse as sparse
 
 INFINITY = 1e30  # DAQP's infinity; every backend maps |bound| >= INFINITY to its own.
+PROXIMAL_WEIGHT = 1e-2  # DAQP's eps_prox for QPs (see DaqpBackend._setup)
+PROXIMAL_TOLERANCE = 1e-8  # and its eta_prox
 
 OPTIMAL = 'optimal'
 INFEASIBLE = 'infeasible'
@@ -136,6 +138,14 @@ class DaqpBackend(QpBackend):
 
     def _setup(self, problem):
         self._model = daqp.Model()
+        if problem.hessian is not None:
+            # Our QPs have semi-definite Hessians (only the CoM is in the cost). With its default
+            # proximal setting DAQP failed on 7 of 1000 jittered Chebyshev scenes (the target
+            # then falls back to an optimal CoM up to 17 mm farther); with this one on none,
+            # within 5 um of HiGHS's target, in fewer iterations. The tighter proximal tolerance
+            # makes repeated solves agree to 1e-9 m (3.6e-7 m with the default).
+            self._model.settings = {'eps_prox': PROXIMAL_WEIGHT,
+                                    'eta_prox': PROXIMAL_TOLERANCE}
         self._model.setup(*self._arrays(problem))
 
     def _update(self, problem):

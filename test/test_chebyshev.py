@@ -4,6 +4,7 @@
 
 import math
 
+from balance_monitor.bench import scene
 from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.com_radius import LEAST_NORM_REDISTRIBUTION, NO_BOUND, SURFACE_MOMENT_SHARE
 from balance_monitor.contact import Contact
@@ -157,6 +158,23 @@ def test_target_is_the_near_optimal_com_closest_to_the_reference():
         if previous is not None:  # continuous: 20 mm reference steps, no larger target steps
             assert np.linalg.norm(target - previous) <= 0.0201
         previous = target
+
+
+def test_daqp_target_stage_converges_and_agrees_with_highs():
+    """A stream of jittered scenes (warm starts): DAQP's closest CoM on every frame."""
+    rng = np.random.default_rng(0)
+    scenes = [scene(3, rng) for _ in range(300)]
+    daqp_solver, highs_solver = ChebyshevSolver('daqp'), ChebyshevSolver('highs')
+    reference = np.array([0.0, 0.0, 0.9])
+    compared = 0
+    for contacts in [scenes[0]] + scenes:
+        first = daqp_solver.solve(contacts, 90.0, GRAVITY, reference)
+        assert first.target_is_closest, first.message
+        second = highs_solver.solve(contacts, 90.0, GRAVITY, reference)
+        if second.target_is_closest:   # HiGHS's QP sometimes reports a solve error
+            compared += 1
+            assert np.linalg.norm(first.com_target_m - second.com_target_m) < 5e-5
+    assert compared >= 250
 
 
 def test_reference_inside_the_optimal_set_is_its_own_target():
