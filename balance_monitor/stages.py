@@ -62,11 +62,6 @@ class Stage:
         events, self.events = self.events, []
         return events
 
-    def _contacts(self, message):
-        require_frame(message, self.world_frame, 'contacts')
-        contacts, _ = contacts_from_cloud(message)
-        return contacts
-
 
 class WeightedStage(Stage):
     """
@@ -111,6 +106,13 @@ class WeightedStage(Stage):
             self.health.update(STALE, 'waiting for robot_description (or set the mass)')
             return None
         return self.mass_kg, self.gravity_mps2
+
+    def _read_contacts(self, message) -> Optional[tuple]:
+        """Return (stamp, contacts, mass, gravity) of a ``contacts`` message; None without m."""
+        require_frame(message, self.world_frame, 'contacts')
+        contacts, _ = contacts_from_cloud(message)
+        weight = self.weight()
+        return None if weight is None else (Stamp.of(message), contacts) + weight
 
 
 class EstimatorStage(Stage):
@@ -243,17 +245,16 @@ class SolverStage(WeightedStage):
 
     def on_contacts(self, message) -> List[Output]:
         """Solve; publish target and radii (radii 0 and no target when infeasible)."""
-        stamp = Stamp.of(message)
-        contacts = self._contacts(message)
-        weight = self.weight()
-        if weight is None:
+        read = self._read_contacts(message)
+        if read is None:
             return []
+        stamp, contacts, mass_kg, gravity_mps2 = read
         reference = self.reference_m
         if reference is None:
             reference = np.mean([contact.position_m for contact in contacts], axis=0) \
                 if contacts else np.zeros(3)
         try:
-            result = self.result = self.solver.solve(contacts, weight[0], weight[1], reference)
+            result = self.result = self.solver.solve(contacts, mass_kg, gravity_mps2, reference)
         except EmptyContactSetError as error:
             self.result = None
             self.health.update(ERROR, str(error))
@@ -302,13 +303,12 @@ class RegionStage(WeightedStage):
 
     def on_contacts(self, message) -> List[Output]:
         """Recompute the polygon when the contact set changed, and publish it then."""
-        stamp = Stamp.of(message)
-        contacts = self._contacts(message)
-        weight = self.weight()
-        if weight is None:
+        read = self._read_contacts(message)
+        if read is None:
             return []
+        stamp, contacts, mass_kg, gravity_mps2 = read
         try:
-            changed = self.tracker.update(contacts, weight[0], weight[1])
+            changed = self.tracker.update(contacts, mass_kg, gravity_mps2)
         except EmptyContactSetError as error:
             self.health.update(ERROR, str(error))
             return []

@@ -60,4 +60,4 @@ class BalanceRegionNode(BalanceNode):
 
 def main(args=None) -> int:
     """Run the balance region node."""
-    return run(BalanceRegionNode, args)
+    return run(lambda: [BalanceRegionNode()], 'balance_region', args)

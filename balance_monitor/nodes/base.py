@@ -12,7 +12,7 @@ its reason and changes nothing. Health is published at 1 Hz; an input older than
 
 import sys
 import time
-from typing import Any, Callable, Dict, Optional, Sequence
+from typing import Any, Callable, Dict, Iterable, Optional, Sequence
 
 from balance_monitor.config import check_value, ConfigError, ParameterSpec
 from balance_monitor.input_error import InputError
@@ -211,29 +211,32 @@ class BalanceNode(Node):
                                                    self.get_namespace(), health))
 
 
-def run(node_class, args=None) -> int:
+def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
     """
-    Run one node until Ctrl-C or shutdown (the Jazzy entry-point pattern).
+    Spin nodes on one EventsExecutor until Ctrl-C or shutdown (the Jazzy entry-point pattern).
 
-    :param node_class: a :class:`BalanceNode` subclass.
+    :param make_nodes: yields the nodes, built after ``rclpy.init``.
+    :param name: the executable's name, for the start-up error.
     :param args: command-line arguments for rclpy (``--ros-args ...``).
-    :return: 0, or 2 after a one-line message when the node cannot start.
+    :return: 0, or 2 after a one-line message when a node cannot start.
     """
     rclpy.init(args=args)
-    node = None
+    nodes = []
+    executor = EventsExecutor()
     try:
-        node = node_class()
-        executor = EventsExecutor()
-        executor.add_node(node)
+        for node in make_nodes():
+            nodes.append(node)
+            executor.add_node(node)
         while rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
     except STARTUP_ERRORS as error:
-        print(f'{node_class.__name__}: cannot start: {error}', file=sys.stderr)
+        print(f'{name}: cannot start: {error}', file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
+        executor.shutdown()
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

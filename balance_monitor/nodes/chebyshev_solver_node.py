@@ -53,4 +53,4 @@ class ChebyshevSolverNode(BalanceNode):
 
 def main(args=None) -> int:
     """Run the Chebyshev solver."""
-    return run(ChebyshevSolverNode, args)
+    return run(lambda: [ChebyshevSolverNode()], 'chebyshev_solver', args)

@@ -69,4 +69,4 @@ class ContactEstimatorNode(BalanceNode):
 
 def main(args=None) -> int:
     """Run the contact estimator."""
-    return run(ContactEstimatorNode, args)
+    return run(lambda: [ContactEstimatorNode()], 'contact_estimator', args)
