@@ -32,10 +32,18 @@ STATUS_INFEASIBLE = 'infeasible'
 STATUS_UNBOUNDED = 'unbounded'
 SOLVER_FAILURE = 'solver_failure'
 
+# Weight of |r - r*, w|^2 / 2 next to |delta|^2 / 2 in stage 2's cost (w in units of m g). It
+# makes the QP strictly convex, so DAQP needs no proximal iterations: with them, 1 % of the
+# bundled recording's target QPs took over 0.9 ms and some hit the iteration limit (the target
+# then fell back to an optimal CoM 40 mm away). 1e-6 left DAQP calling 2.6 % of random-reference
+# QPs infeasible, 1e-5 0.2 %, 1e-4 none of 4000; the target moves by ~1.5 um per 1e-4.
+TARGET_REGULARISATION = 1e-4
+
 # Normalised radius cap (in units of m g) and CoM box [m]: reaching either means unbounded.
 RADIUS_CAP = 10.0
 COM_BOX_HALF_SIZE_M = 10.0
 
+_GRAVITY_GRAM = EquilibriumModel.gravity_columns() @ EquilibriumModel.gravity_columns().T
 _DELTA = slice(0, 2)
 _RADIUS = 2
 _WRENCHES = 3
@@ -96,13 +104,15 @@ def certify(model: EquilibriumModel, delta_m: np.ndarray, stacked: np.ndarray) -
     :return: ``(delta_m, stacked, radius)`` corrected, with the normalised radius of the
         largest ball around every corrected wrench inside its cone (negative: outside).
     """
+    # The unknowns are (delta, stacked) and the equilibrium matrix is [gravity_columns, grasp]:
+    # its Gram matrix is the grasp's (cached) plus the gravity columns'.
     matrix = np.hstack([model.gravity_columns(), model.grasp])
-    unknowns = np.concatenate([delta_m, stacked])
-    residual = matrix @ unknowns - model.equilibrium_rhs()
-    unknowns = unknowns - least_norm_solution(matrix, residual)
-    stacked = unknowns[2:]
+    residual = model.grasp @ stacked + model.gravity_columns() @ delta_m - model.equilibrium_rhs()
+    correction = least_norm_solution(matrix, residual, model.grasp_gram + _GRAVITY_GRAM)
+    delta = delta_m - correction[:2]
+    stacked = stacked - correction[2:]
     slack = model.cone_bound - model.cone_matrix @ stacked
-    return unknowns[:2], stacked, float(np.min(slack / model.cone_row_norms))
+    return delta, stacked, float(np.min(slack / model.cone_row_norms))
 
 
 class ChebyshevSolver:
@@ -122,6 +132,7 @@ class ChebyshevSolver:
         self.radius_tolerance = radius_tolerance
         self._radius_stage = make_backend(solver)
         self._target_stage = make_backend(solver)
+        self._stage_problems: Optional[_StageProblems] = None
 
     def solve(self, contacts: Sequence[Contact], mass_kg: float, gravity_mps2: float,
               reference_com_m, com_height_m: Optional[float] = None) -> ChebyshevResult:
@@ -146,32 +157,17 @@ class ChebyshevSolver:
         result.solve_time_s = time.perf_counter() - start
         return result
 
-    def _problem(self, model: EquilibriumModel) -> QpProblem:
-        count = model.wrench_count
-        size = _WRENCHES + count
-        rows = 6 + len(model.cone_bound)
-        matrix = np.zeros((rows, size))
-        matrix[0:6, _DELTA] = model.gravity_columns()
-        matrix[0:6, _WRENCHES:] = model.grasp
-        matrix[6:, _RADIUS] = model.cone_row_norms
-        matrix[6:, _WRENCHES:] = model.cone_matrix
-        lower = np.concatenate([model.equilibrium_rhs(), np.full(len(model.cone_bound),
-                                                                 -INFINITY)])
-        upper = np.concatenate([model.equilibrium_rhs(), model.cone_bound])
-        equality = np.zeros(rows, dtype=bool)
-        equality[:6] = True
-        variable_lower = np.full(size, -INFINITY)
-        variable_upper = np.full(size, INFINITY)
-        variable_lower[_DELTA], variable_upper[_DELTA] = -COM_BOX_HALF_SIZE_M, COM_BOX_HALF_SIZE_M
-        variable_lower[_RADIUS], variable_upper[_RADIUS] = -RADIUS_CAP, RADIUS_CAP
-        cost = np.zeros(size)
-        cost[_RADIUS] = -1.0
-        return QpProblem(None, cost, matrix, lower, upper, equality, variable_lower,
-                         variable_upper)
+    def _problems(self, model: EquilibriumModel) -> '_StageProblems':
+        problems = self._stage_problems
+        if problems is None or not problems.fits(model):
+            problems = self._stage_problems = _StageProblems(model)
+        else:
+            problems.set_grasp(model.grasp)
+        return problems
 
     def _solve_model(self, model: EquilibriumModel, com_height_m: float) -> ChebyshevResult:
-        problem = self._problem(model)
-        first = self._radius_stage.solve(problem)
+        problems = self._problems(model)
+        first = self._radius_stage.solve(problems.radius)
         iterations = first.iterations
         if first.status == INFEASIBLE:
             return self._failure(STATUS_INFEASIBLE, 'no contact wrenches balance gravity',
@@ -184,11 +180,9 @@ class ChebyshevSolver:
             return self._failure(STATUS_INFEASIBLE, 'no contact wrenches balance gravity',
                                  iterations, optimal_radius * model.weight_n)
         # Stage 2: closest CoM to the reference among near-optimal ones.
-        problem.cost = np.zeros_like(problem.cost)
-        problem.hessian = np.zeros((len(problem.cost), len(problem.cost)))
-        problem.hessian[0, 0] = problem.hessian[1, 1] = 1.0
-        problem.variable_lower[_RADIUS] = (1.0 - self.radius_tolerance) * optimal_radius
-        second = self._target_stage.solve(problem)
+        problems.target.variable_lower[_RADIUS] = (1.0 - self.radius_tolerance) * optimal_radius
+        problems.target.cost[_RADIUS] = -TARGET_REGULARISATION * optimal_radius
+        second = self._target_stage.solve(problems.target)
         iterations += second.iterations
         target_is_closest = second.status == OPTIMAL
         solution = second.x if target_is_closest else first.x
@@ -225,3 +219,51 @@ class ChebyshevSolver:
                  optimal_radius_n: float = 0.0) -> ChebyshevResult:
         return ChebyshevResult(status=status, solver=self.solver, iterations=iterations,
                                optimal_radius_n=optimal_radius_n, message=message)
+
+
+class _StageProblems:
+    """
+    The two stages' problems for one contact-set shape and weight; poses change only the grasp.
+
+    Unknowns: ``(delta_x, delta_y, r, stacked wrenches)``. Stage 1 maximises r; stage 2 (the
+    same constraints, sharing the matrix) minimises ``|delta|^2 / 2`` with r bounded below,
+    plus ``TARGET_REGULARISATION (|r - r*|^2 + |w|^2) / 2``: among the solutions that reach
+    the closest CoM it prefers the smallest wrenches and r nearest r*. The term moves the CoM
+    by micrometres at most, as the tests against HiGHS's exact QP check.
+    """
+
+    def __init__(self, model: EquilibriumModel):
+        """Build both problems of a model."""
+        self._cone_matrix = model.cone_matrix
+        self._weight_n = model.weight_n
+        size = _WRENCHES + model.wrench_count
+        cone_rows = len(model.cone_bound)
+        matrix = np.zeros((6 + cone_rows, size))
+        matrix[0:6, _DELTA] = model.gravity_columns()
+        matrix[0:6, _WRENCHES:] = model.grasp
+        matrix[6:, _RADIUS] = model.cone_row_norms
+        matrix[6:, _WRENCHES:] = model.cone_matrix
+        lower = np.concatenate([model.equilibrium_rhs(), np.full(cone_rows, -INFINITY)])
+        upper = np.concatenate([model.equilibrium_rhs(), model.cone_bound])
+        equality = np.zeros(len(lower), dtype=bool)
+        equality[:6] = True
+        variable_lower = np.full(size, -INFINITY)
+        variable_upper = np.full(size, INFINITY)
+        variable_lower[_DELTA], variable_upper[_DELTA] = -COM_BOX_HALF_SIZE_M, COM_BOX_HALF_SIZE_M
+        variable_lower[_RADIUS], variable_upper[_RADIUS] = -RADIUS_CAP, RADIUS_CAP
+        cost = np.zeros(size)
+        cost[_RADIUS] = -1.0
+        self.radius = QpProblem(None, cost, matrix, lower, upper, equality, variable_lower,
+                                variable_upper)
+        hessian = np.diag(np.full(size, TARGET_REGULARISATION))
+        hessian[0, 0] = hessian[1, 1] = 1.0
+        self.target = QpProblem(hessian, np.zeros(size), matrix, lower, upper, equality,
+                                variable_lower.copy(), variable_upper)
+
+    def fits(self, model: EquilibriumModel) -> bool:
+        """Whether a model has this shape (the same cached cone blocks) and weight."""
+        return model.cone_matrix is self._cone_matrix and model.weight_n == self._weight_n
+
+    def set_grasp(self, grasp: np.ndarray) -> None:
+        """Write a new grasp matrix (new contact poses) into both problems."""
+        self.radius.matrix[0:6, _WRENCHES:] = grasp

@@ -59,7 +59,7 @@ def least_norm_redistribution_factor(model: EquilibriumModel) -> float:
     moment_axes = np.zeros((6, 2))
     moment_axes[3, 0] = 1.0
     moment_axes[4, 1] = 1.0
-    redistribution = least_norm_solution(model.grasp, moment_axes)
+    redistribution = least_norm_solution(model.grasp, moment_axes, model.grasp_gram)
     residual = np.abs(model.grasp @ redistribution - moment_axes).max()
     if not residual <= _MOMENT_RESIDUAL_TOLERANCE:  # also catches NaN
         return 0.0

@@ -15,7 +15,7 @@ scene far from the origin is as well conditioned as one at it. Equilibrium reads
 
 from dataclasses import dataclass
 import functools
-from typing import Sequence
+from typing import Optional, Sequence
 
 from balance_monitor.contact import Contact
 from balance_monitor.wrench_cone import wrench_cone, WrenchCone
@@ -34,43 +34,101 @@ def _cached_cone(friction: float, half_length_m: float, half_width_m: float,
     return wrench_cone(contact)
 
 
-def least_norm_solution(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+def least_norm_solution(matrix: np.ndarray, rhs: np.ndarray,
+                        gram: Optional[np.ndarray] = None) -> np.ndarray:
     """
     Return the minimum-norm solution of ``matrix @ x = rhs`` for a wide matrix.
 
-    Uses the 6 x 6 normal equations (fast) when ``matrix`` has full row rank, else a
-    least-squares solve; callers check the residual when the system may be inconsistent.
+    Uses the normal equations (fast) when ``matrix`` has full row rank, else a least-squares
+    solve; callers check the residual when the system may be inconsistent.
 
     :param matrix: m x n, m <= n.
     :param rhs: m or m x k.
+    :param gram: ``matrix @ matrix.T`` when the caller has it already.
     """
     try:
-        return matrix.T @ np.linalg.solve(matrix @ matrix.T, rhs)
+        return matrix.T @ np.linalg.solve(matrix @ matrix.T if gram is None else gram, rhs)
     except np.linalg.LinAlgError:
         return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
 
 
-def skew(vector: np.ndarray) -> np.ndarray:
-    """Return the cross-product matrix of a 3-vector."""
-    x, y, z = vector
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+# _SKEW[a] is the cross-product matrix of the a-th unit vector: skew(d) = sum_a d_a _SKEW[a].
+_SKEW = np.zeros((3, 3, 3))
+_SKEW[0, 2, 1], _SKEW[0, 1, 2] = 1.0, -1.0
+_SKEW[1, 0, 2], _SKEW[1, 2, 0] = 1.0, -1.0
+_SKEW[2, 1, 0], _SKEW[2, 0, 1] = 1.0, -1.0
+_SKEW_ROWS = _SKEW.reshape(3, 9)
 
 
-def grasp_block(contact: Contact, reference_m: np.ndarray) -> np.ndarray:
+@dataclass(frozen=True)
+class _GraspLayout:
     """
-    Return the map from a contact's local wrench to the world wrench about a reference point.
+    Where each contact's blocks lie in the flattened 6 x n grasp matrix.
 
-    :param contact: the contact.
+    A contact's block is ``[[R, 0], [skew(p - reference) R, R]]`` (surface) or
+    ``[[R], [skew(p - reference) R]]`` (point), R its rotation and p its position.
+
+    :ivar width: n, the stacked wrench size.
+    :ivar force_rotation: flat grasp index of every entry of every contact's force rotation
+        block, in the order of the stacked 3 x 3 rotations.
+    :ivar lever: likewise for the ``skew(p - reference) R`` blocks.
+    :ivar moment_rotation: flat indices of the surfaces' moment rotation blocks.
+    :ivar moment_source: which stacked rotation entries go to ``moment_rotation``.
+    """
+
+    width: int
+    force_rotation: np.ndarray
+    lever: np.ndarray
+    moment_rotation: np.ndarray
+    moment_source: np.ndarray
+
+
+def _grasp_layout(sizes: Sequence[int]) -> _GraspLayout:
+    width = int(sum(sizes))
+    block = np.arange(3)[:, None] * width + np.arange(3)[None, :]
+    force, lever, moment, source = [], [], [], []
+    start = 0
+    for index, size in enumerate(sizes):
+        force.append((block + start).ravel())
+        lever.append((block + 3 * width + start).ravel())
+        if size == 6:
+            moment.append((block + 3 * width + start + 3).ravel())
+            source.append(np.arange(9) + 9 * index)
+        start += size
+    empty = np.zeros(0, dtype=int)
+    return _GraspLayout(width, np.concatenate(force), np.concatenate(lever),
+                        np.concatenate(moment) if moment else empty,
+                        np.concatenate(source) if source else empty)
+
+
+def grasp_matrix(contacts: Sequence[Contact], reference_m: np.ndarray,
+                 layout: _GraspLayout) -> np.ndarray:
+    """
+    Return the map from the stacked local wrenches to the world wrench about a reference point.
+
+    :param contacts: the contacts, in the layout's order.
     :param reference_m: the point about which moments are taken, world frame [m].
-    :return: 6 x 6 (surface) or 6 x 3 (point) matrix.
+    :param layout: where each contact's blocks go (from the contact-set shape).
+    :return: 6 x n matrix; columns of contact i act on its wrench in its own frame.
     """
-    rotation = contact.rotation
-    block = np.zeros((6, contact.wrench_size))
-    block[0:3, 0:3] = rotation
-    block[3:6, 0:3] = skew(np.asarray(contact.position_m) - reference_m) @ rotation
-    if not contact.is_point:
-        block[3:6, 3:6] = rotation
-    return block
+    rotations = np.array([contact.rotation for contact in contacts])
+    levers = np.array([contact.position_m for contact in contacts]) - reference_m
+    lever_rotations = (levers @ _SKEW_ROWS).reshape(-1, 3, 3) @ rotations
+    grasp = np.zeros((6, layout.width))
+    flat = grasp.reshape(-1)
+    entries = rotations.reshape(-1)
+    flat[layout.force_rotation] = entries
+    flat[layout.lever] = lever_rotations.reshape(-1)
+    flat[layout.moment_rotation] = entries[layout.moment_source]
+    return grasp
+
+
+_GRAVITY_COLUMNS = np.zeros((6, 2))
+_GRAVITY_COLUMNS[4, 0] = 1.0
+_GRAVITY_COLUMNS[3, 1] = -1.0
+_UNIT_WEIGHT = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+for _constant in (_GRAVITY_COLUMNS, _UNIT_WEIGHT):
+    _constant.flags.writeable = False
 
 
 @dataclass
@@ -98,22 +156,25 @@ class EquilibriumModel:
     cone_row_norms: np.ndarray
     grasp: np.ndarray
 
+    @functools.cached_property
+    def grasp_gram(self) -> np.ndarray:
+        """Return ``grasp @ grasp.T`` (6 x 6), shared by the least-norm solves."""
+        return self.grasp @ self.grasp.T
+
     @property
     def wrench_count(self) -> int:
         """Length of the stacked wrench vector."""
         return self.grasp.shape[1]
 
-    def gravity_columns(self) -> np.ndarray:
+    @staticmethod
+    def gravity_columns() -> np.ndarray:
         """Return the 6 x 2 coefficients of ``(delta_x, delta_y)`` in the equilibrium rows."""
-        columns = np.zeros((6, 2))
-        columns[4, 0] = 1.0
-        columns[3, 1] = -1.0
-        return columns
+        return _GRAVITY_COLUMNS
 
     @staticmethod
     def equilibrium_rhs() -> np.ndarray:
         """Return the right-hand side of the equilibrium rows (a unit weight)."""
-        return np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+        return _UNIT_WEIGHT
 
     def contact_wrenches(self, stacked: np.ndarray) -> dict:
         """
@@ -136,7 +197,8 @@ def _stacked_cones(shape: tuple) -> tuple:
     Return the block-diagonal cone data of a contact-set shape (poses change, shapes rarely).
 
     :param shape: per contact, ``(friction, half_length, half_width, max_normal_force)``.
-    :return: ``(cone_matrix, cone_bound [N], row_norms, wrench_slices)``, read-only arrays.
+    :return: ``(cone_matrix, cone_bound [N], row_norms, wrench_slices, grasp_layout)``,
+        arrays read-only.
     """
     cones = [_cached_cone(*parameters) for parameters in shape]
     sizes = [3 if parameters[1] == 0.0 else 6 for parameters in shape]
@@ -151,7 +213,7 @@ def _stacked_cones(shape: tuple) -> tuple:
     for array in arrays:
         array.flags.writeable = False
     slices = tuple(slice(offsets[i], offsets[i + 1]) for i in range(len(shape)))
-    return arrays + (slices,)
+    return arrays + (slices, _grasp_layout(sizes))
 
 
 def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2: float,
@@ -170,12 +232,9 @@ def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2:
         raise EmptyContactSetError('the contact set is empty: no wrench can balance gravity')
     weight_n = float(mass_kg) * float(gravity_mps2)
     reference = np.asarray(reference_m, dtype=float)
-    cone_matrix, cone_bound, row_norms, slices = _stacked_cones(tuple(
+    cone_matrix, cone_bound, row_norms, slices, layout = _stacked_cones(tuple(
         (contact.friction, contact.half_length_m, contact.half_width_m,
          contact.max_normal_force_n) for contact in contacts))
-    grasp = np.zeros((6, cone_matrix.shape[1]))
-    for contact, part in zip(contacts, slices):
-        grasp[:, part] = grasp_block(contact, reference)
     return EquilibriumModel(
         contacts=contacts,
         weight_n=weight_n,
@@ -184,5 +243,5 @@ def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2:
         cone_matrix=cone_matrix,
         cone_bound=cone_bound / weight_n,
         cone_row_norms=row_norms,
-        grasp=grasp,
+        grasp=grasp_matrix(contacts, reference, layout),
     )

@@ -126,31 +126,51 @@ class DaqpBackend(QpBackend):
     name = 'daqp'
     _STATUS = {-1: INFEASIBLE, -3: UNBOUNDED}
 
+    _FIELDS = ('H', 'f', 'A', 'bupper', 'blower')
+
+    def __init__(self):
+        """Start without a set-up problem."""
+        super().__init__()
+        self._zeros = np.zeros((0, 0))
+
     def _arrays(self, problem: QpProblem) -> tuple:
         n = problem.matrix.shape[1]
-        hessian = problem.hessian if problem.hessian is not None else np.zeros((n, n))
+        hessian = problem.hessian if problem.hessian is not None else self._zero_hessian(n)
         upper = np.concatenate([problem.variable_upper, problem.upper])
         lower = np.concatenate([problem.variable_lower, problem.lower])
-        sense = np.zeros(len(upper), dtype=np.int32)
-        sense[n:][problem.equality] = 5
         return (np.ascontiguousarray(hessian), problem.cost, np.ascontiguousarray(problem.matrix),
-                upper, lower, sense)
+                upper, lower)
+
+    def _zero_hessian(self, size: int) -> np.ndarray:
+        if len(self._zeros) != size:
+            self._zeros = np.zeros((size, size))
+        return self._zeros
 
     def _setup(self, problem):
         self._model = daqp.Model()
-        if problem.hessian is not None:
-            # Our QPs have semi-definite Hessians (only the CoM is in the cost). With its default
-            # proximal setting DAQP failed on 7 of 1000 jittered Chebyshev scenes (the target
-            # then falls back to an optimal CoM up to 17 mm farther); with this one on none,
-            # within 5 um of HiGHS's target, in fewer iterations. The tighter proximal tolerance
-            # makes repeated solves agree to 1e-9 m (3.6e-7 m with the default).
+        if problem.hessian is not None and not _positive_definite(problem.hessian):
+            # A semi-definite Hessian needs DAQP's proximal iterations. With its default
+            # setting DAQP failed on 7 of 1000 jittered Chebyshev scenes; with this one on
+            # none, and the tighter tolerance makes repeated solves agree to 1e-9 m.
             self._model.settings = {'eps_prox': PROXIMAL_WEIGHT,
                                     'eta_prox': PROXIMAL_TOLERANCE}
-        self._model.setup(*self._arrays(problem))
+        arrays = self._arrays(problem)
+        sense = np.zeros(len(arrays[3]), dtype=np.int32)
+        sense[problem.matrix.shape[1]:][problem.equality] = 5
+        self._model.setup(*arrays, sense)
+        # DAQP copies what it is given; keep copies to tell which parts a later problem changes.
+        self._given = [np.array(array) for array in arrays]
 
     def _update(self, problem):
-        hessian, cost, matrix, upper, lower, _ = self._arrays(problem)
-        self._model.update(H=hessian, f=cost, A=matrix, bupper=upper, blower=lower)
+        # Passing only what changed spares DAQP refactorising the rest: the polygon's LPs change
+        # only the cost, the Chebyshev stages only the grasp rows and one bound.
+        changed = {}
+        for name, array, given in zip(self._FIELDS, self._arrays(problem), self._given):
+            if array.tobytes() != given.tobytes():  # bytes: a memcmp, 5x faster than ==
+                np.copyto(given, array)
+                changed[name] = given
+        if changed:
+            self._model.update(**changed)
 
     def _solve(self):
         x, _, exitflag, info = self._model.solve()
@@ -251,6 +271,14 @@ class OsqpBackend(QpBackend):
         status_text = str(result.info.status)
         return (self._STATUS.get(status_text, FAILED), result.x, result.info.iter,
                 f'osqp {status_text}')
+
+
+def _positive_definite(matrix: np.ndarray) -> bool:
+    try:
+        np.linalg.cholesky(matrix)
+    except np.linalg.LinAlgError:
+        return False
+    return True
 
 
 def _silent_highs() -> highspy.Highs:

@@ -181,7 +181,19 @@ def test_reference_inside_the_optimal_set_is_its_own_target():
     contacts = [flat_foot('left', 0.0, 0.1), flat_foot('right', 0.0, -0.1)]
     # The near-optimal set is the segment y = 0, |x| < 0.049 m between the feet.
     result = ChebyshevSolver().solve(contacts, MASS_KG, GRAVITY, (0.03, 0.0))
-    np.testing.assert_allclose(result.com_target_m[:2], [0.03, 0.0], atol=1e-6)
+    # Stage 2's regularisation (TARGET_REGULARISATION) shifts the target by 1.5 um here.
+    np.testing.assert_allclose(result.com_target_m[:2], [0.03, 0.0], atol=2e-6)
+
+
+@pytest.mark.parametrize('count', [1, 2, 3, 4])
+def test_target_stage_never_falls_back_on_a_stream_of_random_references(count):
+    """With a weight of 1e-6 instead, DAQP called 41 of 1600 such target QPs infeasible."""
+    rng = np.random.default_rng(10 + count)
+    solver = ChebyshevSolver()
+    for _ in range(250):
+        reference = (rng.uniform(-0.2, 0.3), rng.uniform(-0.2, 0.2), 0.9)
+        result = solver.solve(scene(count, rng), MASS_KG, GRAVITY, reference)
+        assert result.ok and result.target_is_closest, result.message
 
 
 def test_repeated_solves_give_the_same_target():
