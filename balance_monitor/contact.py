@@ -138,7 +138,7 @@ def _finite_vector(contact: str, field_name: str, value, size: int) -> np.ndarra
         vector = value.astype(float)   # the fast path of the estimator and the decoders
     else:
         vector = _checked_items(contact, field_name, value, size)
-    if not np.all(np.isfinite(vector)):
+    if not np.isfinite(vector).all():
         raise ContactError(contact, field_name, f'contains NaN or Inf: {vector.tolist()}')
     return vector
 

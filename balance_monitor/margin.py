@@ -46,7 +46,7 @@ def signed_distance_m(polygon: EquilibriumPolygon, point_xy) -> Optional[float]:
     if len(vertices) < 3 or polygon.area_m2 <= _AREA_EPSILON_M2:
         return -boundary_distance
     offsets = point - vertices
-    inside = bool(np.all(edges[:, 0] * offsets[:, 1] - edges[:, 1] * offsets[:, 0] >= 0.0))
+    inside = bool((edges[:, 0] * offsets[:, 1] - edges[:, 1] * offsets[:, 0] >= 0.0).all())
     return boundary_distance if inside else -boundary_distance
 
 

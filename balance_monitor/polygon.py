@@ -166,10 +166,12 @@ def _cross(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def _distance_to_segment(point: np.ndarray, start: np.ndarray, end: np.ndarray) -> float:
-    edge = end - start
-    length_sq = float(edge @ edge)
-    t = 0.0 if length_sq == 0.0 else min(1.0, max(0.0, float((point - start) @ edge) / length_sq))
-    return float(np.linalg.norm(point - start - t * edge))
+    # Plain floats: this runs a few hundred times per polygon, on 2-vectors.
+    px, py = float(point[0]) - float(start[0]), float(point[1]) - float(start[1])
+    ex, ey = float(end[0]) - float(start[0]), float(end[1]) - float(start[1])
+    length_sq = ex * ex + ey * ey
+    t = 0.0 if length_sq == 0.0 else min(1.0, max(0.0, (px * ex + py * ey) / length_sq))
+    return math.hypot(px - t * ex, py - t * ey)
 
 
 def _without_collinear(points: np.ndarray) -> np.ndarray:
@@ -253,20 +255,21 @@ class _Search:
     def refine(self, vertices: list):
         errors = [self.edge_error(vertices, i) for i in range(len(vertices))]
         while self.linear_programs < MAX_LINEAR_PROGRAMS:
-            index = int(np.argmax(errors))
+            index = max(range(len(errors)), key=errors.__getitem__)
             if errors[index] <= self.precision_m:
                 return float(max(errors))
             vertex = vertices[index]
             following = vertices[(index + 1) % len(vertices)]
             edge = following.point - vertex.point
-            if np.linalg.norm(edge) <= _EXACT_EDGE_M:
+            length = math.hypot(edge[0], edge[1])
+            if length <= _EXACT_EDGE_M:
                 # Coincident neighbours (numerical duplicates): merge them.
                 vertex.direction_high = following.direction_high
                 vertex.edge_exact = following.edge_exact
                 del vertices[(index + 1) % len(vertices)]
                 errors = [self.edge_error(vertices, i) for i in range(len(vertices))]
                 continue
-            normal = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)
+            normal = np.array([edge[1], -edge[0]]) / length
             status, point = self.support(normal)
             if status != OPTIMAL:
                 return None

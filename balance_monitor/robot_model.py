@@ -93,7 +93,7 @@ class RobotModel:
         positions = np.asarray(positions_rad, dtype=float)
         if len(names) != len(positions):
             raise RobotModelError(f'{len(names)} joint names but {len(positions)} positions')
-        if not np.all(np.isfinite(positions)):
+        if not np.isfinite(positions).all():
             bad = [name for name, value in zip(names, positions) if not math.isfinite(value)]
             raise RobotModelError(f'joint positions contain NaN or Inf: {", ".join(bad)}')
         unknown = [name for name in names if name not in self._joint_index]
@@ -115,7 +115,7 @@ class RobotModel:
             raise RobotModelError('the model has a fixed base: it takes no base pose')
         pose = np.concatenate([np.asarray(position_m, dtype=float),
                                np.asarray(orientation_xyzw, dtype=float)])
-        if pose.shape != (7,) or not np.all(np.isfinite(pose)):
+        if pose.shape != (7,) or not np.isfinite(pose).all():
             raise RobotModelError(f'base pose must be 7 finite numbers, got {pose.tolist()}')
         norm = float(np.linalg.norm(pose[3:]))
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:

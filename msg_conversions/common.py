@@ -82,7 +82,7 @@ def pose(factory: MessageFactory, position_m, orientation_xyzw):
 
 
 def _finite(values: np.ndarray, what: str) -> np.ndarray:
-    if not np.all(np.isfinite(values)):
+    if not np.isfinite(values).all():
         raise MessageError(f'{what} contains NaN or Inf: {values.tolist()}')
     return values
 

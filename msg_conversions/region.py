@@ -137,8 +137,8 @@ class MarkerBuilder:
 
     def _line(self, ns: str, marker_id: int, vertices, rgba, closed: bool):
         vertices = [tuple(vertex) for vertex in vertices]
-        if len(vertices) < 2 or not np.all(np.isfinite(vertices)):
-            if len(vertices) == 1 and np.all(np.isfinite(vertices)):
+        if len(vertices) < 2 or not np.isfinite(vertices).all():
+            if len(vertices) == 1 and np.isfinite(vertices).all():
                 return self._sphere(ns, marker_id, vertices[0], _LINE_WIDTH_M * 2, rgba)
             return self._marker(ns, marker_id, _LINE_STRIP, action=_DELETE)
         if closed and len(vertices) > 2:
@@ -147,7 +147,7 @@ class MarkerBuilder:
                             scale=(_LINE_WIDTH_M, 0.0, 0.0), rgba=rgba)
 
     def _sphere(self, ns: str, marker_id: int, centre, diameter_m: float, rgba):
-        if centre is None or not np.all(np.isfinite(centre)):
+        if centre is None or not np.isfinite(centre).all():
             return self._marker(ns, marker_id, _SPHERE, action=_DELETE)
         return self._marker(ns, marker_id, _SPHERE, centre=centre,
                             scale=(diameter_m,) * 3, rgba=rgba)
