@@ -149,9 +149,10 @@ class DaqpBackend(QpBackend):
     def _setup(self, problem):
         self._model = daqp.Model()
         if problem.hessian is not None and not _positive_definite(problem.hessian):
-            # A semi-definite Hessian needs DAQP's proximal iterations. With its default
-            # setting DAQP failed on 7 of 1000 jittered Chebyshev scenes; with this one on
-            # none, and the tighter tolerance makes repeated solves agree to 1e-9 m.
+            # A semi-definite Hessian needs DAQP's proximal iterations. On the Chebyshev target
+            # QP, before it was regularised, DAQP's default setting failed on 7 of 1000 jittered
+            # scenes and this one on none; the tighter tolerance made repeated solves agree to
+            # 1e-9 m. (Slow, though: see chebyshev.TARGET_REGULARISATION.)
             self._model.settings = {'eps_prox': PROXIMAL_WEIGHT,
                                     'eta_prox': PROXIMAL_TOLERANCE}
         arrays = self._arrays(problem)

@@ -1,0 +1,46 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""Each backend on small problems with known answers, including in-place updates."""
+
+from balance_monitor.qp_backends import INFINITY, make_backend, OPTIMAL, QpProblem, SOLVER_NAMES
+import numpy as np
+import pytest
+
+
+def _problem(hessian) -> QpProblem:
+    """Minimise (1/2) z'Hz - z_1 with z_0 + z_1 = 1, 0 <= z_1 <= 0.5 (row), z free (bounds)."""
+    return QpProblem(hessian=hessian, cost=np.array([0.0, -1.0]),
+                     matrix=np.array([[1.0, 1.0], [0.0, 1.0]]),
+                     lower=np.array([1.0, 0.0]), upper=np.array([1.0, 0.5]),
+                     equality=np.array([True, False]),
+                     variable_lower=np.full(2, -INFINITY), variable_upper=np.full(2, INFINITY))
+
+
+@pytest.mark.parametrize('solver', SOLVER_NAMES)
+def test_semi_definite_qp_then_lp_after_updates(solver):
+    backend = make_backend(solver)
+    # Semi-definite: only z_0 is penalised; the optimum pushes z_1 to its bound 0.5.
+    problem = _problem(np.diag([1.0, 0.0]))
+    solution = backend.solve(problem)
+    assert solution.status == OPTIMAL
+    np.testing.assert_allclose(solution.x, [0.5, 0.5], atol=1e-3 if solver == 'osqp' else 1e-7)
+    # Update in place: a new bound and a new cost, same shape.
+    problem.upper[1] = 0.25
+    problem.cost[1] = 1.0
+    solution = backend.solve(problem)
+    assert solution.status == OPTIMAL
+    np.testing.assert_allclose(solution.x, [1.0, 0.0], atol=1e-3 if solver == 'osqp' else 1e-7)
+
+
+@pytest.mark.parametrize('solver', SOLVER_NAMES)
+def test_lp_changed_in_its_cost_only(solver):
+    backend = make_backend(solver)
+    problem = _problem(None)
+    problem.variable_lower[:] = -2.0
+    problem.variable_upper[:] = 2.0
+    for cost, expected in (([0.0, -1.0], [0.5, 0.5]), ([0.0, 1.0], [1.0, 0.0]),
+                           ([1.0, 0.0], [0.5, 0.5])):
+        problem.cost[:] = cost
+        solution = backend.solve(problem)
+        assert solution.status == OPTIMAL
+        np.testing.assert_allclose(solution.x, expected, atol=1e-3 if solver == 'osqp' else 1e-7)
