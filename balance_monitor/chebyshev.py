@@ -229,7 +229,7 @@ class _StageProblems:
     same constraints, sharing the matrix) minimises ``|delta|^2 / 2`` with r bounded below,
     plus ``TARGET_REGULARISATION (|r - r*|^2 + |w|^2) / 2``: among the solutions that reach
     the closest CoM it prefers the smallest wrenches and r nearest r*. The term moves the CoM
-    by micrometres at most, as the tests against HiGHS's exact QP check.
+    by micrometres (1.5 um on double support; tests compare with HiGHS's exact QP).
     """
 
     def __init__(self, model: EquilibriumModel):
@@ -265,5 +265,5 @@ class _StageProblems:
         return model.cone_matrix is self._cone_matrix and model.weight_n == self._weight_n
 
     def set_grasp(self, grasp: np.ndarray) -> None:
-        """Write a new grasp matrix (new contact poses) into both problems."""
+        """Write a new grasp matrix (new contact poses) into both problems (one shared matrix)."""
         self.radius.matrix[0:6, _WRENCHES:] = grasp
