@@ -23,8 +23,8 @@ from typing import Optional, Sequence
 from balance_monitor.com_radius import ComRadius, NO_BOUND, proven_com_radius
 from balance_monitor.contact import Contact
 from balance_monitor.equilibrium import build_equilibrium, EquilibriumModel, least_norm_solution
-from balance_monitor.qp_backends import (DEFAULT_SOLVER, INFEASIBLE, INFINITY, make_backend,
-                                         OPTIMAL, QpProblem)
+from balance_monitor.qp_backends import (BOUNDS, COST, DEFAULT_SOLVER, INFEASIBLE, INFINITY,
+                                         make_backend, MATRIX, OPTIMAL, QpProblem)
 import numpy as np
 
 FEASIBLE = 'feasible'
@@ -43,10 +43,14 @@ TARGET_REGULARISATION = 1e-4
 RADIUS_CAP = 10.0
 COM_BOX_HALF_SIZE_M = 10.0
 
-_GRAVITY_GRAM = EquilibriumModel.gravity_columns() @ EquilibriumModel.gravity_columns().T
+# Unknowns of both stages: (delta_x, delta_y, stacked wrenches, r). With r last, the first
+# 6 rows of the stages' matrix without their last column are the equilibrium matrix.
 _DELTA = slice(0, 2)
-_RADIUS = 2
-_WRENCHES = 3
+_WRENCHES = slice(2, -1)
+_RADIUS = -1
+# What a new frame changes in each stage's problem (a new shape gets new problems).
+_RADIUS_STAGE_CHANGES = frozenset((MATRIX,))
+_TARGET_STAGE_CHANGES = frozenset((MATRIX, BOUNDS, COST))
 
 
 @dataclass
@@ -94,25 +98,21 @@ class ChebyshevResult:
         return self.status in (FEASIBLE, STATUS_UNBOUNDED)
 
 
-def certify(model: EquilibriumModel, delta_m: np.ndarray, stacked: np.ndarray) -> tuple:
+def certify(model: EquilibriumModel, unknowns: np.ndarray) -> tuple:
     """
     Make equilibrium exact by a least-norm correction, then return the ball that fits.
 
     :param model: the equilibrium model.
-    :param delta_m: CoM offset from the model's reference point [m].
-    :param stacked: stacked normalised wrenches.
-    :return: ``(delta_m, stacked, radius)`` corrected, with the normalised radius of the
-        largest ball around every corrected wrench inside its cone (negative: outside).
+    :param unknowns: ``(delta_x, delta_y, stacked normalised wrenches)``, delta the CoM
+        offset from the model's reference point [m].
+    :return: ``(corrected unknowns, radius)``, with the normalised radius of the largest ball
+        around every corrected wrench inside its cone (negative: outside).
     """
-    # The unknowns are (delta, stacked) and the equilibrium matrix is [gravity_columns, grasp]:
-    # its Gram matrix is the grasp's (cached) plus the gravity columns'.
-    matrix = np.hstack([model.gravity_columns(), model.grasp])
-    residual = model.grasp @ stacked + model.gravity_columns() @ delta_m - model.equilibrium_rhs()
-    correction = least_norm_solution(matrix, residual, model.grasp_gram + _GRAVITY_GRAM)
-    delta = delta_m - correction[:2]
-    stacked = stacked - correction[2:]
-    slack = model.cone_bound - model.cone_matrix @ stacked
-    return delta, stacked, float(np.min(slack / model.cone_row_norms))
+    matrix = model.equilibrium_matrix
+    residual = matrix @ unknowns - model.equilibrium_rhs()
+    corrected = unknowns - least_norm_solution(matrix, residual, model.equilibrium_gram)
+    distances = model.cone_bound - model.cone_matrix @ corrected[_WRENCHES.start:]
+    return corrected, float(distances.min())
 
 
 class ChebyshevSolver:
@@ -147,9 +147,12 @@ class ChebyshevSolver:
         :param com_height_m: z of the returned target [m]; default the reference's z, else 0.
         """
         start = time.perf_counter()
-        reference = np.zeros(3)
-        given = np.asarray(reference_com_m, dtype=float)
-        reference[:len(given)] = given
+        reference = np.asarray(reference_com_m, dtype=float)
+        if reference.shape == (2,):
+            reference = np.append(reference, 0.0)
+        elif reference.shape != (3,):
+            raise ValueError('reference_com_m must have 2 or 3 components, got shape '
+                             f'{reference.shape}')
         if com_height_m is None:
             com_height_m = float(reference[2])
         model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
@@ -167,7 +170,7 @@ class ChebyshevSolver:
 
     def _solve_model(self, model: EquilibriumModel, com_height_m: float) -> ChebyshevResult:
         problems = self._problems(model)
-        first = self._radius_stage.solve(problems.radius)
+        first = self._radius_stage.solve(problems.radius, _RADIUS_STAGE_CHANGES)
         iterations = first.iterations
         if first.status == INFEASIBLE:
             return self._failure(STATUS_INFEASIBLE, 'no contact wrenches balance gravity',
@@ -182,11 +185,12 @@ class ChebyshevSolver:
         # Stage 2: closest CoM to the reference among near-optimal ones.
         problems.target.variable_lower[_RADIUS] = (1.0 - self.radius_tolerance) * optimal_radius
         problems.target.cost[_RADIUS] = -TARGET_REGULARISATION * optimal_radius
-        second = self._target_stage.solve(problems.target)
+        second = self._target_stage.solve(problems.target, _TARGET_STAGE_CHANGES)
         iterations += second.iterations
         target_is_closest = second.status == OPTIMAL
         solution = second.x if target_is_closest else first.x
-        delta, stacked, radius = certify(model, solution[_DELTA], solution[_WRENCHES:])
+        corrected, radius = certify(model, solution[:_RADIUS])
+        delta_x, delta_y = corrected[_DELTA].tolist()
         if radius < 0.0:
             return self._failure(SOLVER_FAILURE,
                                  f'solution violates the cones by {-radius * model.weight_n:.3g}'
@@ -194,8 +198,8 @@ class ChebyshevSolver:
                                  optimal_radius * model.weight_n)
         radius = min(radius, RADIUS_CAP)
         unbounded = max(optimal_radius, radius) >= RADIUS_CAP * (1.0 - 1e-6) or \
-            bool(np.any(np.abs(delta) >= COM_BOX_HALF_SIZE_M * (1.0 - 1e-6)))
-        target = np.array([model.reference_m[0] + delta[0], model.reference_m[1] + delta[1],
+            max(abs(delta_x), abs(delta_y)) >= COM_BOX_HALF_SIZE_M * (1.0 - 1e-6)
+        target = np.array([model.reference_m[0] + delta_x, model.reference_m[1] + delta_y,
                            com_height_m])
         radius_n = radius * model.weight_n
         return ChebyshevResult(
@@ -204,15 +208,15 @@ class ChebyshevSolver:
             r_cwc_n=len(model.contacts) * radius_n,
             com_radius=proven_com_radius(model, radius_n),
             com_target_m=target,
-            wrenches=model.contact_wrenches(stacked),
+            wrenches=model.contact_wrenches(corrected[_WRENCHES.start:]),
             optimal_radius_n=optimal_radius * model.weight_n,
             solver=self.solver,
             iterations=iterations,
             target_is_closest=target_is_closest,
-            message='; '.join(text for text in (
+            message=_joined(
                 'radius reached its cap: internal forces are unbounded' if unbounded else '',
                 '' if target_is_closest else f'target stage failed ({second.detail}): the '
-                'target is an optimal CoM, not the one closest to the reference') if text),
+                'target is an optimal CoM, not the one closest to the reference'),
         )
 
     def _failure(self, status: str, message: str, iterations: int,
@@ -221,11 +225,15 @@ class ChebyshevSolver:
                                optimal_radius_n=optimal_radius_n, message=message)
 
 
+def _joined(*messages: str) -> str:
+    return '; '.join(message for message in messages if message)
+
+
 class _StageProblems:
     """
     The two stages' problems for one contact-set shape and weight; poses change only the grasp.
 
-    Unknowns: ``(delta_x, delta_y, r, stacked wrenches)``. Stage 1 maximises r; stage 2 (the
+    Unknowns: ``(delta_x, delta_y, stacked wrenches, r)``. Stage 1 maximises r; stage 2 (the
     same constraints, sharing the matrix) minimises ``|delta|^2 / 2`` with r bounded below,
     plus ``TARGET_REGULARISATION (|r - r*|^2 + |w|^2) / 2``: among the solutions that reach
     the closest CoM it prefers the smallest wrenches and r nearest r*. The term moves the CoM
@@ -236,13 +244,12 @@ class _StageProblems:
         """Build both problems of a model."""
         self._cone_matrix = model.cone_matrix
         self._weight_n = model.weight_n
-        size = _WRENCHES + model.wrench_count
+        size = model.wrench_count + 3
         cone_rows = len(model.cone_bound)
         matrix = np.zeros((6 + cone_rows, size))
-        matrix[0:6, _DELTA] = model.gravity_columns()
-        matrix[0:6, _WRENCHES:] = model.grasp
-        matrix[6:, _RADIUS] = model.cone_row_norms
-        matrix[6:, _WRENCHES:] = model.cone_matrix
+        matrix[0:6, :_RADIUS] = model.equilibrium_matrix
+        matrix[6:, _RADIUS] = 1.0  # unit rows: U w + r <= b
+        matrix[6:, _WRENCHES] = model.cone_matrix
         lower = np.concatenate([model.equilibrium_rhs(), np.full(cone_rows, -INFINITY)])
         upper = np.concatenate([model.equilibrium_rhs(), model.cone_bound])
         equality = np.zeros(len(lower), dtype=bool)
@@ -256,7 +263,7 @@ class _StageProblems:
         self.radius = QpProblem(None, cost, matrix, lower, upper, equality, variable_lower,
                                 variable_upper)
         hessian = np.diag(np.full(size, TARGET_REGULARISATION))
-        hessian[0, 0] = hessian[1, 1] = 1.0
+        hessian[_DELTA, _DELTA] = np.eye(2)
         self.target = QpProblem(hessian, np.zeros(size), matrix, lower, upper, equality,
                                 variable_lower.copy(), variable_upper)
 
@@ -266,4 +273,4 @@ class _StageProblems:
 
     def set_grasp(self, grasp: np.ndarray) -> None:
         """Write a new grasp matrix (new contact poses) into both problems (one shared matrix)."""
-        self.radius.matrix[0:6, _WRENCHES:] = grasp
+        self.radius.matrix[0:6, _WRENCHES] = grasp

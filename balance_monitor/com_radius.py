@@ -20,6 +20,7 @@ absorb it are proven here; the larger radius wins and the result says which:
 """
 
 from dataclasses import dataclass
+import math
 
 from balance_monitor.equilibrium import EquilibriumModel, least_norm_solution
 import numpy as np
@@ -30,6 +31,14 @@ NO_BOUND = 'none'
 
 _MOMENT_RESIDUAL_TOLERANCE = 1e-9
 _TIE_TOLERANCE = 1e-9
+
+# Unit horizontal moments about x and y: the columns the redistribution must produce.
+_MOMENT_AXES = np.zeros((6, 2))
+_MOMENT_AXES[3, 0] = _MOMENT_AXES[4, 1] = 1.0
+_MOMENT_AXES.flags.writeable = False
+# Column pairs whose products give (x0 x0, x0 x1, x1 x1) of an n x 2 matrix.
+_GRAM_LEFT = np.array([0, 0, 1])
+_GRAM_RIGHT = np.array([0, 1, 1])
 
 
 @dataclass(frozen=True)
@@ -47,7 +56,7 @@ class ComRadius:
 
 def surface_moment_share_factor(model: EquilibriumModel) -> float:
     """Return ``l_s``: the number of surface contacts, each taking a share of the moment."""
-    return float(sum(not contact.is_point for contact in model.contacts))
+    return float(model.layout.surface_count)
 
 
 def least_norm_redistribution_factor(model: EquilibriumModel) -> float:
@@ -56,20 +65,16 @@ def least_norm_redistribution_factor(model: EquilibriumModel) -> float:
 
     :param model: the equilibrium model (its grasp matrix, local wrench coordinates).
     """
-    moment_axes = np.zeros((6, 2))
-    moment_axes[3, 0] = 1.0
-    moment_axes[4, 1] = 1.0
-    redistribution = least_norm_solution(model.grasp, moment_axes, model.grasp_gram)
-    residual = np.abs(model.grasp @ redistribution - moment_axes).max()
+    redistribution = least_norm_solution(model.grasp, _MOMENT_AXES, model.grasp_gram)
+    residual = np.abs(model.grasp @ redistribution - _MOMENT_AXES).max()
     if not residual <= _MOMENT_RESIDUAL_TOLERANCE:  # also catches NaN
         return 0.0
-    # Spectral norm of each contact's n x 2 block from its 2 x 2 Gram matrix [[a, b], [b, c]].
-    starts = [part.start for part in model.wrench_slices]
-    a = np.add.reduceat(redistribution[:, 0] ** 2, starts)
-    b = np.add.reduceat(redistribution[:, 0] * redistribution[:, 1], starts)
-    c = np.add.reduceat(redistribution[:, 1] ** 2, starts)
-    largest_eigenvalue = 0.5 * (a + c) + np.sqrt(0.25 * (a - c) ** 2 + b ** 2)
-    largest_gain = float(np.sqrt(largest_eigenvalue.max()))
+    # Spectral norm of each contact's n_i x 2 block from its 2 x 2 Gram matrix [[a, b], [b, c]].
+    grams = model.layout.contact_sums @ (redistribution[:, _GRAM_LEFT] *
+                                         redistribution[:, _GRAM_RIGHT])
+    largest_eigenvalue = max(0.5 * (a + c) + math.sqrt(0.25 * (a - c) ** 2 + b * b)
+                             for a, b, c in grams.tolist())
+    largest_gain = math.sqrt(largest_eigenvalue)
     return 1.0 / largest_gain if largest_gain > 0.0 else 0.0
 
 

@@ -20,6 +20,7 @@ from typing import Optional, Sequence
 from balance_monitor.contact import Contact
 from balance_monitor.wrench_cone import wrench_cone, WrenchCone
 import numpy as np
+from scipy.linalg import lapack
 
 
 class EmptyContactSetError(ValueError):
@@ -39,17 +40,19 @@ def least_norm_solution(matrix: np.ndarray, rhs: np.ndarray,
     """
     Return the minimum-norm solution of ``matrix @ x = rhs`` for a wide matrix.
 
-    Uses the normal equations (fast) when ``matrix`` has full row rank, else a least-squares
-    solve; callers check the residual when the system may be inconsistent.
+    Uses the normal equations (a Cholesky solve) when ``matrix`` has full row rank, else a
+    least-squares solve; callers check the residual when the system may be inconsistent.
 
     :param matrix: m x n, m <= n.
     :param rhs: m or m x k.
     :param gram: ``matrix @ matrix.T`` when the caller has it already.
     """
-    try:
-        return matrix.T @ np.linalg.solve(matrix @ matrix.T if gram is None else gram, rhs)
-    except np.linalg.LinAlgError:
-        return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
+    # LAPACK's dposv directly: numpy.linalg.solve costs 4 us of Python around a 6 x 6 solve,
+    # this 0.8 us, and the hot path makes two a frame.
+    _, solution, info = lapack.dposv(matrix @ matrix.T if gram is None else gram, rhs)
+    if info == 0:
+        return matrix.T @ solution
+    return np.linalg.lstsq(matrix, rhs, rcond=None)[0]
 
 
 # _SKEW[a] is the cross-product matrix of the a-th unit vector: skew(d) = sum_a d_a _SKEW[a].
@@ -61,14 +64,19 @@ _SKEW_ROWS = _SKEW.reshape(3, 9)
 
 
 @dataclass(frozen=True)
-class _GraspLayout:
+class StackedLayout:
     """
-    Where each contact's blocks lie in the flattened 6 x n grasp matrix.
+    Where each contact's entries lie in the stacked wrench vector and in the grasp matrix.
 
-    A contact's block is ``[[R, 0], [skew(p - reference) R, R]]`` (surface) or
-    ``[[R], [skew(p - reference) R]]`` (point), R its rotation and p its position.
+    One per contact-set shape (the sequence of wrench sizes). A contact's grasp block is
+    ``[[R, 0], [skew(p - reference) R, R]]`` (surface) or ``[[R], [skew(p - reference) R]]``
+    (point), R its rotation and p its position; the index arrays are into the flattened
+    6 x (2 + n) equilibrium matrix ``[gravity columns, grasp]``.
 
+    :ivar wrench_slices: where each contact's wrench lies in the stacked wrench vector.
     :ivar width: n, the stacked wrench size.
+    :ivar surface_count: how many contacts are surfaces.
+    :ivar contact_sums: l x n 0/1 matrix whose row i sums contact i's entries.
     :ivar force_rotation: flat grasp index of every entry of every contact's force rotation
         block, in the order of the stacked 3 x 3 rotations.
     :ivar lever: likewise for the ``skew(p - reference) R`` blocks.
@@ -76,59 +84,72 @@ class _GraspLayout:
     :ivar moment_source: which stacked rotation entries go to ``moment_rotation``.
     """
 
+    wrench_slices: tuple
     width: int
+    surface_count: int
+    contact_sums: np.ndarray
     force_rotation: np.ndarray
     lever: np.ndarray
     moment_rotation: np.ndarray
     moment_source: np.ndarray
 
 
-def _grasp_layout(sizes: Sequence[int]) -> _GraspLayout:
+def _stacked_layout(sizes: Sequence[int]) -> StackedLayout:
     width = int(sum(sizes))
-    block = np.arange(3)[:, None] * width + np.arange(3)[None, :]
-    force, lever, moment, source = [], [], [], []
+    columns = width + 2
+    block = np.arange(3)[:, None] * columns + np.arange(3)[None, :] + 2
+    slices, force, lever, moment, source = [], [], [], [], []
+    contact_sums = np.zeros((len(sizes), width))
     start = 0
     for index, size in enumerate(sizes):
+        slices.append(slice(start, start + size))
+        contact_sums[index, start:start + size] = 1.0
         force.append((block + start).ravel())
-        lever.append((block + 3 * width + start).ravel())
+        lever.append((block + 3 * columns + start).ravel())
         if size == 6:
-            moment.append((block + 3 * width + start + 3).ravel())
+            moment.append((block + 3 * columns + start + 3).ravel())
             source.append(np.arange(9) + 9 * index)
         start += size
     empty = np.zeros(0, dtype=int)
-    return _GraspLayout(width, np.concatenate(force), np.concatenate(lever),
-                        np.concatenate(moment) if moment else empty,
-                        np.concatenate(source) if source else empty)
-
-
-def grasp_matrix(contacts: Sequence[Contact], reference_m: np.ndarray,
-                 layout: _GraspLayout) -> np.ndarray:
-    """
-    Return the map from the stacked local wrenches to the world wrench about a reference point.
-
-    :param contacts: the contacts, in the layout's order.
-    :param reference_m: the point about which moments are taken, world frame [m].
-    :param layout: where each contact's blocks go (from the contact-set shape).
-    :return: 6 x n matrix; columns of contact i act on its wrench in its own frame.
-    """
-    rotations = np.array([contact.rotation for contact in contacts])
-    levers = np.array([contact.position_m for contact in contacts]) - reference_m
-    lever_rotations = (levers @ _SKEW_ROWS).reshape(-1, 3, 3) @ rotations
-    grasp = np.zeros((6, layout.width))
-    flat = grasp.reshape(-1)
-    entries = rotations.reshape(-1)
-    flat[layout.force_rotation] = entries
-    flat[layout.lever] = lever_rotations.reshape(-1)
-    flat[layout.moment_rotation] = entries[layout.moment_source]
-    return grasp
+    contact_sums.flags.writeable = False
+    return StackedLayout(tuple(slices), width, len(moment), contact_sums,
+                         np.concatenate(force), np.concatenate(lever),
+                         np.concatenate(moment) if moment else empty,
+                         np.concatenate(source) if source else empty)
 
 
 _GRAVITY_COLUMNS = np.zeros((6, 2))
 _GRAVITY_COLUMNS[4, 0] = 1.0
 _GRAVITY_COLUMNS[3, 1] = -1.0
+_GRAVITY_GRAM = _GRAVITY_COLUMNS @ _GRAVITY_COLUMNS.T
 _UNIT_WEIGHT = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0])
-for _constant in (_GRAVITY_COLUMNS, _UNIT_WEIGHT):
+_NO_MOMENT = np.zeros(3)
+for _constant in (_GRAVITY_COLUMNS, _GRAVITY_GRAM, _UNIT_WEIGHT, _NO_MOMENT):
     _constant.flags.writeable = False
+
+
+def equilibrium_matrix(contacts: Sequence[Contact], reference_m: np.ndarray,
+                       layout: StackedLayout) -> np.ndarray:
+    """
+    Return the map from ``(delta, stacked local wrenches)`` to the world wrench about a point.
+
+    :param contacts: the contacts, in the layout's order.
+    :param reference_m: the point about which moments are taken, world frame [m].
+    :param layout: where each contact's blocks go (from the contact-set shape).
+    :return: 6 x (2 + n) matrix ``[gravity columns, grasp]``; the grasp's columns of contact i
+        act on its wrench in its own frame.
+    """
+    rotations = np.array([contact.rotation for contact in contacts])
+    levers = np.array([contact.position_m for contact in contacts]) - reference_m
+    lever_rotations = (levers @ _SKEW_ROWS).reshape(-1, 3, 3) @ rotations
+    matrix = np.zeros((6, layout.width + 2))
+    matrix[:, :2] = _GRAVITY_COLUMNS
+    flat = matrix.reshape(-1)
+    entries = rotations.reshape(-1)
+    flat[layout.force_rotation] = entries
+    flat[layout.lever] = lever_rotations.reshape(-1)
+    flat[layout.moment_rotation] = entries[layout.moment_source]
+    return matrix
 
 
 @dataclass
@@ -139,27 +160,34 @@ class EquilibriumModel:
     :ivar contacts: the contacts, in order.
     :ivar weight_n: m g [N].
     :ivar reference_m: point about which moments are summed and CoM offsets measured [m].
-    :ivar wrench_slices: where each contact's wrench lies in the stacked wrench vector.
-    :ivar cone_matrix: block-diagonal face matrix of all cones (rows x stacked wrench).
-    :ivar cone_bound: right-hand side of the faces, divided by m g.
-    :ivar cone_row_norms: Euclidean norm of each face row.
-    :ivar grasp: 6 x (stacked wrench) map from local wrenches to the world wrench about
-        ``reference_m``.
+    :ivar layout: where each contact's entries lie (shared by the models of one shape).
+    :ivar cone_matrix: block-diagonal face matrix of all cones (rows x stacked wrench), each
+        row scaled to unit norm: ``cone_bound - cone_matrix @ w`` is the distance of a
+        normalised wrench ``w`` to each face (the radius of the ball that the face allows).
+    :ivar cone_bound: right-hand side of the faces, divided by m g and by the row norms.
+    :ivar equilibrium_matrix: 6 x (2 + n) map of ``(delta, stacked wrench)`` to the world
+        wrench about ``reference_m``: ``[gravity_columns(), grasp]``.
+    :ivar equilibrium_gram: its Gram matrix ``equilibrium_matrix @ equilibrium_matrix.T``.
+    :ivar grasp: the 6 x n map from local wrenches to the world wrench about ``reference_m``
+        (a view into ``equilibrium_matrix``).
+    :ivar grasp_gram: ``grasp @ grasp.T`` (6 x 6), shared by the least-norm solves.
     """
 
     contacts: tuple
     weight_n: float
     reference_m: np.ndarray
-    wrench_slices: tuple
+    layout: StackedLayout
     cone_matrix: np.ndarray
     cone_bound: np.ndarray
-    cone_row_norms: np.ndarray
+    equilibrium_matrix: np.ndarray
+    equilibrium_gram: np.ndarray
     grasp: np.ndarray
+    grasp_gram: np.ndarray
 
-    @functools.cached_property
-    def grasp_gram(self) -> np.ndarray:
-        """Return ``grasp @ grasp.T`` (6 x 6), shared by the least-norm solves."""
-        return self.grasp @ self.grasp.T
+    @property
+    def wrench_slices(self) -> tuple:
+        """Where each contact's wrench lies in the stacked wrench vector."""
+        return self.layout.wrench_slices
 
     @property
     def wrench_count(self) -> int:
@@ -183,22 +211,25 @@ class EquilibriumModel:
         :param stacked: the stacked normalised wrench vector.
         :return: name -> 6 components (a point contact's moments are zero).
         """
+        scaled = stacked * self.weight_n
         wrenches = {}
-        for contact, part in zip(self.contacts, self.wrench_slices):
-            wrench = np.zeros(6)
-            wrench[:contact.wrench_size] = stacked[part] * self.weight_n
-            wrenches[contact.name] = wrench
+        for contact, part in zip(self.contacts, self.layout.wrench_slices):
+            if contact.is_point:
+                wrenches[contact.name] = np.concatenate([scaled[part], _NO_MOMENT])
+            else:
+                wrenches[contact.name] = scaled[part]
         return wrenches
 
 
 @functools.lru_cache(maxsize=64)
-def _stacked_cones(shape: tuple) -> tuple:
+def _stacked_cones(shape: tuple, weight_n: float) -> tuple:
     """
     Return the block-diagonal cone data of a contact-set shape (poses change, shapes rarely).
 
     :param shape: per contact, ``(friction, half_length, half_width, max_normal_force)``.
-    :return: ``(cone_matrix, cone_bound [N], row_norms, wrench_slices, grasp_layout)``,
-        arrays read-only.
+    :param weight_n: m g [N], the unit of the bounds.
+    :return: ``(cone_matrix, cone_bound, layout)`` as in :class:`EquilibriumModel` (rows of
+        unit norm, bounds in units of m g), arrays read-only.
     """
     cones = [_cached_cone(*parameters) for parameters in shape]
     sizes = [3 if parameters[1] == 0.0 else 6 for parameters in shape]
@@ -207,13 +238,11 @@ def _stacked_cones(shape: tuple) -> tuple:
     cone_matrix = np.zeros((row_offsets[-1], offsets[-1]))
     for index, cone in enumerate(cones):
         cone_matrix[row_offsets[index]:row_offsets[index + 1],
-                    offsets[index]:offsets[index + 1]] = cone.matrix
-    arrays = (cone_matrix, np.concatenate([cone.bound for cone in cones]),
-              np.concatenate([cone.row_norms for cone in cones]))
-    for array in arrays:
+                    offsets[index]:offsets[index + 1]] = cone.matrix / cone.row_norms[:, None]
+    cone_bound = np.concatenate([cone.bound / cone.row_norms for cone in cones]) / weight_n
+    for array in (cone_matrix, cone_bound):
         array.flags.writeable = False
-    slices = tuple(slice(offsets[i], offsets[i + 1]) for i in range(len(shape)))
-    return arrays + (slices, _grasp_layout(sizes))
+    return cone_matrix, cone_bound, _stacked_layout(sizes)
 
 
 def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2: float,
@@ -232,16 +261,21 @@ def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2:
         raise EmptyContactSetError('the contact set is empty: no wrench can balance gravity')
     weight_n = float(mass_kg) * float(gravity_mps2)
     reference = np.asarray(reference_m, dtype=float)
-    cone_matrix, cone_bound, row_norms, slices, layout = _stacked_cones(tuple(
+    cone_matrix, cone_bound, layout = _stacked_cones(tuple(
         (contact.friction, contact.half_length_m, contact.half_width_m,
-         contact.max_normal_force_n) for contact in contacts))
+         contact.max_normal_force_n) for contact in contacts), weight_n)
+    matrix = equilibrium_matrix(contacts, reference, layout)
+    grasp = matrix[:, 2:]
+    grasp_gram = grasp @ grasp.T
     return EquilibriumModel(
         contacts=contacts,
         weight_n=weight_n,
         reference_m=reference,
-        wrench_slices=slices,
+        layout=layout,
         cone_matrix=cone_matrix,
-        cone_bound=cone_bound / weight_n,
-        cone_row_norms=row_norms,
-        grasp=grasp_matrix(contacts, reference, layout),
+        cone_bound=cone_bound,
+        equilibrium_matrix=matrix,
+        equilibrium_gram=grasp_gram + _GRAVITY_GRAM,
+        grasp=grasp,
+        grasp_gram=grasp_gram,
     )

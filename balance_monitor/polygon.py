@@ -24,8 +24,8 @@ from typing import Sequence
 
 from balance_monitor.contact import Contact
 from balance_monitor.equilibrium import build_equilibrium, EquilibriumModel
-from balance_monitor.qp_backends import (DEFAULT_SOLVER, INFEASIBLE, INFINITY, make_backend,
-                                         OPTIMAL, QpProblem)
+from balance_monitor.qp_backends import (COST, DEFAULT_SOLVER, INFEASIBLE, INFINITY,
+                                         make_backend, OPTIMAL, QpProblem)
 import numpy as np
 
 FEASIBLE = 'feasible'
@@ -39,6 +39,8 @@ MAX_LINEAR_PROGRAMS = 400
 
 # A support point no farther than this beyond an edge makes that edge exact [m].
 _EXACT_EDGE_M = 1e-7
+# Each support LP of one search changes only the cost's direction.
+_SUPPORT_CHANGES = frozenset((COST,))
 
 
 @dataclass(frozen=True)
@@ -141,8 +143,7 @@ class PolygonComputer:
         count = model.wrench_count
         rows = 6 + len(model.cone_bound)
         matrix = np.zeros((rows, 2 + count))
-        matrix[0:6, 0:2] = model.gravity_columns()
-        matrix[0:6, 2:] = model.grasp
+        matrix[0:6, :] = model.equilibrium_matrix
         matrix[6:, 2:] = model.cone_matrix
         equality = np.zeros(rows, dtype=bool)
         equality[:6] = True
@@ -202,7 +203,7 @@ class _Search:
     def support(self, direction: np.ndarray):
         """Return the support point in a direction (offset from the reference), or a status."""
         self.problem.cost[0:2] = -direction
-        solution = self.backend.solve(self.problem)
+        solution = self.backend.solve(self.problem, _SUPPORT_CHANGES)
         self.linear_programs += 1
         if solution.status != OPTIMAL:
             return solution.status, solution.detail

@@ -6,7 +6,9 @@ One interface over the QP/LP solvers: DAQP (default), HiGHS and OSQP.
 A problem is ``minimise 1/2 z'Hz + q'z`` subject to ``lower <= A z <= upper`` (rows whose
 ``equality`` flag is set hold with ``lower == upper``) and ``z_lower <= z <= z_upper``. A backend
 is set up for one problem shape and updated in place while the shape stays the same, so each
-solve warm-starts from the previous one: that is what makes the nodes' hot path cheap.
+solve warm-starts from the previous one: that is what makes the nodes' hot path cheap. A caller
+that solves the same problem object again, changed in place, says which parts it changed, so
+that a backend refactorises only those.
 """
 
 from abc import ABC, abstractmethod
@@ -25,6 +27,13 @@ import scipy.sparse as sparse
 INFINITY = 1e30  # DAQP's infinity; every backend maps |bound| >= INFINITY to its own.
 PROXIMAL_WEIGHT = 1e-2  # DAQP's eps_prox for QPs (see DaqpBackend._setup)
 PROXIMAL_TOLERANCE = 1e-8  # and its eta_prox
+
+# The parts of a QpProblem, for QpBackend.solve's ``changed`` (BOUNDS: rows' and variables').
+HESSIAN = 'hessian'
+COST = 'cost'
+MATRIX = 'matrix'
+BOUNDS = 'bounds'
+EVERYTHING = frozenset((HESSIAN, COST, MATRIX, BOUNDS))
 
 OPTIMAL = 'optimal'
 INFEASIBLE = 'infeasible'
@@ -90,34 +99,39 @@ class QpBackend(ABC):
     def __init__(self):
         """Start without a set-up problem."""
         self._shape = None
+        self._problem = None
 
-    def solve(self, problem: QpProblem) -> QpSolution:
+    def solve(self, problem: QpProblem, changed: frozenset = EVERYTHING) -> QpSolution:
         """
         Solve a problem, reusing the previous set-up when the shape is unchanged.
 
         :param problem: the problem.
+        :param changed: the parts (:data:`HESSIAN`, :data:`COST`, :data:`MATRIX`,
+            :data:`BOUNDS`) changed in place since this backend last solved this same problem
+            object; ignored (everything is taken) for another object.
         """
         start = time.perf_counter()
-        if problem.shape != self._shape:
+        shape = (problem.matrix.shape, problem.hessian is None)
+        if shape != self._shape:
             self._setup(problem)
-            self._shape = problem.shape
+            self._shape = shape
         else:
-            self._update(problem)
+            self._update(problem, changed if problem is self._problem else EVERYTHING)
+        self._problem = problem
         status, x, iterations, detail = self._solve()
-        return QpSolution(status, np.asarray(x, dtype=float), int(iterations),
-                          time.perf_counter() - start, detail)
+        return QpSolution(status, x, int(iterations), time.perf_counter() - start, detail)
 
     @abstractmethod
     def _setup(self, problem: QpProblem) -> None:
         """Set up a problem of a new shape."""
 
     @abstractmethod
-    def _update(self, problem: QpProblem) -> None:
-        """Replace the data of a problem of the set-up shape."""
+    def _update(self, problem: QpProblem, changed: frozenset) -> None:
+        """Replace the changed parts of a problem of the set-up shape."""
 
     @abstractmethod
     def _solve(self) -> tuple:
-        """Return ``(status, x, iterations, detail)``."""
+        """Return ``(status, x as a float array, iterations, detail)``."""
 
 
 class DaqpBackend(QpBackend):
@@ -126,20 +140,10 @@ class DaqpBackend(QpBackend):
     name = 'daqp'
     _STATUS = {-1: INFEASIBLE, -3: UNBOUNDED}
 
-    _FIELDS = ('H', 'f', 'A', 'bupper', 'blower')
-
     def __init__(self):
         """Start without a set-up problem."""
         super().__init__()
         self._zeros = np.zeros((0, 0))
-
-    def _arrays(self, problem: QpProblem) -> tuple:
-        n = problem.matrix.shape[1]
-        hessian = problem.hessian if problem.hessian is not None else self._zero_hessian(n)
-        upper = np.concatenate([problem.variable_upper, problem.upper])
-        lower = np.concatenate([problem.variable_lower, problem.lower])
-        return (np.ascontiguousarray(hessian), problem.cost, np.ascontiguousarray(problem.matrix),
-                upper, lower)
 
     def _zero_hessian(self, size: int) -> np.ndarray:
         if len(self._zeros) != size:
@@ -155,23 +159,35 @@ class DaqpBackend(QpBackend):
             # 1e-9 m. (Slow, though: see chebyshev.TARGET_REGULARISATION.)
             self._model.settings = {'eps_prox': PROXIMAL_WEIGHT,
                                     'eta_prox': PROXIMAL_TOLERANCE}
-        arrays = self._arrays(problem)
-        sense = np.zeros(len(arrays[3]), dtype=np.int32)
+        # DAQP takes the variable bounds first, then the rows', in one array.
+        self._upper = np.concatenate([problem.variable_upper, problem.upper])
+        self._lower = np.concatenate([problem.variable_lower, problem.lower])
+        hessian = problem.hessian if problem.hessian is not None else \
+            self._zero_hessian(problem.matrix.shape[1])
+        sense = np.zeros(len(self._upper), dtype=np.int32)
         sense[problem.matrix.shape[1]:][problem.equality] = 5
-        self._model.setup(*arrays, sense)
-        # DAQP copies what it is given; keep copies to tell which parts a later problem changes.
-        self._given = [np.array(array) for array in arrays]
+        self._model.setup(np.ascontiguousarray(hessian), problem.cost,
+                          np.ascontiguousarray(problem.matrix), self._upper, self._lower, sense)
 
-    def _update(self, problem):
+    def _update(self, problem, changed):
         # Passing only what changed spares DAQP refactorising the rest: the polygon's LPs change
         # only the cost, the Chebyshev stages only the grasp rows and one bound.
-        changed = {}
-        for name, array, given in zip(self._FIELDS, self._arrays(problem), self._given):
-            if array.tobytes() != given.tobytes():  # bytes: a memcmp, 5x faster than ==
-                np.copyto(given, array)
-                changed[name] = given
-        if changed:
-            self._model.update(**changed)
+        parts = {}
+        if HESSIAN in changed and problem.hessian is not None:
+            parts['H'] = np.ascontiguousarray(problem.hessian)
+        if COST in changed:
+            parts['f'] = problem.cost
+        if MATRIX in changed:
+            parts['A'] = np.ascontiguousarray(problem.matrix)
+        if BOUNDS in changed:
+            variables = len(problem.variable_upper)
+            self._upper[:variables], self._upper[variables:] = \
+                problem.variable_upper, problem.upper
+            self._lower[:variables], self._lower[variables:] = \
+                problem.variable_lower, problem.lower
+            parts['bupper'], parts['blower'] = self._upper, self._lower
+        if parts:
+            self._model.update(**parts)
 
     def _solve(self):
         x, _, exitflag, info = self._model.solve()
@@ -195,7 +211,7 @@ class HighsBackend(QpBackend):
         self._highs.setOptionValue('presolve', 'off')
         self._load(problem)
 
-    def _update(self, problem):
+    def _update(self, problem, changed):
         basis = self._highs.getBasis()
         self._load(problem)
         if basis.valid:
@@ -261,7 +277,7 @@ class OsqpBackend(QpBackend):
                            _csc(matrix, self._matrix_entries), lower, upper,
                            verbose=False, polishing=True)
 
-    def _update(self, problem):
+    def _update(self, problem, changed):
         hessian, matrix, lower, upper = self._arrays(problem)
         self._solver.update(q=problem.cost, l=lower, u=upper,
                             Px=hessian.T[self._hessian_entries],
@@ -270,7 +286,8 @@ class OsqpBackend(QpBackend):
     def _solve(self):
         result = self._solver.solve(raise_error=False)
         status_text = str(result.info.status)
-        return (self._STATUS.get(status_text, FAILED), result.x, result.info.iter,
+        return (self._STATUS.get(status_text, FAILED), np.asarray(result.x, dtype=float),
+                result.info.iter,
                 f'osqp {status_text}')
 
 

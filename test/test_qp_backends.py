@@ -2,7 +2,8 @@
 # Copyright 2026 The balance_monitor authors
 """Each backend on small problems with known answers, including in-place updates."""
 
-from balance_monitor.qp_backends import INFINITY, make_backend, OPTIMAL, QpProblem, SOLVER_NAMES
+from balance_monitor.qp_backends import (BOUNDS, COST, INFINITY, make_backend, MATRIX, OPTIMAL,
+                                         QpProblem, SOLVER_NAMES)
 import numpy as np
 import pytest
 
@@ -27,7 +28,7 @@ def test_semi_definite_qp_then_lp_after_updates(solver):
     # Update in place: a new bound and a new cost, same shape.
     problem.upper[1] = 0.25
     problem.cost[1] = 1.0
-    solution = backend.solve(problem)
+    solution = backend.solve(problem, frozenset((BOUNDS, COST)))
     assert solution.status == OPTIMAL
     np.testing.assert_allclose(solution.x, [1.0, 0.0], atol=1e-3 if solver == 'osqp' else 1e-7)
 
@@ -41,6 +42,32 @@ def test_lp_changed_in_its_cost_only(solver):
     for cost, expected in (([0.0, -1.0], [0.5, 0.5]), ([0.0, 1.0], [1.0, 0.0]),
                            ([1.0, 0.0], [0.5, 0.5])):
         problem.cost[:] = cost
-        solution = backend.solve(problem)
+        solution = backend.solve(problem, frozenset((COST,)))
         assert solution.status == OPTIMAL
         np.testing.assert_allclose(solution.x, expected, atol=1e-3 if solver == 'osqp' else 1e-7)
+
+
+@pytest.mark.parametrize('solver', SOLVER_NAMES)
+def test_matrix_changed_in_place(solver):
+    backend = make_backend(solver)
+    problem = _problem(np.eye(2))
+    assert backend.solve(problem).status == OPTIMAL
+    # z_0 + 2 z_1 = 1: minimising |z|^2 / 2 - z_1 gives z = (-1/5, 3/5), above the bound 0.5,
+    # so z_1 = 0.5 and z_0 = 0.
+    problem.matrix[0, 1] = 2.0
+    solution = backend.solve(problem, frozenset((MATRIX,)))
+    assert solution.status == OPTIMAL
+    np.testing.assert_allclose(solution.x, [0.0, 0.5], atol=1e-3 if solver == 'osqp' else 1e-7)
+
+
+@pytest.mark.parametrize('solver', SOLVER_NAMES)
+def test_another_problem_of_the_same_shape_is_taken_whole(solver):
+    backend = make_backend(solver)
+    assert backend.solve(_problem(np.eye(2))).status == OPTIMAL
+    other = _problem(np.eye(2))
+    other.lower[0] = other.upper[0] = 2.0
+    other.upper[1] = 0.25
+    # Declared as a cost change only, but it is another object: its bounds must be taken too.
+    solution = backend.solve(other, frozenset((COST,)))
+    assert solution.status == OPTIMAL
+    np.testing.assert_allclose(solution.x, [1.75, 0.25], atol=1e-3 if solver == 'osqp' else 1e-7)
