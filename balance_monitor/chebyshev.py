@@ -16,6 +16,7 @@ least-norm correction and ``r`` is recomputed as the largest ball that fits arou
 wrenches, so an inexact solver can never over-state it.
 """
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 import time
 from typing import Optional, Sequence
@@ -64,7 +65,8 @@ class ChebyshevResult:
     :ivar r_cwc_n: ``l r`` [N], the ball radius in the Minkowski sum of the cones.
     :ivar com_radius: the proven CoM radius and which bound gives it.
     :ivar com_target_m: the CoM target (x, y, z = the given CoM height) [m], world frame.
-    :ivar wrenches: contact name -> wrench in the contact frame at its centre [N, N m].
+    :ivar wrenches: contact name -> wrench in the contact frame at its centre [N, N m] (a
+        mapping computed when first read: the nodes never read it).
     :ivar optimal_radius_n: the solver's stage-1 optimum r* (uncertified) [N].
     :ivar solver: backend name.
     :ivar iterations: solver iterations, both stages.
@@ -79,7 +81,7 @@ class ChebyshevResult:
     r_cwc_n: float = 0.0
     com_radius: ComRadius = field(default_factory=lambda: ComRadius(0.0, NO_BOUND))
     com_target_m: Optional[np.ndarray] = None
-    wrenches: dict = field(default_factory=dict)
+    wrenches: Mapping = field(default_factory=dict)
     optimal_radius_n: float = 0.0
     solver: str = DEFAULT_SOLVER
     iterations: int = 0
@@ -105,14 +107,14 @@ def certify(model: EquilibriumModel, unknowns: np.ndarray) -> tuple:
     :param model: the equilibrium model.
     :param unknowns: ``(delta_x, delta_y, stacked normalised wrenches)``, delta the CoM
         offset from the model's reference point [m].
-    :return: ``(corrected unknowns, radius)``, with the normalised radius of the largest ball
-        around every corrected wrench inside its cone (negative: outside).
+    :return: ``(delta_m, stacked, radius)`` corrected, with the normalised radius of the
+        largest ball around every corrected wrench inside its cone (negative: outside).
     """
     matrix = model.equilibrium_matrix
     residual = matrix @ unknowns - model.equilibrium_rhs()
     corrected = unknowns - least_norm_solution(matrix, residual, model.equilibrium_gram)
-    distances = model.cone_bound - model.cone_matrix @ corrected[_WRENCHES.start:]
-    return corrected, float(distances.min())
+    delta, stacked = corrected[_DELTA], corrected[_DELTA.stop:]
+    return delta, stacked, float((model.cone_bound - model.cone_matrix @ stacked).min())
 
 
 class ChebyshevSolver:
@@ -189,8 +191,8 @@ class ChebyshevSolver:
         iterations += second.iterations
         target_is_closest = second.status == OPTIMAL
         solution = second.x if target_is_closest else first.x
-        corrected, radius = certify(model, solution[:_RADIUS])
-        delta_x, delta_y = corrected[_DELTA].tolist()
+        delta, stacked, radius = certify(model, solution[:_RADIUS])
+        delta_x, delta_y = delta.tolist()
         if radius < 0.0:
             return self._failure(SOLVER_FAILURE,
                                  f'solution violates the cones by {-radius * model.weight_n:.3g}'
@@ -208,7 +210,7 @@ class ChebyshevSolver:
             r_cwc_n=len(model.contacts) * radius_n,
             com_radius=proven_com_radius(model, radius_n),
             com_target_m=target,
-            wrenches=model.contact_wrenches(corrected[_WRENCHES.start:]),
+            wrenches=_ContactWrenches(model, stacked),
             optimal_radius_n=optimal_radius * model.weight_n,
             solver=self.solver,
             iterations=iterations,
@@ -223,6 +225,32 @@ class ChebyshevSolver:
                  optimal_radius_n: float = 0.0) -> ChebyshevResult:
         return ChebyshevResult(status=status, solver=self.solver, iterations=iterations,
                                optimal_radius_n=optimal_radius_n, message=message)
+
+
+class _ContactWrenches(Mapping):
+    """The certified wrenches by contact name, unpacked on first access."""
+
+    def __init__(self, model: EquilibriumModel, stacked: np.ndarray):
+        self._model = model
+        self._stacked = stacked
+        self._wrenches: Optional[dict] = None
+
+    def _unpacked(self) -> dict:
+        if self._wrenches is None:
+            self._wrenches = self._model.contact_wrenches(self._stacked)
+        return self._wrenches
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._unpacked()[name]
+
+    def __iter__(self):
+        return iter(self._unpacked())
+
+    def __len__(self) -> int:
+        return len(self._model.contacts)
+
+    def __repr__(self) -> str:
+        return repr(self._unpacked())
 
 
 def _joined(*messages: str) -> str:
