@@ -41,7 +41,7 @@ def rotation_from_quaternion(quaternion_xyzw) -> np.ndarray:
     :param quaternion_xyzw: the quaternion, scalar last (the ROS order).
     :return: 3x3 rotation matrix.
     """
-    x, y, z, w = (float(value) for value in quaternion_xyzw)
+    x, y, z, w = quaternion_xyzw
     return np.array([
         [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
         [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
@@ -74,9 +74,11 @@ class Contact:
 
     def __post_init__(self):
         """Validate every field and cache the rotation matrix."""
-        position = _finite_vector(self.name, 'position', self.position_m, 3)
-        quaternion = _finite_vector(self.name, 'orientation', self.orientation_xyzw, 4)
-        norm = math.sqrt(float(quaternion @ quaternion))
+        # Plain floats: contacts are made several times a frame, and numpy's per-call cost
+        # would dominate on 3- and 4-vectors.
+        position = _finite_floats(self.name, 'position', self.position_m, 3)
+        quaternion = _finite_floats(self.name, 'orientation', self.orientation_xyzw, 4)
+        norm = math.sqrt(sum(value * value for value in quaternion))
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise ContactError(self.name, 'orientation',
                                f'quaternion norm is {norm:.6g}, expected a unit quaternion')
@@ -92,13 +94,14 @@ class Contact:
         if math.isnan(force) or force <= 0.0:
             raise ContactError(self.name, 'max_normal_force',
                                f'must be positive (or inf), got {force}')
+        unit = tuple(value / norm for value in quaternion)
         object.__setattr__(self, 'position_m', tuple(position))
-        object.__setattr__(self, 'orientation_xyzw', tuple(quaternion / norm))
+        object.__setattr__(self, 'orientation_xyzw', unit)
         object.__setattr__(self, 'friction', float(self.friction))
         object.__setattr__(self, 'half_length_m', float(self.half_length_m))
         object.__setattr__(self, 'half_width_m', float(self.half_width_m))
         object.__setattr__(self, 'max_normal_force_n', force)
-        object.__setattr__(self, 'rotation', rotation_from_quaternion(self.orientation_xyzw))
+        object.__setattr__(self, 'rotation', rotation_from_quaternion(unit))
 
     @property
     def is_point(self) -> bool:
@@ -133,17 +136,17 @@ def _non_negative_finite(contact: str, field_name: str, value) -> float:
     return number
 
 
-def _finite_vector(contact: str, field_name: str, value, size: int) -> np.ndarray:
+def _finite_floats(contact: str, field_name: str, value, size: int) -> list:
     if isinstance(value, np.ndarray) and value.dtype.kind in 'fiu' and value.shape == (size,):
-        vector = value.astype(float)   # the fast path of the estimator and the decoders
+        values = value.astype(float, copy=False).tolist()   # the estimator's and decoders'
     else:
-        vector = _checked_items(contact, field_name, value, size)
-    if not np.isfinite(vector).all():
-        raise ContactError(contact, field_name, f'contains NaN or Inf: {vector.tolist()}')
-    return vector
+        values = _checked_items(contact, field_name, value, size)
+    if not all(map(math.isfinite, values)):
+        raise ContactError(contact, field_name, f'contains NaN or Inf: {values}')
+    return values
 
 
-def _checked_items(contact: str, field_name: str, value, size: int) -> np.ndarray:
+def _checked_items(contact: str, field_name: str, value, size: int) -> list:
     try:
         items = list(value)
     except TypeError:
@@ -152,4 +155,4 @@ def _checked_items(contact: str, field_name: str, value, size: int) -> np.ndarra
     if len(items) != size:
         raise ContactError(contact, field_name,
                            f'expected {size} numbers, got {len(items)}')
-    return np.array([_number(contact, field_name, item) for item in items])
+    return [_number(contact, field_name, item) for item in items]

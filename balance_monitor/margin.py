@@ -41,13 +41,15 @@ def signed_distance_m(polygon: EquilibriumPolygon, point_xy) -> Optional[float]:
     vertices = polygon.vertices_m
     if len(vertices) == 1:
         return -float(np.linalg.norm(point - vertices[0]))
-    edges = polygon.edges_m
-    boundary_distance = _boundary_distance(vertices, edges, point)
-    if len(vertices) < 3 or polygon.area_m2 <= _AREA_EPSILON_M2:
-        return -boundary_distance
-    offsets = point - vertices
-    inside = bool((edges[:, 0] * offsets[:, 1] - edges[:, 1] * offsets[:, 0] >= 0.0).all())
-    return boundary_distance if inside else -boundary_distance
+    if len(vertices) >= 3 and polygon.area_m2 > _AREA_EPSILON_M2:
+        # The region is convex: inside it, the distance to the boundary is the smallest
+        # distance to an edge's line (the ball of that radius lies in every edge's half-plane
+        # and touches the nearest line on the boundary).
+        line_distances = np.einsum('ij,ij->i', point - vertices, polygon.inward_normals)
+        nearest_line = float(line_distances.min())
+        if nearest_line >= 0.0:
+            return nearest_line
+    return -_boundary_distance(vertices, polygon.edges_m, point)
 
 
 @dataclass(frozen=True)

@@ -80,6 +80,14 @@ class EquilibriumPolygon:
         """Return the k x 2 edge vectors, vertex i to vertex i + 1 (cyclic) [m]."""
         return np.roll(self.vertices_m, -1, axis=0) - self.vertices_m
 
+    @functools.cached_property
+    def inward_normals(self) -> np.ndarray:
+        """Return the k x 2 unit normals of the edges, pointing inside (counter-clockwise)."""
+        edges = self.edges_m
+        lengths = np.hypot(edges[:, 0], edges[:, 1])
+        return np.column_stack([-edges[:, 1], edges[:, 0]]) / \
+            np.where(lengths > 0.0, lengths, 1.0)[:, None]
+
     @property
     def is_empty(self) -> bool:
         """Whether there is no balanced CoM (or the computation failed)."""

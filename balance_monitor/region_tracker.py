@@ -9,6 +9,7 @@ when a contact moves farther than ``contact_tolerance`` (position [m], orientati
 when its friction, size or force ceiling changes. Margins are cheap and taken every frame.
 """
 
+import math
 from typing import Optional, Sequence, Tuple
 
 from balance_monitor.contact import Contact
@@ -28,15 +29,16 @@ def contact_sets_differ(previous: Sequence[Contact], current: Sequence[Contact],
     """
     if [contact.name for contact in previous] != [contact.name for contact in current]:
         return True
+    # Rotation angle theta between R1 and R2: trace(R1' R2) = 1 + 2 cos(theta).
+    least_trace = 1.0 + 2.0 * math.cos(min(tolerance, math.pi))
     for before, after in zip(previous, current):
         if (before.friction, before.half_length_m, before.half_width_m,
                 before.max_normal_force_n) != (after.friction, after.half_length_m,
                                                after.half_width_m, after.max_normal_force_n):
             return True
-        if np.linalg.norm(np.subtract(before.position_m, after.position_m)) > tolerance:
+        if math.dist(before.position_m, after.position_m) > tolerance:
             return True
-        cosine = (np.trace(before.rotation.T @ after.rotation) - 1.0) / 2.0
-        if np.arccos(np.clip(cosine, -1.0, 1.0)) > tolerance:
+        if float(np.vdot(before.rotation, after.rotation)) < least_trace:
             return True
     return False
 

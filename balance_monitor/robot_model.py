@@ -68,6 +68,8 @@ class RobotModel:
             joint = self._model.joints[joint_id]
             if joint.nq == 1:
                 self._joint_index[self._model.names[joint_id]] = joint.idx_q
+        self._indexed_names: tuple = ()
+        self._q_indices = np.zeros(0, dtype=int)
         self.mass_kg = float(sum(inertia.mass for inertia in self._model.inertias))
         self._placements_stale = True
         self._placements: Dict[str, FramePlacement] = {}
@@ -96,11 +98,14 @@ class RobotModel:
         if not np.isfinite(positions).all():
             bad = [name for name, value in zip(names, positions) if not math.isfinite(value)]
             raise RobotModelError(f'joint positions contain NaN or Inf: {", ".join(bad)}')
-        unknown = [name for name in names if name not in self._joint_index]
-        if unknown:
-            raise RobotModelError(f'unknown joint names: {", ".join(unknown)}')
-        for name, value in zip(names, positions):
-            self._q[self._joint_index[name]] = value
+        names = tuple(names)
+        if names != self._indexed_names:   # joint_states name the same joints every time
+            unknown = [name for name in names if name not in self._joint_index]
+            if unknown:
+                raise RobotModelError(f'unknown joint names: {", ".join(unknown)}')
+            self._indexed_names = names
+            self._q_indices = np.array([self._joint_index[name] for name in names], dtype=int)
+        self._q[self._q_indices] = positions
         self._placements_stale = True
 
     def set_base_pose(self, position_m, orientation_xyzw) -> None:

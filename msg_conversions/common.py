@@ -120,8 +120,8 @@ def read_joint_state(message) -> Tuple[list, np.ndarray]:
     positions = np.asarray(message.position, dtype=float)
     if len(names) != len(positions):
         raise MessageError(f'joint_states: {len(names)} names but {len(positions)} positions')
-    bad = [name for name, value in zip(names, positions) if not math.isfinite(value)]
-    if bad:
+    if not np.isfinite(positions).all():
+        bad = [name for name, value in zip(names, positions) if not math.isfinite(value)]
         raise MessageError(f'joint_states: NaN or Inf position for {", ".join(bad)}')
     return names, positions
 

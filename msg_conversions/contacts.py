@@ -83,8 +83,14 @@ def contacts_from_cloud(message, names: Optional[Sequence[str]] = None
 
 
 @functools.lru_cache(maxsize=16)
-def _decode(fields: tuple, bigendian: bool, count: int, step: int, data: bytes,
-            names: Optional[tuple]) -> Tuple[Tuple[Contact, ...], Tuple[int, ...]]:
+def _cloud_layout(fields: tuple, bigendian: bool, step: int) -> Tuple[np.dtype, Optional[int]]:
+    """
+    Check a cloud's fields; return the dtype of one point and where its float block starts.
+
+    The block offset is None unless the float fields lie one after the other in
+    ``FLOAT_FIELDS`` order (as this package writes them): then they are read as one strided
+    view instead of field by field.
+    """
     layout = {name: (offset, datatype) for name, offset, datatype in fields}
     missing = [name for name in POINT_DTYPE.names if name not in layout]
     if missing:
@@ -95,30 +101,47 @@ def _decode(fields: tuple, bigendian: bool, count: int, step: int, data: bytes,
         raise MessageError(f'contacts: fields {", ".join(wrong)} have the wrong datatype')
     if bigendian:
         raise MessageError('contacts: big-endian clouds are not supported')
-    if step < POINT_DTYPE.itemsize or len(data) != count * step:
-        raise MessageError(f'contacts: {len(data)} data bytes for {count} points of '
-                           f'{step} bytes')
+    if step < POINT_DTYPE.itemsize:
+        raise MessageError(f'contacts: point_step {step} is less than the '
+                           f'{POINT_DTYPE.itemsize} bytes of the fields')
     dtype = np.dtype({'names': list(POINT_DTYPE.names),
                       'formats': [POINT_DTYPE.fields[name][0] for name in POINT_DTYPE.names],
                       'offsets': [layout[name][0] for name in POINT_DTYPE.names],
                       'itemsize': step})
+    offsets = [layout[name][0] for name in FLOAT_FIELDS]
+    packed = offsets == list(range(offsets[0], offsets[0] + 8 * len(offsets), 8))
+    return dtype, offsets[0] if packed else None
+
+
+@functools.lru_cache(maxsize=16)
+def _decode(fields: tuple, bigendian: bool, count: int, step: int, data: bytes,
+            names: Optional[tuple]) -> Tuple[Tuple[Contact, ...], Tuple[int, ...]]:
+    dtype, float_offset = _cloud_layout(fields, bigendian, step)
+    if len(data) != count * step:
+        raise MessageError(f'contacts: {len(data)} data bytes for {count} points of '
+                           f'{step} bytes')
     points = np.frombuffer(data, dtype=dtype, count=count)
-    values = np.column_stack([points[field].astype(float) for field in FLOAT_FIELDS]) \
-        if count else np.zeros((0, len(FLOAT_FIELDS)))
-    indices = tuple(int(index) for index in points[INDEX_FIELD])
+    if not count:
+        values = np.zeros((0, len(FLOAT_FIELDS)))
+    elif float_offset is not None:
+        values = np.ndarray((count, len(FLOAT_FIELDS)), dtype='<f8', buffer=data,
+                            offset=float_offset, strides=(step, 8))
+    else:
+        values = np.column_stack([points[field] for field in FLOAT_FIELDS])
+    indices = tuple(points[INDEX_FIELD].tolist())
     if len(set(indices)) != len(indices):
         raise MessageError(f'contacts: contact_index repeats: {list(indices)}')
+    finite = np.isfinite(values).all(axis=1)
     contacts = []
-    for index, row in zip(indices, values):
+    for index, row, row_finite in zip(indices, values.tolist(), finite.tolist()):
         name = contact_name(index, names)
-        if not np.isfinite(row).all():
+        if not row_finite:
             bad = [field for field, value in zip(FLOAT_FIELDS, row) if not np.isfinite(value)]
             raise MessageError(f'contacts: {name}: NaN or Inf in {", ".join(bad)}')
         try:
             contacts.append(Contact(name=name, position_m=row[0:3], orientation_xyzw=row[3:7],
-                                    friction=float(row[7]), half_length_m=float(row[8]),
-                                    half_width_m=float(row[9]),
-                                    max_normal_force_n=float(row[10])))
+                                    friction=row[7], half_length_m=row[8],
+                                    half_width_m=row[9], max_normal_force_n=row[10]))
         except ContactError as error:
             raise MessageError(f'contacts: {error}') from None
     return tuple(contacts), indices

@@ -84,20 +84,21 @@ class RosbagsFactory(MessageFactory):
     def __init__(self, typestore):
         """Keep the typestore."""
         self.typestore = typestore
-        self._layouts: Dict[str, tuple] = {}
+        self._missing: Dict[tuple, tuple] = {}
 
     def make(self, type_name: str, **fields):
         """Return a rosbags message, missing fields zero."""
-        layout = self._layouts.get(type_name)
-        if layout is None:
+        # Per type and set of given fields (a call site), the class and the fields to zero.
+        key = (type_name, tuple(fields))
+        plan = self._missing.get(key)
+        if plan is None:
             cls = self.typestore.types[type_name]
-            layout = self._layouts[type_name] = (cls, tuple(
+            plan = self._missing[key] = (cls, tuple(
                 (item.name, item.type) for item in dataclasses.fields(cls)
-                if not str(item.type).startswith('ClassVar')))
-        cls, members = layout
-        for name, annotation in members:
-            if name not in fields:
-                fields[name] = self._zero(annotation)
+                if not str(item.type).startswith('ClassVar') and item.name not in fields))
+        cls, missing = plan
+        for name, annotation in missing:
+            fields[name] = self._zero(annotation)
         return cls(**fields)
 
     def _zero(self, annotation: str):
