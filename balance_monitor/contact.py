@@ -123,6 +123,8 @@ class Contact:
 
 
 def _number(contact: str, field_name: str, value) -> float:
+    if type(value) is float:   # the common case, first
+        return value
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ContactError(contact, field_name, f'expected a number, got {value!r}')
     return float(value)

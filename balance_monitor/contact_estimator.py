@@ -171,7 +171,7 @@ class ContactEstimator:
         :raises EstimatorInputError: unknown frame, NaN/Inf, or no joint state yet.
         """
         force = np.asarray(force_n, dtype=float)
-        if force.shape != (3,) or not np.isfinite(force).all():
+        if force.shape != (3,) or not all(map(math.isfinite, force.tolist())):
             raise EstimatorInputError(f'wrench of {contact}: force must be 3 finite numbers, '
                                       f'got {force.tolist()}')
         if not self.model.has_frame(frame_id):

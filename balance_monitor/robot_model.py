@@ -73,6 +73,7 @@ class RobotModel:
         self.mass_kg = float(sum(inertia.mass for inertia in self._model.inertias))
         self._placements_stale = True
         self._placements: Dict[str, FramePlacement] = {}
+        self._frame_ids: Dict[str, int] = {}
 
     @property
     def joint_names(self) -> Sequence[str]:
@@ -81,7 +82,7 @@ class RobotModel:
 
     def has_frame(self, frame: str) -> bool:
         """Whether the model has a frame (link, joint or sensor) of this name."""
-        return bool(self._model.existFrame(frame))
+        return frame in self._frame_ids or bool(self._model.existFrame(frame))
 
     def set_joint_positions(self, names: Sequence[str], positions_rad) -> None:
         """
@@ -118,16 +119,15 @@ class RobotModel:
         """
         if self.fixed_base:
             raise RobotModelError('the model has a fixed base: it takes no base pose')
-        pose = np.concatenate([np.asarray(position_m, dtype=float),
-                               np.asarray(orientation_xyzw, dtype=float)])
-        if pose.shape != (7,) or not np.isfinite(pose).all():
-            raise RobotModelError(f'base pose must be 7 finite numbers, got {pose.tolist()}')
-        norm = float(np.linalg.norm(pose[3:]))
+        pose = [*np.asarray(position_m, dtype=float).ravel().tolist(),
+                *np.asarray(orientation_xyzw, dtype=float).ravel().tolist()]
+        if len(pose) != 7 or not all(map(math.isfinite, pose)):
+            raise RobotModelError(f'base pose must be 7 finite numbers, got {pose}')
+        norm = math.sqrt(sum(value * value for value in pose[3:]))
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise RobotModelError(f'base orientation quaternion has norm {norm:.6g}, '
                                   'expected a unit quaternion')
-        pose[3:] /= norm
-        self._q[:7] = pose
+        self._q[:7] = pose[:3] + [value / norm for value in pose[3:]]
         self._placements_stale = True
 
     def _update(self) -> None:
@@ -146,10 +146,12 @@ class RobotModel:
         self._update()
         cached = self._placements.get(frame)
         if cached is None:
-            if not self._model.existFrame(frame):
-                raise RobotModelError(f'unknown frame {frame!r}')
-            placement = pin.updateFramePlacement(self._model, self._data,
-                                                 self._model.getFrameId(frame))
+            frame_id = self._frame_ids.get(frame)
+            if frame_id is None:
+                if not self._model.existFrame(frame):
+                    raise RobotModelError(f'unknown frame {frame!r}')
+                frame_id = self._frame_ids[frame] = self._model.getFrameId(frame)
+            placement = pin.updateFramePlacement(self._model, self._data, frame_id)
             cached = self._placements[frame] = FramePlacement(placement.translation.copy(),
                                                               placement.rotation.copy())
         return cached

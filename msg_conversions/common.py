@@ -81,16 +81,17 @@ def pose(factory: MessageFactory, position_m, orientation_xyzw):
                                                  w=w))
 
 
-def _finite(values: np.ndarray, what: str) -> np.ndarray:
-    if not np.isfinite(values).all():
-        raise MessageError(f'{what} contains NaN or Inf: {values.tolist()}')
-    return values
+def _finite(values: list, what: str) -> np.ndarray:
+    # Plain floats first: numpy's per-call cost dominates on 3- and 4-vectors.
+    if not all(map(math.isfinite, values)):
+        raise MessageError(f'{what} contains NaN or Inf: {values}')
+    return np.array(values)
 
 
 def read_point(message, what: str = 'point') -> np.ndarray:
     """Return a PointStamped's point as x y z [m]; raise on NaN/Inf."""
-    return _finite(np.array([message.point.x, message.point.y, message.point.z], dtype=float),
-                   what)
+    point_field = message.point
+    return _finite([float(point_field.x), float(point_field.y), float(point_field.z)], what)
 
 
 def read_pose(message) -> Tuple[np.ndarray, np.ndarray]:
@@ -99,12 +100,12 @@ def read_pose(message) -> Tuple[np.ndarray, np.ndarray]:
 
     :raises MessageError: NaN/Inf or a quaternion of (near) zero norm.
     """
-    position = _finite(np.array([message.pose.position.x, message.pose.position.y,
-                                 message.pose.position.z], dtype=float), 'pose.position')
-    orientation = message.pose.orientation
-    quaternion = _finite(np.array([orientation.x, orientation.y, orientation.z, orientation.w],
-                                  dtype=float), 'pose.orientation')
-    norm = float(np.linalg.norm(quaternion))
+    position, orientation = message.pose.position, message.pose.orientation
+    position = _finite([float(position.x), float(position.y), float(position.z)],
+                       'pose.position')
+    quaternion = _finite([float(orientation.x), float(orientation.y), float(orientation.z),
+                          float(orientation.w)], 'pose.orientation')
+    norm = math.sqrt(float(quaternion @ quaternion))
     if norm < 1e-6:
         raise MessageError('pose.orientation: quaternion of zero norm')
     return position, quaternion / norm
@@ -128,10 +129,10 @@ def read_joint_state(message) -> Tuple[list, np.ndarray]:
 
 def read_force(message) -> np.ndarray:
     """Return a WrenchStamped's force [N]; raise on NaN/Inf (torque included)."""
-    wrench = message.wrench
-    values = np.array([wrench.force.x, wrench.force.y, wrench.force.z, wrench.torque.x,
-                       wrench.torque.y, wrench.torque.z], dtype=float)
-    return _finite(values, 'wrench')[:3]
+    force, torque = message.wrench.force, message.wrench.torque
+    values = _finite([float(force.x), float(force.y), float(force.z), float(torque.x),
+                      float(torque.y), float(torque.z)], 'wrench')
+    return values[:3]
 
 
 def require_frame(message, expected: str, topic: str) -> None:
