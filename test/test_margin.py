@@ -47,3 +47,42 @@ def test_unbounded_region_makes_no_circle_claim():
     result = margin(clipped, (0.0, 0.0), (0.0, 0.0), 100.0)
     assert result.distance_m == pytest.approx(10.0)
     assert result.circle_inside is None and result.conservativeness is None
+
+
+def _brute_force_signed_distance(vertices: np.ndarray, point: np.ndarray) -> float:
+    """Distance to the closest segment, signed by a winding test, one edge at a time."""
+    distances, inside = [], True
+    for start, end in zip(vertices, np.roll(vertices, -1, axis=0)):
+        edge, offset = end - start, point - start
+        t = min(1.0, max(0.0, float(offset @ edge) / float(edge @ edge)))
+        distances.append(float(np.linalg.norm(offset - t * edge)))
+        inside &= edge[0] * offset[1] - edge[1] * offset[0] >= 0.0
+    return min(distances) if inside else -min(distances)
+
+
+def _convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise hull (monotone chain), collinear points dropped."""
+    ordered = sorted(map(tuple, points))
+
+    def turns_left(a, b, c) -> bool:
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) > 0.0
+
+    def half(sequence):
+        chain = []
+        for candidate in sequence:
+            while len(chain) >= 2 and not turns_left(chain[-2], chain[-1], candidate):
+                chain.pop()
+            chain.append(candidate)
+        return chain[:-1]
+
+    return np.array(half(ordered) + half(ordered[::-1]))
+
+
+def test_random_convex_polygons_against_segment_distances():
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        hull = _convex_hull(rng.normal(size=(rng.integers(3, 30), 2)) * rng.uniform(0.05, 1.0))
+        polygon = EquilibriumPolygon('feasible', hull)
+        for point in rng.normal(size=(20, 2)) * 0.6:
+            assert signed_distance_m(polygon, point) == pytest.approx(
+                _brute_force_signed_distance(hull, point), abs=1e-12)
