@@ -130,7 +130,10 @@ class BalanceNode(Node):
         """Create the publishers of the stage's outputs: ``topic -> (type, qos)``."""
         for topic, (message_type, qos) in outputs.items():
             publisher = self.create_publisher(message_type, topic, qos)
-            self._outputs[topic] = (publisher, publisher.topic_name)
+            # Volatile topics are published only while someone subscribes (a late subscriber
+            # would miss those messages anyway); latched ones always, for late joiners.
+            lazy = publisher.qos_profile.durability == DurabilityPolicy.VOLATILE
+            self._outputs[topic] = (publisher, publisher.topic_name, lazy)
             if self.bus is not None:
                 self.bus.produces(publisher.topic_name)
 
@@ -155,8 +158,9 @@ class BalanceNode(Node):
             return
         self._last_input_s = time.monotonic()
         for topic, message in outputs:
-            publisher, resolved = self._outputs[topic]
-            publisher.publish(message)
+            publisher, resolved, lazy = self._outputs[topic]
+            if not lazy or publisher.get_subscription_count():
+                publisher.publish(message)
             if self.bus is not None:
                 self.bus.publish(resolved, message)
         for event in self.stage.drain_events():
