@@ -201,8 +201,8 @@ class ChebyshevSolver:
         radius = min(radius, RADIUS_CAP)
         unbounded = max(optimal_radius, radius) >= RADIUS_CAP * (1.0 - 1e-6) or \
             max(abs(delta_x), abs(delta_y)) >= COM_BOX_HALF_SIZE_M * (1.0 - 1e-6)
-        target = np.array([model.reference_m[0] + delta_x, model.reference_m[1] + delta_y,
-                           com_height_m])
+        reference_x, reference_y = model.reference_m[:2].tolist()
+        target = np.array([reference_x + delta_x, reference_y + delta_y, com_height_m])
         radius_n = radius * model.weight_n
         return ChebyshevResult(
             status=STATUS_UNBOUNDED if unbounded else FEASIBLE,
@@ -215,7 +215,7 @@ class ChebyshevSolver:
             solver=self.solver,
             iterations=iterations,
             target_is_closest=target_is_closest,
-            message=_joined(
+            message='' if target_is_closest and not unbounded else _joined(
                 'radius reached its cap: internal forces are unbounded' if unbounded else '',
                 '' if target_is_closest else f'target stage failed ({second.detail}): the '
                 'target is an optimal CoM, not the one closest to the reference'),

@@ -19,8 +19,8 @@ absorb it are proven here; the larger radius wins and the result says which:
 ``none`` (``r_com = 0``) when neither applies: e.g. point contacts on one line.
 """
 
-from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 from balance_monitor.equilibrium import EquilibriumModel, least_norm_solution
 import numpy as np
@@ -41,8 +41,7 @@ _GRAM_LEFT = np.array([0, 0, 1])
 _GRAM_RIGHT = np.array([0, 1, 1])
 
 
-@dataclass(frozen=True)
-class ComRadius:
+class ComRadius(NamedTuple):
     """
     A proven CoM radius.
 
