@@ -9,6 +9,8 @@ place and warm-started. The polygon figure computes the region at 1 mm from scra
 (the solver stays set up, as in the region node when the contact set changes).
 """
 
+import contextlib
+import os
 import time
 
 from balance_monitor.chebyshev import ChebyshevSolver
@@ -18,6 +20,7 @@ import numpy as np
 
 MASS_KG = 90.0
 GRAVITY_MPS2 = 9.81
+MIN_SECONDS = 1.0
 
 
 def _quaternion(axis, angle_rad: float) -> tuple:
@@ -57,15 +60,59 @@ def _percentiles(samples_s: list) -> tuple:
     return float(np.percentile(micros, 50)), float(np.percentile(micros, 99))
 
 
-def run_benchmarks(solvers, contact_counts, runs: int, seed: int = 0) -> list:
+def _samples(run, frames: list, runs: int, min_seconds: float) -> list:
+    """
+    Time ``run(frame)`` cycling through the frames, ``runs`` times and for ``min_seconds``.
+
+    1000 Chebyshev solves take 0.1 s: a figure over so short a spell moved by 2x when the VM
+    stalled during it, so fast computations are timed for longer.
+    """
+    samples, total = [], 0.0
+    while len(samples) < runs or total < min_seconds:
+        frame = frames[len(samples) % len(frames)]
+        start = time.perf_counter()
+        run(frame)
+        elapsed = time.perf_counter() - start
+        samples.append(elapsed)
+        total += elapsed
+    return samples
+
+
+@contextlib.contextmanager
+def _one_cpu():
+    """
+    Keep this process on one CPU while timing, then give it back its CPUs.
+
+    Unpinned on this 2-vCPU VM, the process moved between the CPUs and the Chebyshev figure
+    jumped from ~70 us to ~110 us for seconds at a time; pinned, it stayed within 68-76 us.
+    """
+    if not hasattr(os, 'sched_setaffinity'):
+        yield
+        return
+    allowed = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {max(allowed)})
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, allowed)
+
+
+def run_benchmarks(solvers, contact_counts, runs: int, seed: int = 0,
+                   min_seconds: float = MIN_SECONDS) -> list:
     """
     Time both computations; return one row per (computation, solver, size).
 
     :param solvers: backend names.
     :param contact_counts: numbers of surface contacts.
-    :param runs: runs per row.
+    :param runs: least number of runs per row (``runs`` jittered frames, cycled).
     :param seed: jitter seed.
+    :param min_seconds: least total time measured per row [s].
     """
+    with _one_cpu():
+        return _timed_rows(solvers, contact_counts, runs, seed, min_seconds)
+
+
+def _timed_rows(solvers, contact_counts, runs: int, seed: int, min_seconds: float) -> list:
     rows = []
     reference_com = np.array([0.1, 0.0, 0.9])
     for count in contact_counts:
@@ -74,19 +121,13 @@ def run_benchmarks(solvers, contact_counts, runs: int, seed: int = 0) -> list:
         for solver in solvers:
             chebyshev = ChebyshevSolver(solver)
             chebyshev.solve(frames[0], MASS_KG, GRAVITY_MPS2, reference_com)
-            samples = []
-            for contacts in frames:
-                start = time.perf_counter()
-                chebyshev.solve(contacts, MASS_KG, GRAVITY_MPS2, reference_com)
-                samples.append(time.perf_counter() - start)
-            rows.append(_row('chebyshev', solver, count, samples))
+            rows.append(_row('chebyshev', solver, count, _samples(
+                lambda contacts: chebyshev.solve(contacts, MASS_KG, GRAVITY_MPS2, reference_com),
+                frames, runs, min_seconds)))
             computer = PolygonComputer(solver, precision_m=1e-3)
-            samples = []
-            for contacts in frames:
-                start = time.perf_counter()
-                computer.compute(contacts, MASS_KG, GRAVITY_MPS2)
-                samples.append(time.perf_counter() - start)
-            rows.append(_row('polygon_1mm', solver, count, samples))
+            rows.append(_row('polygon_1mm', solver, count, _samples(
+                lambda contacts: computer.compute(contacts, MASS_KG, GRAVITY_MPS2),
+                frames, runs, min_seconds)))
     return rows
 
 

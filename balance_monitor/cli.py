@@ -18,6 +18,7 @@ from pathlib import Path
 import sys
 
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
+from balance_monitor.bench import format_table, MIN_SECONDS, run_benchmarks
 from balance_monitor.config import bundled_config
 from balance_monitor.polygon import DEFAULT_PRECISION_M
 from balance_monitor.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
@@ -65,7 +66,11 @@ def build_parser() -> argparse.ArgumentParser:
     analyze_parser.add_argument('--plot', metavar='FILE.png', help='write a top view')
     bench_parser = commands.add_parser('bench', help='time the solvers (p50, p99)')
     bench_parser.add_argument('--json', action='store_true', help='print a JSON list')
-    bench_parser.add_argument('--runs', type=int, default=1000, help='runs per figure')
+    bench_parser.add_argument('--runs', type=int, default=1000,
+                              help='least number of runs per figure')
+    bench_parser.add_argument('--min-seconds', type=float, default=MIN_SECONDS, metavar='S',
+                              help='least time measured per figure (default 1 s: more runs '
+                                   'for fast figures)')
     bench_parser.add_argument('--solvers', nargs='+', choices=SOLVER_NAMES,
                               default=list(SOLVER_NAMES))
     bench_parser.add_argument('--contacts', nargs='+', type=int, choices=(1, 2, 3, 4),
@@ -199,10 +204,12 @@ def run_analyze(arguments) -> int:
 
 def run_bench(arguments) -> int:
     """Run ``bench``; return the exit status."""
-    from balance_monitor.bench import format_table, run_benchmarks
     if arguments.runs < 1:
         raise ValueError('--runs must be at least 1')
-    rows = run_benchmarks(arguments.solvers, arguments.contacts, arguments.runs)
+    if not arguments.min_seconds >= 0.0:
+        raise ValueError('--min-seconds must be a non-negative number')
+    rows = run_benchmarks(arguments.solvers, arguments.contacts, arguments.runs,
+                          min_seconds=arguments.min_seconds)
     print(json.dumps(rows, indent=2) if arguments.json else format_table(rows))
     return 0
 

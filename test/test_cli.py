@@ -3,6 +3,7 @@
 """``balance-monitor analyze`` and ``bench``: output, plots and every kind of bad input."""
 
 import json
+import os
 from pathlib import Path
 import subprocess
 import sys
@@ -116,9 +117,26 @@ def test_missing_file_and_bad_arguments_exit_2(tmp_path):
 
 
 def test_bench_prints_rows(capsys):
-    assert main(['bench', '--json', '--runs', '5', '--contacts', '2', '--solvers', 'daqp']) == 0
+    cpus = os.sched_getaffinity(0)
+    assert main(['bench', '--json', '--runs', '5', '--min-seconds', '0', '--contacts', '2',
+                 '--solvers', 'daqp']) == 0
+    assert os.sched_getaffinity(0) == cpus   # pinned while timing only
     rows = json.loads(capsys.readouterr().out)
     assert {row['name'] for row in rows} == {'chebyshev', 'polygon_1mm'}
     for row in rows:
         assert set(row) == {'name', 'solver', 'contacts', 'runs', 'p50_us', 'p99_us'}
         assert row['runs'] == 5 and 0.0 < row['p50_us'] <= row['p99_us']
+
+
+def test_bench_times_fast_figures_for_at_least_min_seconds(capsys):
+    assert main(['bench', '--json', '--runs', '5', '--min-seconds', '0.05', '--contacts', '1',
+                 '--solvers', 'daqp']) == 0
+    rows = {row['name']: row for row in json.loads(capsys.readouterr().out)}
+    # A 1-contact solve takes well under 1 ms: 0.05 s of them are many more than 5.
+    assert rows['chebyshev']['runs'] > 20
+    assert rows['chebyshev']['runs'] * rows['chebyshev']['p50_us'] * 1e-6 > 0.02
+
+
+def test_bench_rejects_a_negative_min_seconds():
+    result = run_cli('bench', '--min-seconds', '-1')
+    assert result.returncode == 2 and '--min-seconds' in result.stderr
