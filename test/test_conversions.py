@@ -12,7 +12,8 @@ from balance_monitor.polygon import PolygonComputer
 from balance_monitor.region_tracker import RegionTracker
 from conftest import quaternion
 from msg_conversions.common import MessageError, Stamp
-from msg_conversions.contacts import contacts_from_cloud, contacts_to_cloud
+from msg_conversions.contacts import (contacts_from_cloud, contacts_to_cloud, FLOAT_FIELDS,
+                                     INDEX_FIELD)
 from msg_conversions.factory import RclpyFactory, RosbagsFactory
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np
@@ -40,6 +41,32 @@ def test_contacts_round_trip_through_the_cloud(library):
     assert indices == (0, 3)
     assert contacts == CONTACTS
     assert cloud.point_step == 92 and cloud.header.stamp.nanosec == 345
+
+
+def test_a_cloud_laid_out_by_another_writer_reads_the_same():
+    # Another tool may order the fields differently and pad the points: the reader must go by
+    # the field descriptions, not by this package's own layout.
+    names = [INDEX_FIELD] + list(reversed(FLOAT_FIELDS))
+    dtype = np.dtype({'names': names, 'formats': ['<u4'] + ['<f8'] * len(FLOAT_FIELDS),
+                      'offsets': [0] + [8 + 8 * i for i in range(len(FLOAT_FIELDS))],
+                      'itemsize': 112})
+    points = np.zeros(len(CONTACTS), dtype=dtype)
+    for row, (contact, index) in enumerate(zip(CONTACTS, (0, 3))):
+        values = (*contact.position_m, *contact.orientation_xyzw, contact.friction,
+                  contact.half_length_m, contact.half_width_m, contact.max_normal_force_n)
+        points[row][INDEX_FIELD] = index
+        for name, value in zip(FLOAT_FIELDS, values):
+            points[row][name] = value
+    factory = FACTORIES['rclpy']
+    cloud = contacts_to_cloud(factory, Stamp(0, 0), 'world', CONTACTS, (0, 3))
+    cloud.fields = [factory.make('sensor_msgs/msg/PointField', name=name,
+                                 offset=dtype.fields[name][1],
+                                 datatype=6 if name == INDEX_FIELD else 8, count=1)
+                    for name in names]
+    cloud.point_step, cloud.row_step = 112, 112 * len(CONTACTS)
+    cloud.data = points.tobytes()
+    contacts, indices = contacts_from_cloud(cloud, ['left', 'a', 'b', 'hand'])
+    assert indices == (0, 3) and contacts == CONTACTS
 
 
 def test_a_cloud_without_a_field_or_with_nan_is_rejected():
