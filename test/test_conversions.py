@@ -13,7 +13,7 @@ from balance_monitor.region_tracker import RegionTracker
 from conftest import quaternion
 from msg_conversions.common import MessageError, Stamp
 from msg_conversions.contacts import (contacts_from_cloud, contacts_to_cloud, FLOAT_FIELDS,
-                                     INDEX_FIELD)
+                                      INDEX_FIELD)
 from msg_conversions.factory import RclpyFactory, RosbagsFactory
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np
