@@ -11,7 +11,7 @@ stage's :class:`~msg_conversions.diagnostics.Health` says how it is doing, and `
 collects what is worth logging (contact switches, a model loaded).
 """
 
-from typing import List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence, Tuple
 
 from balance_monitor.chebyshev import ChebyshevResult, ChebyshevSolver, FEASIBLE
 from balance_monitor.config import (contact_candidates, ContactCandidate,
@@ -285,6 +285,9 @@ class RegionStage(WeightedStage):
 
     :param tracker: the polygon cache.
     :param markers_rate_hz: largest rate of ``region/markers`` (by input stamps) [Hz].
+    :ivar markers_wanted: called before building markers; the node makes it "does anything
+        subscribe to region/markers", since building them costs ~0.4 ms of rclpy messages
+        (the replay always writes them).
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str, tracker: RegionTracker,
@@ -293,6 +296,7 @@ class RegionStage(WeightedStage):
         super().__init__(factory, world_frame, mass_kg, gravity_mps2)
         self.tracker = tracker
         self.markers_rate_hz = markers_rate_hz
+        self.markers_wanted: Callable[[], bool] = lambda: True
         self.markers = MarkerBuilder(factory, world_frame)
         self.com_m: Optional[np.ndarray] = None
         self.target_m: Optional[np.ndarray] = None
@@ -338,8 +342,8 @@ class RegionStage(WeightedStage):
             outputs.append(('region/margin', float64(self.factory, self.margin.distance_m)))
             self.health.values['margin_m'] = f'{self.margin.distance_m:.4f}'
         stamp = Stamp.of(message)
-        if self._markers_stamp_s is None or \
-                not 0.0 <= stamp.seconds - self._markers_stamp_s < 1.0 / self.markers_rate_hz:
+        if (self._markers_stamp_s is None or not 0.0 <= stamp.seconds - self._markers_stamp_s
+                < 1.0 / self.markers_rate_hz) and self.markers_wanted():
             self._markers_stamp_s = stamp.seconds
             outputs.append(('region/markers', self.markers.build(stamp, MarkerScene(
                 self.tracker.polygon, self.tracker.contacts, self.com_m, self.target_m,

@@ -1,12 +1,13 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
-"""The estimator stage at start-up: it waits for silent sensors, and keeps early readings."""
+"""The estimator stage at start-up, and the region stage's markers."""
 
 from balance_monitor.config import read_parameter_file
+from balance_monitor.contact import Contact
 from balance_monitor.robots import talos_urdf
-from balance_monitor.stages import build_estimator_stage
-from msg_conversions.common import header, Stamp
-from msg_conversions.contacts import contacts_from_cloud
+from balance_monitor.stages import build_estimator_stage, build_region_stage
+from msg_conversions.common import header, point_stamped, Stamp
+from msg_conversions.contacts import contacts_from_cloud, contacts_to_cloud
 from msg_conversions.diagnostics import STALE
 from msg_conversions.factory import RosbagsFactory
 import numpy as np
@@ -59,3 +60,20 @@ def test_readings_before_the_first_joint_state_count():
     outputs = dict(stage.on_joint_state(joint_state(stage, 5.0)))
     contacts, indices = contacts_from_cloud(outputs['contacts'])
     assert indices == (0, 1)   # both feet on at the very first joint state
+
+
+def test_markers_are_built_only_while_wanted():
+    lookup = read_parameter_file(TALOS_CONFIG, 'balance_region')
+    stage = build_region_stage(FACTORY, {**lookup, 'mass': 90.0}.__getitem__)
+    feet = (Contact('left', (0.0, 0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),
+            Contact('right', (0.0, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0))
+    stage.on_contacts(contacts_to_cloud(FACTORY, Stamp(0, 0), 'world', feet, (0, 1)))
+    wanted = [False]
+    stage.markers_wanted = lambda: wanted[0]
+    topics = []
+    for step in range(4):
+        wanted[0] = step >= 2
+        com = point_stamped(FACTORY, Stamp(step, 0), 'world', (0.0, 0.0, 0.9))
+        topics.append([topic for topic, _ in stage.on_com(com)])
+    # A margin every time; markers from the first message once wanted (1 s apart: each one).
+    assert topics == [['region/margin']] * 2 + [['region/margin', 'region/markers']] * 2

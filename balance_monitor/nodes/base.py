@@ -137,6 +137,11 @@ class BalanceNode(Node):
             if self.bus is not None:
                 self.bus.produces(publisher.topic_name)
 
+    def has_subscribers(self, topic: str) -> Callable[[], bool]:
+        """Return a test of whether anything subscribes to one of the stage's outputs now."""
+        publisher = self._outputs[topic][0]
+        return lambda: publisher.get_subscription_count() > 0
+
     def subscribe(self, message_type, topic: str, handler, qos, *args) -> None:
         """Feed a topic's messages to a stage handler (``handler(*args, message)``)."""
         def deliver(message):
@@ -159,7 +164,7 @@ class BalanceNode(Node):
         self._last_input_s = time.monotonic()
         for topic, message in outputs:
             publisher, resolved, lazy = self._outputs[topic]
-            if not lazy or publisher.get_subscription_count():
+            if not lazy or publisher.get_subscription_count() > 0:
                 publisher.publish(message)
             if self.bus is not None:
                 self.bus.publish(resolved, message)
