@@ -52,6 +52,9 @@ class Stage:
         self.world_frame = world_frame
         self.health = Health()
         self.events: List[str] = []
+        # Whether an output that only displays read (contacts/frames, region/markers) is
+        # worth building: the nodes make it "does anything subscribe"; the replay writes all.
+        self.wanted: Callable[[str], bool] = lambda topic: True
 
     def reject(self, error: Exception) -> None:
         """Note a dropped input: WARN with the reason."""
@@ -216,10 +219,13 @@ class EstimatorStage(Stage):
             self.health.update(WARN, '; '.join(estimate.warnings))
         else:
             self.health.update(OK, f'{len(estimate.contacts)} active contacts')
-        return [('contacts', contacts_to_cloud(factory, stamp, frame, estimate.contacts,
-                                               estimate.contact_indices)),
-                ('contacts/frames', contact_frames(factory, stamp, frame, estimate.contacts)),
-                ('com', point_stamped(factory, stamp, frame, estimate.com_m))]
+        outputs = [('contacts', contacts_to_cloud(factory, stamp, frame, estimate.contacts,
+                                                  estimate.contact_indices))]
+        if self.wanted('contacts/frames'):
+            outputs.append(('contacts/frames',
+                            contact_frames(factory, stamp, frame, estimate.contacts)))
+        outputs.append(('com', point_stamped(factory, stamp, frame, estimate.com_m)))
+        return outputs
 
 
 class SolverStage(WeightedStage):
@@ -285,9 +291,6 @@ class RegionStage(WeightedStage):
 
     :param tracker: the polygon cache.
     :param markers_rate_hz: largest rate of ``region/markers`` (by input stamps) [Hz].
-    :ivar markers_wanted: called before building markers; the node makes it "does anything
-        subscribe to region/markers", since building them costs ~0.4 ms of rclpy messages
-        (the replay always writes them).
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str, tracker: RegionTracker,
@@ -296,7 +299,6 @@ class RegionStage(WeightedStage):
         super().__init__(factory, world_frame, mass_kg, gravity_mps2)
         self.tracker = tracker
         self.markers_rate_hz = markers_rate_hz
-        self.markers_wanted: Callable[[], bool] = lambda: True
         self.markers = MarkerBuilder(factory, world_frame)
         self.com_m: Optional[np.ndarray] = None
         self.target_m: Optional[np.ndarray] = None
@@ -343,7 +345,7 @@ class RegionStage(WeightedStage):
             self.health.values['margin_m'] = f'{self.margin.distance_m:.4f}'
         stamp = Stamp.of(message)
         if (self._markers_stamp_s is None or not 0.0 <= stamp.seconds - self._markers_stamp_s
-                < 1.0 / self.markers_rate_hz) and self.markers_wanted():
+                < 1.0 / self.markers_rate_hz) and self.wanted('region/markers'):
             self._markers_stamp_s = stamp.seconds
             outputs.append(('region/markers', self.markers.build(stamp, MarkerScene(
                 self.tracker.polygon, self.tracker.contacts, self.com_m, self.target_m,

@@ -69,7 +69,7 @@ def test_markers_are_built_only_while_wanted():
             Contact('right', (0.0, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0))
     stage.on_contacts(contacts_to_cloud(FACTORY, Stamp(0, 0), 'world', feet, (0, 1)))
     wanted = [False]
-    stage.markers_wanted = lambda: wanted[0]
+    stage.wanted = lambda topic: topic == 'region/markers' and wanted[0]
     topics = []
     for step in range(4):
         wanted[0] = step >= 2

@@ -36,7 +36,6 @@ class BalanceRegionNode(BalanceNode):
                         'region/margin': (Float64, OUTPUT_QOS),
                         'region/target_margin': (Float64, OUTPUT_QOS),
                         'region/markers': (MarkerArray, OUTPUT_QOS)})
-        self.stage.markers_wanted = self.has_subscribers('region/markers')
         if self.stage.mass_kg is None:
             self.subscribe_description()
         stage = self.stage

@@ -127,7 +127,11 @@ class BalanceNode(Node):
         return self.get_parameter(name).value
 
     def advertise(self, outputs: Dict[str, tuple]) -> None:
-        """Create the publishers of the stage's outputs: ``topic -> (type, qos)``."""
+        """
+        Create the publishers of the stage's outputs: ``topic -> (type, qos)``.
+
+        The stage then asks them whether a display-only output is subscribed before building it.
+        """
         for topic, (message_type, qos) in outputs.items():
             publisher = self.create_publisher(message_type, topic, qos)
             # Volatile topics are published only while someone subscribes (a late subscriber
@@ -136,11 +140,13 @@ class BalanceNode(Node):
             self._outputs[topic] = (publisher, publisher.topic_name, lazy)
             if self.bus is not None:
                 self.bus.produces(publisher.topic_name)
+        self.stage.wanted = self._subscribed
 
-    def has_subscribers(self, topic: str) -> Callable[[], bool]:
-        """Return a test of whether anything subscribes to one of the stage's outputs now."""
-        publisher = self._outputs[topic][0]
-        return lambda: publisher.get_subscription_count() > 0
+    def _subscribed(self, topic: str) -> bool:
+        """Whether anything, here or over DDS, subscribes to one of the stage's outputs."""
+        publisher, resolved, _ = self._outputs[topic]
+        return publisher.get_subscription_count() > 0 or (
+            self.bus is not None and self.bus.has_subscribers(resolved))
 
     def subscribe(self, message_type, topic: str, handler, qos, *args) -> None:
         """Feed a topic's messages to a stage handler (``handler(*args, message)``)."""

@@ -30,6 +30,10 @@ class LocalBus:
         """Whether ``topic`` is produced in this process."""
         return topic in self._subscribers
 
+    def has_subscribers(self, topic: str) -> bool:
+        """Whether a node of this process subscribes to ``topic``."""
+        return bool(self._subscribers.get(topic))
+
     def subscribe(self, topic: str, deliver: Callable) -> None:
         """Call ``deliver(message)`` for each local publication on ``topic``."""
         self._subscribers[topic].append(deliver)
