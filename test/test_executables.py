@@ -56,3 +56,13 @@ def test_a_node_with_invalid_parameters_exits_2_with_the_reason():
     assert completed.returncode == 2
     assert "parameter 'contacts.left_foot.force_off_n': 500.0 N must be below force_on_n" in \
         completed.stderr
+
+
+def test_a_teardown_that_hangs_is_ended_by_the_watchdog():
+    code = ('import time\n'
+            'from balance_monitor.nodes.base import shutdown_watchdog\n'
+            'with shutdown_watchdog(0.5):\n'
+            '    time.sleep(30)\n')
+    completed = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                               timeout=20)
+    assert completed.returncode == 1 and 'Timeout' in completed.stderr, completed.stderr

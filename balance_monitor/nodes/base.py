@@ -10,6 +10,8 @@ its reason and changes nothing. Health is published at 1 Hz; an input older than
 ``input_timeout_s`` makes the node STALE.
 """
 
+import contextlib
+import faulthandler
 import sys
 import time
 from typing import Any, Callable, Dict, Iterable, Optional, Sequence
@@ -54,6 +56,7 @@ STARTUP_ERRORS = (ValueError, ParameterException)
 DIAGNOSTICS_PERIOD_S = 1.0
 SPIN_TIMEOUT_S = 0.5
 WARNING_THROTTLE_S = 2.0
+SHUTDOWN_TIMEOUT_S = 5.0
 
 
 def descriptor(spec: ParameterSpec, contact: str = '') -> ParameterDescriptor:
@@ -226,6 +229,25 @@ class BalanceNode(Node):
                                                    self.get_namespace(), health))
 
 
+@contextlib.contextmanager
+def shutdown_watchdog(timeout_s: float = SHUTDOWN_TIMEOUT_S):
+    """
+    End the process (status 1, every thread's traceback on stderr) if tearing down hangs.
+
+    Seen once in about 40 test runs: a node given SIGINT while its peers were leaving spun at
+    100 % CPU for an hour inside Fast DDS's participant destruction, waiting for a discovery
+    callback. faulthandler's watchdog is a C thread that needs no GIL, so it fires even while
+    such a call holds it.
+
+    :param timeout_s: how long the teardown may take [s].
+    """
+    faulthandler.dump_traceback_later(timeout_s, exit=True)
+    try:
+        yield
+    finally:
+        faulthandler.cancel_dump_traceback_later()
+
+
 def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
     """
     Spin nodes on one EventsExecutor until Ctrl-C or shutdown (the Jazzy entry-point pattern).
@@ -250,8 +272,9 @@ def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        executor.shutdown()
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        with shutdown_watchdog():
+            executor.shutdown()
+            for node in nodes:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return 0
