@@ -143,7 +143,7 @@ class ContactEstimator:
             then left unchanged).
         """
         try:
-            self.model.set_joint_positions(list(names), positions)
+            self.model.set_joint_positions(names, positions)
         except RobotModelError as error:
             raise EstimatorInputError(f'joint_states: {error}') from None
         self._has_joint_state = True

@@ -77,6 +77,11 @@ class Pipeline:
                      lambda message, name=candidate.name: self.estimator.on_wrench(name,
                                                                                    message)))
         self.routes = routes
+        # The estimator's sensor inputs, fed as the bag holds them: serialized.
+        self.serialized_topics = frozenset(
+            ['joint_states', 'base_pose'] + [candidate.wrench_topic for candidate in
+                                             self.estimator.candidates
+                                             if candidate.activation == FORCE])
         self.rejections: List[Rejection] = []
 
     @property
@@ -86,7 +91,11 @@ class Pipeline:
                 or topic not in OUTPUT_TOPICS]
 
     def feed(self, topic: str, message) -> List[Output]:
-        """Process one input message; return every output it caused, in publication order."""
+        """
+        Process one input message; return every output it caused, in publication order.
+
+        :param message: CDR bytes on :attr:`serialized_topics`, a message object otherwise.
+        """
         outputs: List[Output] = []
         pending = deque([(topic, message)])
         while pending:

@@ -260,9 +260,11 @@ class Replay:
         started = time.perf_counter()
         done = 0
         try:
+            serialized = self.pipeline.serialized_topics
             for connection, time_ns, raw in reader.messages(connections=connections):
-                message = reader.deserialize(raw, connection.msgtype)
                 topic = connection.topic.lstrip('/')
+                message = raw if topic in serialized else reader.deserialize(
+                    raw, connection.msgtype)
                 for out_topic, out_message in self.pipeline.feed(topic, message):
                     writer.write(outputs[out_topic], time_ns,
                                  serialize(out_message, OUTPUT_TYPES[out_topic]))

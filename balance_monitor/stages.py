@@ -3,15 +3,18 @@
 """
 The three stages of the pipeline, message in, messages out, without ROS.
 
-Each stage is what one node does: it reads input messages (rclpy or rosbags), calls the core
-and returns the messages to publish as ``(topic, message)`` pairs, built with a message factory.
-The nodes publish them over DDS; the replay writes them to a bag. An unusable input raises
+Each stage is what one node does: it reads input messages, calls the core and returns the
+messages to publish as ``(topic, message)`` pairs, built with a message factory. The nodes
+publish them over DDS; the replay writes them to a bag. The estimator's sensor inputs (joint
+states, base pose, wrenches) are taken serialized, as DDS and bags carry them (see
+:mod:`msg_conversions.sensor_inputs`); every other input is a message object (rclpy or
+rosbags). An unusable input raises
 :class:`~balance_monitor.input_error.InputError` (the caller drops it and reports it); the
 stage's :class:`~msg_conversions.diagnostics.Health` says how it is doing, and ``events``
 collects what is worth logging (contact switches, a model loaded).
 """
 
-from typing import Callable, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from balance_monitor.chebyshev import ChebyshevResult, ChebyshevSolver, FEASIBLE
 from balance_monitor.config import (contact_candidates, ContactCandidate,
@@ -25,14 +28,15 @@ from balance_monitor.polygon import (FEASIBLE as REGION_FEASIBLE, PolygonCompute
                                      STATUS_UNBOUNDED)
 from balance_monitor.region_tracker import RegionTracker
 from balance_monitor.robot_model import RobotModel, RobotModelError
-from msg_conversions.common import (float64, MessageError, point_stamped, read_force,
-                                    read_joint_state, read_point, read_pose, require_frame,
-                                    Stamp)
+from msg_conversions.common import (float64, MessageError, point_stamped, read_point,
+                                    require_frame, Stamp)
 from msg_conversions.contacts import contact_frames, contacts_from_cloud, contacts_to_cloud
 from msg_conversions.diagnostics import ERROR, Health, OK, STALE, WARN
 from msg_conversions.factory import MessageFactory
 from msg_conversions.region import (MarkerBuilder, MarkerScene, plane_height_m,
                                     polygon_stamped)
+from msg_conversions.sensor_inputs import (ForceReading, JointStateReader, read_pose_stamped,
+                                           read_wrench_stamped)
 import numpy as np
 
 Output = Tuple[str, object]
@@ -112,7 +116,7 @@ class WeightedStage(Stage):
 
     def _read_contacts(self, message) -> Optional[tuple]:
         """Return (stamp, contacts, mass, gravity) of a ``contacts`` message; None without m."""
-        require_frame(message, self.world_frame, 'contacts')
+        require_frame(message.header.frame_id, self.world_frame, 'contacts')
         contacts, _ = contacts_from_cloud(message)
         weight = self.weight()
         return None if weight is None else (Stamp.of(message), contacts) + weight
@@ -137,7 +141,8 @@ class EstimatorStage(Stage):
         self.input_timeout_s = input_timeout_s
         self.estimator: Optional[ContactEstimator] = None
         self._first_joint_state_s: Optional[float] = None
-        self._early_wrenches: dict = {}
+        self._early_wrenches: Dict[str, ForceReading] = {}
+        self._joint_states = JointStateReader()
         self.health.update(STALE, 'waiting for robot_description')
 
     def load_model(self, urdf: str) -> None:
@@ -168,39 +173,44 @@ class EstimatorStage(Stage):
             self.health.update(ERROR, f'robot_description rejected: {error}')
         return []
 
-    def on_base_pose(self, message) -> List[Output]:
-        """Take the base pose (world frame)."""
+    def on_base_pose(self, data: bytes) -> List[Output]:
+        """Take the base pose (world frame), a serialized PoseStamped."""
         if self.estimator is not None:
-            require_frame(message, self.world_frame, 'base_pose')
-            position, orientation = read_pose(message)
-            self.estimator.set_base_pose(position, orientation, Stamp.of(message).seconds)
+            reading = read_pose_stamped(data, 'base_pose')
+            require_frame(reading.frame_id, self.world_frame, 'base_pose')
+            self.estimator.set_base_pose(reading.position_m, reading.orientation_xyzw,
+                                         reading.stamp.seconds)
         return []
 
-    def on_wrench(self, contact: str, message) -> List[Output]:
-        """Take a reading of a contact's force sensor (kept until the first joint state)."""
+    def on_wrench(self, contact: str, data: bytes) -> List[Output]:
+        """Take a reading of a contact's force sensor, a serialized WrenchStamped."""
         if self.estimator is None:
             return []
+        reading = read_wrench_stamped(data, f'{contact} wrench')
         if not self.estimator.has_joint_state:   # nothing to rotate it with yet
-            self._early_wrenches[contact] = message
+            self._early_wrenches[contact] = reading
             return []
-        if self.estimator.add_wrench(contact, message.header.frame_id, read_force(message),
-                                     Stamp.of(message).seconds):
+        self._add_wrench(contact, reading)
+        return []
+
+    def _add_wrench(self, contact: str, reading: ForceReading) -> None:
+        if self.estimator.add_wrench(contact, reading.frame_id, reading.force_n,
+                                     reading.stamp.seconds):
             state = 'on' if self.estimator.is_active(contact) else 'off'
             self.events.append(f'contact {contact} {state}')
-        return []
 
-    def on_joint_state(self, message) -> List[Output]:
-        """Estimate contacts, frames and CoM, stamped with the joint state."""
+    def on_joint_state(self, data: bytes) -> List[Output]:
+        """Estimate contacts, frames and CoM from a serialized JointState, stamped with it."""
         if self.estimator is None:
             return []
-        stamp = Stamp.of(message)
-        names, positions = read_joint_state(message)
-        self.estimator.set_joint_state(names, positions)
+        joint_state = self._joint_states.read(data)
+        stamp = joint_state.stamp
+        self.estimator.set_joint_state(joint_state.names, joint_state.positions)
         if self._first_joint_state_s is None:
             self._first_joint_state_s = stamp.seconds
             for contact, reading in self._early_wrenches.items():
                 try:
-                    self.on_wrench(contact, reading)
+                    self._add_wrench(contact, reading)
                 except InputError as error:
                     self.reject(error)
             self._early_wrenches.clear()
@@ -245,7 +255,7 @@ class SolverStage(WeightedStage):
 
     def on_com(self, message) -> List[Output]:
         """Keep the measured CoM as the reference of the next solve."""
-        require_frame(message, self.world_frame, 'com')
+        require_frame(message.header.frame_id, self.world_frame, 'com')
         self.reference_m = read_point(message, 'com')
         return []
 
@@ -336,7 +346,7 @@ class RegionStage(WeightedStage):
 
     def on_com(self, message) -> List[Output]:
         """Publish the measured CoM's margin, and the markers at most at markers_rate."""
-        require_frame(message, self.world_frame, 'com')
+        require_frame(message.header.frame_id, self.world_frame, 'com')
         self.com_m = read_point(message, 'com')
         outputs: List[Output] = []
         self.margin = self.tracker.margin(self.com_m, self.target_m, self.com_radius_m)
@@ -354,7 +364,7 @@ class RegionStage(WeightedStage):
 
     def on_target(self, message) -> List[Output]:
         """Publish the target's margin."""
-        require_frame(message, self.world_frame, 'com_target')
+        require_frame(message.header.frame_id, self.world_frame, 'com_target')
         self.target_m = read_point(message, 'com_target')
         result = self.tracker.margin(self.target_m)
         if result is None or result.distance_m is None:
@@ -371,7 +381,7 @@ class RegionStage(WeightedStage):
 
     def on_commanded(self, message) -> List[Output]:
         """Keep the commanded CoM for the markers."""
-        require_frame(message, self.world_frame, 'com_commanded')
+        require_frame(message.header.frame_id, self.world_frame, 'com_commanded')
         self.commanded_m = read_point(message, 'com_commanded')
         return []
 

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
 """
-Headers, stamps, points and the inputs of the estimator, for rclpy and rosbags messages alike.
+Headers, stamps and points, for rclpy and rosbags messages alike.
 
 Messages are read by attribute only and arrays through ``np.asarray``, so both libraries'
 messages work. Readers raise :class:`MessageError` naming the topic field that is wrong.
@@ -9,7 +9,6 @@ messages work. Readers raise :class:`MessageError` naming the topic field that i
 
 from dataclasses import dataclass
 import math
-from typing import Tuple
 
 from balance_monitor.input_error import InputError
 from msg_conversions.factory import MessageFactory
@@ -81,7 +80,8 @@ def pose(factory: MessageFactory, position_m, orientation_xyzw):
                                                  w=w))
 
 
-def _finite(values: list, what: str) -> np.ndarray:
+def finite_array(values, what: str) -> np.ndarray:
+    """Return ``values`` as an array; raise :class:`MessageError` naming ``what`` on NaN/Inf."""
     # Plain floats first: numpy's per-call cost dominates on 3- and 4-vectors.
     if not all(map(math.isfinite, values)):
         raise MessageError(f'{what} contains NaN or Inf: {values}')
@@ -91,52 +91,10 @@ def _finite(values: list, what: str) -> np.ndarray:
 def read_point(message, what: str = 'point') -> np.ndarray:
     """Return a PointStamped's point as x y z [m]; raise on NaN/Inf."""
     point_field = message.point
-    return _finite([float(point_field.x), float(point_field.y), float(point_field.z)], what)
+    return finite_array([float(point_field.x), float(point_field.y), float(point_field.z)], what)
 
 
-def read_pose(message) -> Tuple[np.ndarray, np.ndarray]:
-    """
-    Return a PoseStamped's position [m] and orientation (x y z w), unit-normalised.
-
-    :raises MessageError: NaN/Inf or a quaternion of (near) zero norm.
-    """
-    position, orientation = message.pose.position, message.pose.orientation
-    position = _finite([float(position.x), float(position.y), float(position.z)],
-                       'pose.position')
-    quaternion = _finite([float(orientation.x), float(orientation.y), float(orientation.z),
-                          float(orientation.w)], 'pose.orientation')
-    norm = math.sqrt(float(quaternion @ quaternion))
-    if norm < 1e-6:
-        raise MessageError('pose.orientation: quaternion of zero norm')
-    return position, quaternion / norm
-
-
-def read_joint_state(message) -> Tuple[list, np.ndarray]:
-    """
-    Return a JointState's names and positions.
-
-    :raises MessageError: arrays of unequal length, or NaN/Inf positions.
-    """
-    names = list(message.name)
-    positions = np.asarray(message.position, dtype=float)
-    if len(names) != len(positions):
-        raise MessageError(f'joint_states: {len(names)} names but {len(positions)} positions')
-    if not np.isfinite(positions).all():
-        bad = [name for name, value in zip(names, positions) if not math.isfinite(value)]
-        raise MessageError(f'joint_states: NaN or Inf position for {", ".join(bad)}')
-    return names, positions
-
-
-def read_force(message) -> np.ndarray:
-    """Return a WrenchStamped's force [N]; raise on NaN/Inf (torque included)."""
-    force, torque = message.wrench.force, message.wrench.torque
-    values = _finite([float(force.x), float(force.y), float(force.z), float(torque.x),
-                      float(torque.y), float(torque.z)], 'wrench')
-    return values[:3]
-
-
-def require_frame(message, expected: str, topic: str) -> None:
-    """Raise :class:`MessageError` unless the message's ``header.frame_id`` is ``expected``."""
-    if message.header.frame_id != expected:
-        raise MessageError(f'{topic}: frame_id {message.header.frame_id!r}, expected '
-                           f'{expected!r}')
+def require_frame(frame_id: str, expected: str, topic: str) -> None:
+    """Raise :class:`MessageError` unless a message's ``frame_id`` is ``expected``."""
+    if frame_id != expected:
+        raise MessageError(f'{topic}: frame_id {frame_id!r}, expected {expected!r}')

@@ -168,12 +168,12 @@ def test_hand_contact_switches_with_hysteresis(harness):
 
 
 @pytest.mark.parametrize('bad_input, expected', [
-    ('nan_joint', 'NaN or Inf position for leg_left_1_joint'),
-    ('unequal_lengths', 'names but'),
+    ('nan_joint', 'joint_states: joint positions contain NaN or Inf: leg_left_1_joint'),
+    ('unequal_lengths', 'joint_states: 32 joint names but 31 positions'),
     ('unknown_joint', 'unknown joint names: no_such_joint'),
     ('zero_quaternion', 'quaternion of zero norm'),
     ('wrench_unknown_frame', "frame 'no_such_frame' is not in the model"),
-    ('nan_wrench', 'wrench contains NaN or Inf'),
+    ('nan_wrench', 'left_foot wrench: wrench contains NaN or Inf'),
 ])
 def test_bad_input_is_dropped_with_a_diagnostic(harness, bad_input, expected):
     q = harness.configuration()

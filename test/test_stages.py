@@ -14,7 +14,8 @@ import numpy as np
 from ros_harness import TALOS_CONFIG
 from rosbags.typesys import get_typestore, Stores
 
-FACTORY = RosbagsFactory(get_typestore(Stores.ROS2_JAZZY))
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+FACTORY = RosbagsFactory(TYPESTORE)
 SENSORS = {'left_foot': 'leg_left_6_link', 'right_foot': 'leg_right_6_link',
            'left_hand': 'wrist_left_ft_link', 'right_hand': 'wrist_right_ft_link'}
 
@@ -26,20 +27,22 @@ def estimator():
     return stage
 
 
-def joint_state(stage, seconds: float):
-    """Return a neutral joint state at a time."""
+def joint_state(stage, seconds: float) -> bytes:
+    """Return a neutral joint state at a time, serialized."""
     names = list(stage.estimator.model.joint_names)
-    return FACTORY.make('sensor_msgs/msg/JointState',
-                        header=header(FACTORY, Stamp.from_seconds(seconds), ''), name=names,
-                        position=np.zeros(len(names)))
+    message = FACTORY.make('sensor_msgs/msg/JointState',
+                           header=header(FACTORY, Stamp.from_seconds(seconds), ''), name=names,
+                           position=np.zeros(len(names)))
+    return bytes(TYPESTORE.serialize_cdr(message, 'sensor_msgs/msg/JointState'))
 
 
-def wrench(contact: str, seconds: float, force_z_n: float):
-    """Return a sensor reading along the sensor's z axis."""
+def wrench(contact: str, seconds: float, force_z_n: float) -> bytes:
+    """Return a sensor reading along the sensor's z axis, serialized."""
     vector = FACTORY.make('geometry_msgs/msg/Vector3', x=0.0, y=0.0, z=force_z_n)
-    return FACTORY.make('geometry_msgs/msg/WrenchStamped',
-                        header=header(FACTORY, Stamp.from_seconds(seconds), SENSORS[contact]),
-                        wrench=FACTORY.make('geometry_msgs/msg/Wrench', force=vector))
+    message = FACTORY.make('geometry_msgs/msg/WrenchStamped',
+                           header=header(FACTORY, Stamp.from_seconds(seconds), SENSORS[contact]),
+                           wrench=FACTORY.make('geometry_msgs/msg/Wrench', force=vector))
+    return bytes(TYPESTORE.serialize_cdr(message, 'geometry_msgs/msg/WrenchStamped'))
 
 
 def test_silent_sensors_hold_the_first_outputs_for_input_timeout():

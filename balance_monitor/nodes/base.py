@@ -151,15 +151,21 @@ class BalanceNode(Node):
         return publisher.get_subscription_count() > 0 or (
             self.bus is not None and self.bus.has_subscribers(resolved))
 
-    def subscribe(self, message_type, topic: str, handler, qos, *args) -> None:
-        """Feed a topic's messages to a stage handler (``handler(*args, message)``)."""
+    def subscribe(self, message_type, topic: str, handler, qos, *args,
+                  serialized: bool = False) -> None:
+        """
+        Feed a topic's messages to a stage handler (``handler(*args, message)``).
+
+        :param serialized: the handler takes the message's CDR bytes (a sensor input, taken
+            from DDS without building a Python message).
+        """
         def deliver(message):
             self.feed(handler, *args, message)
         resolved = self.resolve_topic_name(topic)
         if self.bus is not None and self.bus.carries(resolved):
             self.bus.subscribe(resolved, deliver)
         else:
-            self.create_subscription(message_type, topic, deliver, qos)
+            self.create_subscription(message_type, topic, deliver, qos, raw=serialized)
 
     def feed(self, handler, *args) -> None:
         """Run a stage handler: publish its outputs, or drop the input and report why."""

@@ -48,13 +48,15 @@ class ContactEstimatorNode(BalanceNode):
                 raise RobotModelError(f'urdf_path: cannot read {urdf_path}: {error}') from None
         else:
             self.subscribe_description()
-        self.subscribe(JointState, 'joint_states', self.stage.on_joint_state, SENSOR_QOS)
+        self.subscribe(JointState, 'joint_states', self.stage.on_joint_state, SENSOR_QOS,
+                       serialized=True)
         if not self.value('fixed_base'):
-            self.subscribe(PoseStamped, 'base_pose', self.stage.on_base_pose, SENSOR_QOS)
+            self.subscribe(PoseStamped, 'base_pose', self.stage.on_base_pose, SENSOR_QOS,
+                           serialized=True)
         for candidate in self.stage.candidates:
             if candidate.activation == FORCE:
                 self.subscribe(WrenchStamped, candidate.wrench_topic, self.stage.on_wrench,
-                               SENSOR_QOS, candidate.name)
+                               SENSOR_QOS, candidate.name, serialized=True)
         self.watch_parameters()
 
     def check_parameters(self, lookup) -> None:

@@ -1,0 +1,138 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+Reading serialized ROS 2 messages (CDR, as DDS and rosbag2 carry them) field by field.
+
+A serialized message is a 4-byte encapsulation header (``00 01``: little endian, ``00 00``: big
+endian, then two option bytes) followed by the fields in declaration order, each primitive
+aligned to its own size counted from the end of that header. A string is a uint32 length
+(terminating NUL included), the bytes and the NUL; a sequence is a uint32 count then the
+elements. Padding bytes are never read: their content is unspecified.
+"""
+
+import struct
+from typing import Optional, Tuple
+
+from msg_conversions.common import MessageError, Stamp
+import numpy as np
+
+_ENCAPSULATIONS = {b'\x00\x01': '<', b'\x00\x00': '>'}
+_HEADER_SIZE = 4
+
+
+class CdrReader:
+    """
+    A cursor over one serialized message.
+
+    :param data: the message's bytes, encapsulation header included.
+    :param topic: named in every error.
+    :raises MessageError: too short, or not plain CDR (XCDR2 and others are not read).
+    """
+
+    __slots__ = ('data', 'offset', 'topic', '_uint32', '_int32_uint32', '_order')
+
+    def __init__(self, data: bytes, topic: str):
+        """Check the encapsulation header."""
+        self.data = data if isinstance(data, bytes) else bytes(data)
+        self.topic = topic
+        order = _ENCAPSULATIONS.get(self.data[:2])
+        if order is None or len(self.data) < _HEADER_SIZE:
+            raise MessageError(f'{topic}: not a CDR-serialized message (encapsulation '
+                               f'{self.data[:2].hex() or "missing"})')
+        self._order = order
+        self._uint32 = _struct(order + 'I').unpack_from
+        self._int32_uint32 = _struct(order + 'iI').unpack_from
+        self.offset = _HEADER_SIZE
+
+    def _align(self, size: int) -> int:
+        self.offset += -(self.offset - _HEADER_SIZE) % size
+        return self.offset
+
+    def _need(self, size: int) -> int:
+        start = self.offset
+        if start + size > len(self.data):
+            raise MessageError(f'{self.topic}: truncated message ({len(self.data)} bytes)')
+        self.offset = start + size
+        return start
+
+    def uint32(self) -> int:
+        """Read an unsigned 32-bit integer (a length, a count)."""
+        self._align(4)
+        return self._uint32(self.data, self._need(4))[0]
+
+    def float64s(self, count: int) -> Tuple[float, ...]:
+        """Read ``count`` float64 as floats."""
+        self._align(8)
+        return _struct(f'{self._order}{count}d').unpack_from(self.data, self._need(8 * count))
+
+    def float64_sequence(self) -> np.ndarray:
+        """Read a ``float64[]`` as an array (a copy)."""
+        count = self.uint32()
+        if count == 0:
+            return np.zeros(0)
+        self._align(8)
+        return np.frombuffer(self.data, dtype=f'{self._order}f8', count=count,
+                             offset=self._need(8 * count)).astype(float)
+
+    def string_bytes(self) -> bytes:
+        """Read a string's bytes (without the NUL)."""
+        length = self.uint32()
+        start = self._need(length)
+        return self.data[start:start + max(length - 1, 0)]
+
+    def string(self) -> str:
+        """Read a string."""
+        raw = self.string_bytes()
+        try:
+            return raw.decode('utf-8')
+        except UnicodeDecodeError:
+            raise MessageError(f'{self.topic}: a string that is not UTF-8: {raw!r}') from None
+
+    def string_sequence(self, cache: Optional['StringSequenceCache'] = None) -> Tuple[str, ...]:
+        """
+        Read a ``string[]``.
+
+        :param cache: the last sequence read at this place; reused while its bytes repeat.
+        """
+        count = self.uint32()
+        start = self.offset
+        if cache is not None and count == cache.count:
+            end = start + len(cache.block)
+            if self.data[start:end] == cache.block:
+                self.offset = end
+                return cache.strings
+        strings = tuple(self.string() for _ in range(count))
+        if cache is not None:
+            cache.count, cache.block, cache.strings = count, self.data[start:self.offset], strings
+        return strings
+
+    def header(self) -> Tuple[Stamp, str]:
+        """Read a std_msgs/Header: stamp and frame_id."""
+        self._align(4)
+        sec, nanosec = self._int32_uint32(self.data, self._need(8))
+        return Stamp(sec, nanosec), self.string()
+
+
+class StringSequenceCache:
+    """
+    The last ``string[]`` read at one place (a JointState's names, the same in every message).
+
+    Equal bytes from the same start parse to the same strings, so a byte comparison replaces
+    decoding them again.
+    """
+
+    __slots__ = ('count', 'block', 'strings')
+
+    def __init__(self):
+        """Start empty."""
+        self.count, self.block, self.strings = -1, b'', ()
+
+
+_STRUCTS = {}
+
+
+def _struct(fmt: str) -> struct.Struct:
+    compiled = _STRUCTS.get(fmt)
+    if compiled is None:
+        compiled = _STRUCTS[fmt] = struct.Struct(fmt)
+    return compiled

@@ -1,0 +1,117 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""The sensor inputs read from CDR bytes, against what rclpy and rosbags serialize."""
+
+import math
+
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from msg_conversions.common import MessageError, Stamp
+from msg_conversions.sensor_inputs import (JointStateReader, read_pose_stamped,
+                                           read_wrench_stamped)
+import numpy as np
+import pytest
+from rclpy.serialization import serialize_message
+from rosbags.typesys import get_typestore, Stores
+from sensor_msgs.msg import JointState
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+# Names of every length modulo 4 and a non-ASCII frame: each alignment case is met.
+NAMES = ['a', 'bb', 'ccc', 'dddd', 'eeeee', 'leg_left_1_joint', 'ünïcode']
+FRAME = 'wrist_ft_ß'
+
+
+def rclpy_joint_state(names, positions, stamp=Stamp(7, 123456789)) -> bytes:
+    message = JointState(name=list(names), position=list(positions))
+    message.header.stamp.sec, message.header.stamp.nanosec = stamp.sec, stamp.nanosec
+    message.header.frame_id = FRAME
+    return serialize_message(message)
+
+
+def rosbags(type_name: str, little_endian: bool, **fields) -> bytes:
+    types = TYPESTORE.types
+    header = types['std_msgs/msg/Header'](
+        stamp=types['builtin_interfaces/msg/Time'](sec=-3, nanosec=5), frame_id=FRAME)
+    message = types[type_name](header=header, **fields)
+    return bytes(TYPESTORE.serialize_cdr(message, type_name, little_endian=little_endian))
+
+
+def test_a_joint_state_reads_as_rclpy_wrote_it():
+    positions = np.linspace(-1.5, 2.5, len(NAMES))
+    reading = JointStateReader().read(rclpy_joint_state(NAMES, positions))
+    assert reading.stamp == Stamp(7, 123456789)
+    assert reading.names == tuple(NAMES)
+    assert np.array_equal(reading.positions, positions)
+
+
+@pytest.mark.parametrize('little_endian', [True, False])
+def test_each_input_reads_as_rosbags_wrote_it_in_either_byte_order(little_endian):
+    types = TYPESTORE.types
+    data = rosbags('sensor_msgs/msg/JointState', little_endian, name=NAMES[:3],
+                   position=np.array([0.5, -0.25, 3.0]), velocity=np.zeros(0),
+                   effort=np.zeros(3))
+    reading = JointStateReader().read(data)
+    assert reading.stamp == Stamp(-3, 5) and reading.names == tuple(NAMES[:3])
+    assert reading.positions.tolist() == [0.5, -0.25, 3.0]
+    pose = types['geometry_msgs/msg/Pose'](
+        position=types['geometry_msgs/msg/Point'](x=1.0, y=-2.0, z=0.5),
+        orientation=types['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=2.0, w=0.0))
+    reading = read_pose_stamped(rosbags('geometry_msgs/msg/PoseStamped', little_endian,
+                                        pose=pose), 'base_pose')
+    assert (reading.frame_id, reading.stamp) == (FRAME, Stamp(-3, 5))
+    assert reading.position_m.tolist() == [1.0, -2.0, 0.5]
+    assert reading.orientation_xyzw.tolist() == [0.0, 0.0, 1.0, 0.0]   # normalised
+    vector = types['geometry_msgs/msg/Vector3']
+    wrench = types['geometry_msgs/msg/Wrench'](
+        force=vector(x=1.0, y=2.0, z=443.0), torque=vector(x=4.0, y=5.0, z=6.0))
+    reading = read_wrench_stamped(rosbags('geometry_msgs/msg/WrenchStamped', little_endian,
+                                          wrench=wrench), 'left_foot wrench')
+    assert reading.frame_id == FRAME and reading.force_n.tolist() == [1.0, 2.0, 443.0]
+
+
+def test_repeated_joint_names_are_decoded_once_and_new_ones_are_read():
+    reader = JointStateReader()
+    first = reader.read(rclpy_joint_state(NAMES, np.zeros(len(NAMES))))
+    again = reader.read(rclpy_joint_state(NAMES, np.ones(len(NAMES))))
+    assert again.names is first.names and again.positions.tolist() == [1.0] * len(NAMES)
+    renamed = list(NAMES)
+    renamed[2] = 'cxc'   # same count and lengths: only the bytes differ
+    assert reader.read(rclpy_joint_state(renamed, np.zeros(len(NAMES)))).names == \
+        tuple(renamed)
+
+
+def test_every_truncation_is_a_message_error():
+    message = WrenchStamped()
+    message.header.frame_id = FRAME
+    data = serialize_message(message)
+    for length in range(len(data)):
+        with pytest.raises(MessageError, match='left_foot wrench: (truncated|not a CDR)'):
+            read_wrench_stamped(data[:length], 'left_foot wrench')
+    data = rosbags('sensor_msgs/msg/JointState', True, name=NAMES,
+                   position=np.zeros(len(NAMES)), velocity=np.zeros(0), effort=np.zeros(0))
+    for length in range(len(data) - 8):   # the (empty) velocities and efforts are not read
+        with pytest.raises(MessageError, match='joint_states: (truncated|not a CDR)'):
+            JointStateReader().read(data[:length])
+
+
+def test_other_encodings_and_bad_values_name_the_field():
+    pose = PoseStamped()
+    pose.pose.orientation.w = 0.0
+    data = serialize_message(pose)
+    with pytest.raises(MessageError, match='base_pose: not a CDR-serialized message '
+                                           r'\(encapsulation 0007\)'):
+        read_pose_stamped(b'\x00\x07' + data[2:], 'base_pose')
+    with pytest.raises(MessageError, match='base_pose: pose.orientation: quaternion of zero'):
+        read_pose_stamped(data, 'base_pose')
+    pose.pose.orientation.w = 1.0
+    pose.pose.position.y = math.inf
+    with pytest.raises(MessageError, match=r'base_pose: pose.position contains NaN or Inf'):
+        read_pose_stamped(serialize_message(pose), 'base_pose')
+    wrench = WrenchStamped()
+    wrench.wrench.torque.z = math.nan
+    with pytest.raises(MessageError, match='hand wrench: wrench contains NaN or Inf'):
+        read_wrench_stamped(serialize_message(wrench), 'hand wrench')
+    wrench.header.frame_id = 'x'
+    latin1 = serialize_message(wrench).replace(b'\x02\x00\x00\x00x\x00',
+                                               b'\x02\x00\x00\x00\xff\x00')
+    with pytest.raises(MessageError, match='not UTF-8'):
+        read_wrench_stamped(latin1, 'hand wrench')
