@@ -8,10 +8,10 @@ messages to publish as ``(topic, message)`` pairs, built with a message factory.
 publish them over DDS; the replay writes them to a bag. The estimator's sensor inputs (joint
 states, base pose, wrenches) are taken serialized, as DDS and bags carry them (see
 :mod:`msg_conversions.sensor_inputs`); every other input is a message object (rclpy or
-rosbags). An unusable input raises
-:class:`~balance_monitor.input_error.InputError` (the caller drops it and reports it); the
-stage's :class:`~msg_conversions.diagnostics.Health` says how it is doing, and ``events``
-collects what is worth logging (contact switches, a model loaded).
+rosbags). An unusable input raises :class:`~balance_monitor.input_error.InputError` (the
+caller drops it and reports it); the stage's :class:`~msg_conversions.diagnostics.Health` says
+how it is doing, and ``events`` collects what is worth logging (contact switches, a model
+loaded).
 """
 
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
@@ -183,7 +183,7 @@ class EstimatorStage(Stage):
         return []
 
     def on_wrench(self, contact: str, data: bytes) -> List[Output]:
-        """Take a reading of a contact's force sensor, a serialized WrenchStamped."""
+        """Take a contact's force reading, a serialized WrenchStamped (kept until a joint state)."""
         if self.estimator is None:
             return []
         reading = read_wrench_stamped(data, f'{contact} wrench')
