@@ -183,7 +183,7 @@ class EstimatorStage(Stage):
         return []
 
     def on_wrench(self, contact: str, data: bytes) -> List[Output]:
-        """Take a contact's force reading, a serialized WrenchStamped (kept until a joint state)."""
+        """Take a force reading, a serialized WrenchStamped (kept until the first joint state)."""
         if self.estimator is None:
             return []
         reading = read_wrench_stamped(data, f'{contact} wrench')
