@@ -35,10 +35,12 @@ class CdrReader:
         """Check the encapsulation header."""
         self.data = data if isinstance(data, bytes) else bytes(data)
         self.topic = topic
+        if len(self.data) < _HEADER_SIZE:
+            raise MessageError(f'{topic}: truncated message ({len(self.data)} bytes)')
         order = _ENCAPSULATIONS.get(self.data[:2])
-        if order is None or len(self.data) < _HEADER_SIZE:
+        if order is None:
             raise MessageError(f'{topic}: not a CDR-serialized message (encapsulation '
-                               f'{self.data[:2].hex() or "missing"})')
+                               f'{self.data[:2].hex()})')
         self._order = order
         self._uint32 = _struct(order + 'I').unpack_from
         self._int32_uint32 = _struct(order + 'iI').unpack_from

@@ -84,12 +84,12 @@ def test_every_truncation_is_a_message_error():
     message.header.frame_id = FRAME
     data = serialize_message(message)
     for length in range(len(data)):
-        with pytest.raises(MessageError, match='left_foot wrench: (truncated|not a CDR)'):
+        with pytest.raises(MessageError, match='left_foot wrench: truncated message'):
             read_wrench_stamped(data[:length], 'left_foot wrench')
     data = rosbags('sensor_msgs/msg/JointState', True, name=NAMES,
                    position=np.zeros(len(NAMES)), velocity=np.zeros(0), effort=np.zeros(0))
     for length in range(len(data) - 8):   # the (empty) velocities and efforts are not read
-        with pytest.raises(MessageError, match='joint_states: (truncated|not a CDR)'):
+        with pytest.raises(MessageError, match='joint_states: truncated message'):
             JointStateReader().read(data[:length])
 
 
