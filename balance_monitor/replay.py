@@ -10,7 +10,7 @@ log time of the input it came from, plus ``/diagnostics`` once a second of bag t
 is written under a temporary name and renamed at the end, so a failed run leaves nothing.
 """
 
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field, replace
 import os
 from pathlib import Path
 import shutil
@@ -361,6 +361,8 @@ class Replay:
             'solve_us': {'p50': _percentile(solve, 50), 'p99': _percentile(solve, 99)},
             'speed_x_realtime': self.duration_s / self.wall_s if self.wall_s else None,
             'rejected_inputs': len(self.pipeline.rejections),
+            'first_rejection': asdict(self.pipeline.rejections[0])
+            if self.pipeline.rejections else None,
         }
 
 
@@ -392,5 +394,7 @@ def replay_summary(report: dict, out: Path) -> str:
              f'speed: {report["speed_x_realtime"]:.2f}x real time'
              if report['speed_x_realtime'] else 'speed: n/a']
     if report['rejected_inputs']:
-        lines.append(f'rejected inputs: {report["rejected_inputs"]}')
+        first = report['first_rejection']
+        lines.append(f'rejected inputs: {report["rejected_inputs"]} (the first by '
+                     f'{first["stage"]}, on {first["topic"]}: {first["reason"]})')
     return '\n'.join(lines)

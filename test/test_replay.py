@@ -141,6 +141,32 @@ def test_a_truncated_bag_exits_2_and_leaves_nothing(single_support, tmp_path, ca
     assert not list(tmp_path.glob('.out.partial-*'))
 
 
+def test_a_cut_sensor_message_is_dropped_and_reported(single_support, tmp_path, capsys):
+    source, cut = single_support[0], tmp_path / 'cut'
+    with AnyReader([source], default_typestore=TYPESTORE) as reader, \
+            Writer(cut, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        connections = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=TYPESTORE)
+                       for c in reader.connections}
+        joint_states = 0
+        for connection, time_ns, raw in reader.messages():
+            if connection.topic == 'joint_states':
+                joint_states += 1
+                if joint_states == 100:
+                    raw = raw[:40]
+            writer.write(connections[connection.id], time_ns, raw)
+    report_path = tmp_path / 'report.json'
+    status, output, _ = run_cli(capsys, 'replay', str(cut), '-o', str(tmp_path / 'out'),
+                                '--report', str(report_path))
+    assert status == 0
+    report = json.loads(report_path.read_text())
+    assert report['rejected_inputs'] == 1
+    assert report['first_rejection'] == {'stage': 'contact_estimator', 'topic': 'joint_states',
+                                         'reason': 'joint_states: truncated message (40 bytes)'}
+    assert report['topics']['region/margin'] == joint_states - 1
+    assert 'rejected inputs: 1 (the first by contact_estimator, on joint_states: ' \
+        'joint_states: truncated message (40 bytes))' in output
+
+
 def write_bag(path, topics):
     """Write a bag with one message per topic: {topic: (msgtype, message)}."""
     with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
