@@ -70,18 +70,17 @@ class Pipeline:
             'chebyshev/com_radius': [('balance_region', self.region.on_com_radius)],
             'com_commanded': [('balance_region', self.region.on_commanded)],
         }
+        # The estimator's sensor inputs, fed as the bag holds them: serialized.
+        serialized = {'joint_states', 'base_pose'}
         for candidate in self.estimator.candidates:
             if candidate.activation == FORCE:
                 routes.setdefault(candidate.wrench_topic, []).append(
                     ('contact_estimator',
                      lambda message, name=candidate.name: self.estimator.on_wrench(name,
                                                                                    message)))
+                serialized.add(candidate.wrench_topic)
         self.routes = routes
-        # The estimator's sensor inputs, fed as the bag holds them: serialized.
-        self.serialized_topics = frozenset(
-            ['joint_states', 'base_pose'] + [candidate.wrench_topic for candidate in
-                                             self.estimator.candidates
-                                             if candidate.activation == FORCE])
+        self.serialized_topics = frozenset(serialized)
         self.rejections: List[Rejection] = []
 
     @property
