@@ -48,6 +48,27 @@ def test_executables_publish_the_margin_of_the_core(layout):
     assert codes == [0] * len(processes), [process.stderr.read() for process in processes]
 
 
+@pytest.mark.parametrize('signal_number', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_ends_a_waiting_node_with_status_0(signal_number):
+    # Ctrl-C, or a process manager's SIGTERM: the DDS entities are torn down, status 0.
+    process = subprocess.Popen([str(BIN / 'chebyshev_solver'), '--ros-args', '--params-file',
+                                str(TALOS_CONFIG)], stderr=subprocess.PIPE, text=True)
+    live = Harness([])
+    try:
+        assert live.spin_until(lambda: any(status.name == 'chebyshev_solver'
+                                           for array in live.received['/diagnostics']
+                                           for status in array.status), timeout_s=20.0)
+    finally:
+        live.close()
+        process.send_signal(signal_number)
+        try:
+            code = process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            raise
+    assert code == 0, process.stderr.read()
+
+
 def test_a_node_with_invalid_parameters_exits_2_with_the_reason():
     completed = subprocess.run(
         [str(BIN / 'contact_estimator'), '--ros-args', '--params-file', str(TALOS_CONFIG),
