@@ -166,7 +166,8 @@ class EquilibriumModel:
         normalised wrench ``w`` to each face (the radius of the ball that the face allows).
     :ivar cone_bound: right-hand side of the faces, divided by m g and by the row norms.
     :ivar equilibrium_matrix: 6 x (2 + n) map of ``(delta, stacked wrench)`` to the world
-        wrench about ``reference_m``: ``[gravity_columns(), grasp]``.
+        wrench about ``reference_m``: ``[gravity columns, grasp]``, the gravity columns the
+        coefficients of ``delta`` (the weight's moment about the reference).
     :ivar equilibrium_gram: its Gram matrix ``equilibrium_matrix @ equilibrium_matrix.T``.
     :ivar grasp: the 6 x n map from local wrenches to the world wrench about ``reference_m``
         (a view into ``equilibrium_matrix``).
@@ -193,11 +194,6 @@ class EquilibriumModel:
     def wrench_count(self) -> int:
         """Length of the stacked wrench vector."""
         return self.grasp.shape[1]
-
-    @staticmethod
-    def gravity_columns() -> np.ndarray:
-        """Return the 6 x 2 coefficients of ``(delta_x, delta_y)`` in the equilibrium rows."""
-        return _GRAVITY_COLUMNS
 
     @staticmethod
     def equilibrium_rhs() -> np.ndarray:

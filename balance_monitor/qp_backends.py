@@ -111,7 +111,7 @@ class QpBackend(ABC):
             object; ignored (everything is taken) for another object.
         """
         start = time.perf_counter()
-        shape = (problem.matrix.shape, problem.hessian is None)
+        shape = problem.shape
         if shape != self._shape:
             self._setup(problem)
             self._shape = shape
@@ -287,8 +287,7 @@ class OsqpBackend(QpBackend):
         result = self._solver.solve(raise_error=False)
         status_text = str(result.info.status)
         return (self._STATUS.get(status_text, FAILED), np.asarray(result.x, dtype=float),
-                result.info.iter,
-                f'osqp {status_text}')
+                result.info.iter, f'osqp {status_text}')
 
 
 def _positive_definite(matrix: np.ndarray) -> bool:
