@@ -23,9 +23,10 @@ from balance_monitor.config import bundled_config, ConfigError, read_parameter_f
 from balance_monitor.margin import Margin
 from balance_monitor.pipeline import Pipeline
 from msg_conversions.common import Stamp
-from msg_conversions.contacts import contact_name, contacts_from_cloud
+from msg_conversions.contacts import contact_name, read_contacts
 from msg_conversions.diagnostics import diagnostic_array
 from msg_conversions.factory import RosbagsFactory
+from msg_conversions.serialized import read_float64
 import numpy as np
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
@@ -266,8 +267,10 @@ class Replay:
                 message = raw if topic in serialized else reader.deserialize(
                     raw, connection.msgtype)
                 for out_topic, out_message in self.pipeline.feed(topic, message):
-                    writer.write(outputs[out_topic], time_ns,
-                                 serialize(out_message, OUTPUT_TYPES[out_topic]))
+                    # The per-frame outputs come serialized; the others are message objects.
+                    data = out_message if isinstance(out_message, bytes) else serialize(
+                        out_message, OUTPUT_TYPES[out_topic])
+                    writer.write(outputs[out_topic], time_ns, data)
                     self.counts[out_topic] = self.counts.get(out_topic, 0) + 1
                     self._observe(out_topic, out_message, (time_ns - start_ns) * 1e-9)
                 if time_ns >= next_diagnostics_ns:
@@ -296,17 +299,17 @@ class Replay:
     def _observe(self, topic: str, message, time_s: float) -> None:
         timeline, solver = self.timeline, self.pipeline.solver
         if topic == 'region/margin':
-            timeline.margin.append((time_s, float(message.data)))
+            timeline.margin.append((time_s, read_float64(message, topic)))
             self._snapshot(time_s)
         elif topic == 'region/target_margin':
-            timeline.target_margin.append((time_s, float(message.data)))
+            timeline.target_margin.append((time_s, read_float64(message, topic)))
         elif topic == 'chebyshev/com_radius':
-            timeline.com_radius.append((time_s, float(message.data)))
+            timeline.com_radius.append((time_s, read_float64(message, topic)))
             if solver.result is not None:
                 timeline.solve_us.append((time_s, solver.result.solve_time_s * 1e6))
         elif topic == 'contacts':
-            _, indices = contacts_from_cloud(message)
-            names = tuple(contact_name(index, self.names) for index in indices)
+            names = tuple(contact_name(index, self.names)
+                          for index in read_contacts(message).indices)
             if not timeline.contact_sets or timeline.contact_sets[-1][1] != names:
                 timeline.contact_sets.append((time_s, names))
 

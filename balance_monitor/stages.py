@@ -4,14 +4,17 @@
 The three stages of the pipeline, message in, messages out, without ROS.
 
 Each stage is what one node does: it reads input messages, calls the core and returns the
-messages to publish as ``(topic, message)`` pairs, built with a message factory. The nodes
-publish them over DDS; the replay writes them to a bag. The estimator's sensor inputs (joint
-states, base pose, wrenches) are taken serialized, as DDS and bags carry them (see
-:mod:`msg_conversions.sensor_inputs`); every other input is a message object (rclpy or
-rosbags). An unusable input raises :class:`~balance_monitor.input_error.InputError` (the
-caller drops it and reports it); the stage's :class:`~msg_conversions.diagnostics.Health` says
-how it is doing, and ``events`` collects what is worth logging (contact switches, a model
-loaded).
+messages to publish as ``(topic, message)`` pairs. The nodes publish them over DDS; the replay
+writes them to a bag. What passes every frame is serialized, as DDS and bags carry it: the
+estimator's sensor inputs (joint states, base pose, wrenches; see
+:mod:`msg_conversions.sensor_inputs`) and the stages' own per-frame topics (``contacts``,
+``com``, ``com_target``, the radii and margins; see :mod:`msg_conversions.serialized`), built
+and read as CDR bytes. ``robot_description`` and ``com_commanded`` come as message objects
+(rclpy or rosbags), and the outputs only displays read (``contacts/frames``, the polygon, the
+markers) are built with a message factory. An unusable input raises
+:class:`~balance_monitor.input_error.InputError` (the caller drops it and reports it); the
+stage's :class:`~msg_conversions.diagnostics.Health` says how it is doing, and ``events``
+collects what is worth logging (contact switches, a model loaded).
 """
 
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
@@ -28,15 +31,16 @@ from balance_monitor.polygon import (FEASIBLE as REGION_FEASIBLE, PolygonCompute
                                      STATUS_UNBOUNDED)
 from balance_monitor.region_tracker import RegionTracker
 from balance_monitor.robot_model import RobotModel, RobotModelError
-from msg_conversions.common import (float64, MessageError, point_stamped, read_point,
-                                    require_frame, Stamp)
-from msg_conversions.contacts import contact_frames, contacts_from_cloud, contacts_to_cloud
+from msg_conversions.common import MessageError, read_point, require_frame
+from msg_conversions.contacts import contact_frames, contacts_to_cloud, read_contacts
 from msg_conversions.diagnostics import ERROR, Health, OK, STALE, WARN
 from msg_conversions.factory import MessageFactory
 from msg_conversions.region import (MarkerBuilder, MarkerScene, plane_height_m,
                                     polygon_stamped)
 from msg_conversions.sensor_inputs import (ForceReading, JointStateReader, read_pose_stamped,
                                            read_wrench_stamped)
+from msg_conversions.serialized import (float64_cdr, point_stamped_cdr, read_float64,
+                                        read_point_stamped)
 import numpy as np
 
 Output = Tuple[str, object]
@@ -114,12 +118,18 @@ class WeightedStage(Stage):
             return None
         return self.mass_kg, self.gravity_mps2
 
-    def _read_contacts(self, message) -> Optional[tuple]:
-        """Return (stamp, contacts, mass, gravity) of a ``contacts`` message; None without m."""
-        require_frame(message.header.frame_id, self.world_frame, 'contacts')
-        contacts, _ = contacts_from_cloud(message)
+    def _read_contacts(self, data: bytes) -> Optional[tuple]:
+        """Return (stamp, contacts, mass, gravity) of a serialized ``contacts``; None without m."""
+        reading = read_contacts(data)
+        require_frame(reading.frame_id, self.world_frame, 'contacts')
         weight = self.weight()
-        return None if weight is None else (Stamp.of(message), contacts) + weight
+        return None if weight is None else (reading.stamp, reading.contacts) + weight
+
+    def _read_point(self, data: bytes, topic: str) -> np.ndarray:
+        """Return the point [m] of a serialized PointStamped in the world frame."""
+        reading = read_point_stamped(data, topic)
+        require_frame(reading.frame_id, self.world_frame, topic)
+        return reading.point_m
 
 
 class EstimatorStage(Stage):
@@ -229,12 +239,12 @@ class EstimatorStage(Stage):
             self.health.update(WARN, '; '.join(estimate.warnings))
         else:
             self.health.update(OK, f'{len(estimate.contacts)} active contacts')
-        outputs = [('contacts', contacts_to_cloud(factory, stamp, frame, estimate.contacts,
+        outputs = [('contacts', contacts_to_cloud(stamp, frame, estimate.contacts,
                                                   estimate.contact_indices))]
         if self.wanted('contacts/frames'):
             outputs.append(('contacts/frames',
                             contact_frames(factory, stamp, frame, estimate.contacts)))
-        outputs.append(('com', point_stamped(factory, stamp, frame, estimate.com_m)))
+        outputs.append(('com', point_stamped_cdr(stamp, frame, estimate.com_m)))
         return outputs
 
 
@@ -253,15 +263,14 @@ class SolverStage(WeightedStage):
         self.reference_m: Optional[np.ndarray] = None
         self.result: Optional[ChebyshevResult] = None
 
-    def on_com(self, message) -> List[Output]:
-        """Keep the measured CoM as the reference of the next solve."""
-        require_frame(message.header.frame_id, self.world_frame, 'com')
-        self.reference_m = read_point(message, 'com')
+    def on_com(self, data: bytes) -> List[Output]:
+        """Keep the measured CoM (a serialized PointStamped) as the next solve's reference."""
+        self.reference_m = self._read_point(data, 'com')
         return []
 
-    def on_contacts(self, message) -> List[Output]:
+    def on_contacts(self, data: bytes) -> List[Output]:
         """Solve; publish target and radii (radii 0 and no target when infeasible)."""
-        read = self._read_contacts(message)
+        read = self._read_contacts(data)
         if read is None:
             return []
         stamp, contacts, mass_kg, gravity_mps2 = read
@@ -286,13 +295,13 @@ class SolverStage(WeightedStage):
             self.health.update(OK, f'r = {result.radius_n:.1f} N, r_com = {result.r_com_m:.4f} m')
         else:
             self.health.update(WARN, f'{result.status}: {result.message}')
-        return [('com_target', point_stamped(self.factory, stamp, self.world_frame,
-                                             result.com_target_m))] + \
+        return [('com_target', point_stamped_cdr(stamp, self.world_frame,
+                                                 result.com_target_m))] + \
             self._radii(result.radius_n, result.r_com_m)
 
     def _radii(self, radius_n: float, com_radius_m: float) -> List[Output]:
-        return [('chebyshev/radius', float64(self.factory, radius_n)),
-                ('chebyshev/com_radius', float64(self.factory, com_radius_m))]
+        return [('chebyshev/radius', float64_cdr(radius_n)),
+                ('chebyshev/com_radius', float64_cdr(com_radius_m))]
 
 
 class RegionStage(WeightedStage):
@@ -317,9 +326,9 @@ class RegionStage(WeightedStage):
         self.margin: Optional[Margin] = None
         self._markers_stamp_s: Optional[float] = None
 
-    def on_contacts(self, message) -> List[Output]:
+    def on_contacts(self, data: bytes) -> List[Output]:
         """Recompute the polygon when the contact set changed, and publish it then."""
-        read = self._read_contacts(message)
+        read = self._read_contacts(data)
         if read is None:
             return []
         stamp, contacts, mass_kg, gravity_mps2 = read
@@ -344,16 +353,17 @@ class RegionStage(WeightedStage):
         return [('region/polygon', polygon_stamped(self.factory, stamp, self.world_frame,
                                                    polygon, plane_height_m(contacts)))]
 
-    def on_com(self, message) -> List[Output]:
+    def on_com(self, data: bytes) -> List[Output]:
         """Publish the measured CoM's margin, and the markers at most at markers_rate."""
-        require_frame(message.header.frame_id, self.world_frame, 'com')
-        self.com_m = read_point(message, 'com')
+        reading = read_point_stamped(data, 'com')
+        require_frame(reading.frame_id, self.world_frame, 'com')
+        self.com_m = reading.point_m
         outputs: List[Output] = []
         self.margin = self.tracker.margin(self.com_m, self.target_m, self.com_radius_m)
         if self.margin is not None and self.margin.distance_m is not None:
-            outputs.append(('region/margin', float64(self.factory, self.margin.distance_m)))
+            outputs.append(('region/margin', float64_cdr(self.margin.distance_m)))
             self.health.values['margin_m'] = f'{self.margin.distance_m:.4f}'
-        stamp = Stamp.of(message)
+        stamp = reading.stamp
         if (self._markers_stamp_s is None or not 0.0 <= stamp.seconds - self._markers_stamp_s
                 < 1.0 / self.markers_rate_hz) and self.wanted('region/markers'):
             self._markers_stamp_s = stamp.seconds
@@ -362,18 +372,17 @@ class RegionStage(WeightedStage):
                 self.commanded_m, self.com_radius_m))))
         return outputs
 
-    def on_target(self, message) -> List[Output]:
-        """Publish the target's margin."""
-        require_frame(message.header.frame_id, self.world_frame, 'com_target')
-        self.target_m = read_point(message, 'com_target')
+    def on_target(self, data: bytes) -> List[Output]:
+        """Publish the target's margin (the target a serialized PointStamped)."""
+        self.target_m = self._read_point(data, 'com_target')
         result = self.tracker.margin(self.target_m)
         if result is None or result.distance_m is None:
             return []
-        return [('region/target_margin', float64(self.factory, result.distance_m))]
+        return [('region/target_margin', float64_cdr(result.distance_m))]
 
-    def on_com_radius(self, message) -> List[Output]:
-        """Keep r_com for the circle."""
-        value = float(message.data)
+    def on_com_radius(self, data: bytes) -> List[Output]:
+        """Keep r_com (a serialized Float64) for the circle."""
+        value = read_float64(data, 'chebyshev/com_radius')
         if not np.isfinite(value) or value < 0.0:
             raise MessageError(f'chebyshev/com_radius: {value} is not a radius')
         self.com_radius_m = value

@@ -1,13 +1,14 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
 """
-Reading serialized ROS 2 messages (CDR, as DDS and rosbag2 carry them) field by field.
+Reading and writing serialized ROS 2 messages (CDR, as DDS and rosbag2 carry them) field by field.
 
 A serialized message is a 4-byte encapsulation header (``00 01``: little endian, ``00 00``: big
 endian, then two option bytes) followed by the fields in declaration order, each primitive
 aligned to its own size counted from the end of that header. A string is a uint32 length
 (terminating NUL included), the bytes and the NUL; a sequence is a uint32 count then the
-elements. Padding bytes are never read: their content is unspecified.
+elements. Padding bytes are never read: their content is unspecified (the writer writes
+zeros, as rclpy and rosbags do).
 """
 
 import struct
@@ -17,7 +18,10 @@ from msg_conversions.common import MessageError, Stamp
 import numpy as np
 
 _ENCAPSULATIONS = {b'\x00\x01': '<', b'\x00\x00': '>'}
+_LITTLE_ENDIAN = b'\x00\x01\x00\x00'
 _HEADER_SIZE = 4
+_PADDING = (b'', b'\x00', b'\x00' * 2, b'\x00' * 3, b'\x00' * 4, b'\x00' * 5, b'\x00' * 6,
+            b'\x00' * 7)
 
 
 class CdrReader:
@@ -57,6 +61,10 @@ class CdrReader:
         self.offset = start + size
         return start
 
+    def uint8(self) -> int:
+        """Read an unsigned byte (a bool, a PointField datatype)."""
+        return self.data[self._need(1)]
+
     def uint32(self) -> int:
         """Read an unsigned 32-bit integer (a length, a count)."""
         self._align(4)
@@ -75,6 +83,24 @@ class CdrReader:
         self._align(8)
         return np.frombuffer(self.data, dtype=f'{self._order}f8', count=count,
                              offset=self._need(8 * count)).astype(float)
+
+    def uint8_sequence(self) -> bytes:
+        """Read a ``uint8[]`` (a point cloud's data)."""
+        count = self.uint32()
+        start = self._need(count)
+        return self.data[start:start + count]
+
+    def skip_block(self, block: bytes) -> bool:
+        """
+        Step over ``block`` if the next bytes, from a 4-byte boundary, are exactly it.
+
+        :return: whether they were (else nothing is read).
+        """
+        start = self._align(4)
+        if self.data[start:start + len(block)] != block:
+            return False
+        self.offset = start + len(block)
+        return True
 
     def string_bytes(self) -> bytes:
         """Read a string's bytes (without the NUL)."""
@@ -128,6 +154,69 @@ class StringSequenceCache:
     def __init__(self):
         """Start empty."""
         self.count, self.block, self.strings = -1, b'', ()
+
+
+class CdrWriter:
+    """
+    Builds one little-endian serialized message, field by field, in declaration order.
+
+    Field blocks that hold nothing wider than 4 bytes (strings, uint32, uint8) encode the same
+    wherever they start on a 4-byte boundary, so :meth:`raw` can append one encoded once.
+    """
+
+    __slots__ = ('buffer',)
+
+    def __init__(self):
+        """Start with the encapsulation header."""
+        self.buffer = bytearray(_LITTLE_ENDIAN)
+
+    def _align(self, size: int) -> None:
+        self.buffer += _PADDING[-(len(self.buffer) - _HEADER_SIZE) % size]
+
+    def uint8(self, value: int) -> None:
+        """Write an unsigned byte (a bool, a PointField datatype)."""
+        self.buffer.append(value)
+
+    def uint32(self, value: int) -> None:
+        """Write an unsigned 32-bit integer."""
+        self._align(4)
+        self.buffer += _struct('<I').pack(value)
+
+    def float64s(self, values) -> None:
+        """Write float64 values."""
+        self._align(8)
+        self.buffer += _struct(f'<{len(values)}d').pack(*values)
+
+    def string(self, text: str) -> None:
+        """Write a string: its length with the NUL, its bytes, then the NUL."""
+        raw = text.encode('utf-8')
+        self.uint32(len(raw) + 1)
+        self.buffer += raw
+        self.buffer.append(0)
+
+    def uint8_sequence(self, data: bytes) -> None:
+        """Write a ``uint8[]`` (a point cloud's data)."""
+        self.uint32(len(data))
+        self.buffer += data
+
+    def header(self, stamp: Stamp, frame_id: str) -> None:
+        """Write a std_msgs/Header."""
+        self._align(4)
+        self.buffer += _struct('<iI').pack(stamp.sec, stamp.nanosec)
+        self.string(frame_id)
+
+    def raw(self, block: bytes) -> None:
+        """Append an encoded block of fields at most 4 bytes wide, at a 4-byte boundary."""
+        self._align(4)
+        self.buffer += block
+
+    def body(self) -> bytes:
+        """Return the fields written so far, without the encapsulation header (for ``raw``)."""
+        return bytes(self.buffer[_HEADER_SIZE:])
+
+    def getvalue(self) -> bytes:
+        """Return the message's bytes."""
+        return bytes(self.buffer)
 
 
 _STRUCTS = {}

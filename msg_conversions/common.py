@@ -61,17 +61,6 @@ def point(factory: MessageFactory, xyz) -> object:
     return factory.make('geometry_msgs/msg/Point', x=x, y=y, z=z)
 
 
-def point_stamped(factory: MessageFactory, stamp: Stamp, frame_id: str, xyz):
-    """Return a geometry_msgs/PointStamped."""
-    return factory.make('geometry_msgs/msg/PointStamped', header=header(factory, stamp, frame_id),
-                        point=point(factory, xyz))
-
-
-def float64(factory: MessageFactory, value: float):
-    """Return a std_msgs/Float64."""
-    return factory.make('std_msgs/msg/Float64', data=float(value))
-
-
 def pose(factory: MessageFactory, position_m, orientation_xyzw):
     """Return a geometry_msgs/Pose."""
     x, y, z, w = (float(value) for value in orientation_xyzw)

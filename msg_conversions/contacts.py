@@ -13,13 +13,18 @@ One point per active contact, little-endian, ``height`` 1, fields (all float64 b
     contact_index         uint32, index of the contact in the estimator's ``contacts.names``
 
 ``header.frame_id`` is the world frame, ``header.stamp`` the joint state's stamp. Readers look
-fields up by name, so extra fields are ignored.
+fields up by name, so extra fields are ignored. The stages build and read the cloud serialized
+(:func:`contacts_to_cloud`, :func:`read_contacts`); :func:`contacts_from_cloud` reads a message
+object, as a subscriber in another program gets it.
 """
 
+from dataclasses import dataclass
 import functools
+import struct
 from typing import Optional, Sequence, Tuple
 
 from balance_monitor.contact import Contact, ContactError
+from msg_conversions.cdr import CdrReader, CdrWriter
 from msg_conversions.common import header, MessageError, pose, Stamp
 from msg_conversions.factory import MessageFactory
 import numpy as np
@@ -30,6 +35,7 @@ INDEX_FIELD = 'contact_index'
 _FLOAT64 = 8
 _UINT32 = 6
 POINT_DTYPE = np.dtype([(name, '<f8') for name in FLOAT_FIELDS] + [(INDEX_FIELD, '<u4')])
+_POINT = struct.Struct(f'<{len(FLOAT_FIELDS)}dI')   # one point, packed as POINT_DTYPE
 
 
 def contact_name(index: int, names: Optional[Sequence[str]] = None) -> str:
@@ -39,37 +45,102 @@ def contact_name(index: int, names: Optional[Sequence[str]] = None) -> str:
     return f'contact_{index}'
 
 
-@functools.lru_cache(maxsize=8)
-def _point_fields(factory: MessageFactory) -> list:
-    # Messages are built per frame: the constant field list is built once per factory.
-    return [factory.make('sensor_msgs/msg/PointField', name=name,
-                         offset=POINT_DTYPE.fields[name][1],
-                         datatype=_UINT32 if name == INDEX_FIELD else _FLOAT64, count=1)
-            for name in POINT_DTYPE.names]
+@dataclass(frozen=True)
+class ContactsReading:
+    """
+    A ``contacts`` message.
+
+    :ivar stamp: the joint state's stamp.
+    :ivar frame_id: the world frame.
+    :ivar contacts: the active contacts, in the estimator's order.
+    :ivar indices: each one's index in ``contacts.names``.
+    """
+
+    stamp: Stamp
+    frame_id: str
+    contacts: Tuple[Contact, ...]
+    indices: Tuple[int, ...]
 
 
-def contacts_to_cloud(factory: MessageFactory, stamp: Stamp, frame_id: str,
-                      contacts: Sequence[Contact], indices: Sequence[int]):
-    """Return the PointCloud2 of a contact set (``indices``: each one's contact_index)."""
-    points = np.zeros(len(contacts), dtype=POINT_DTYPE)
-    for row, (contact, index) in enumerate(zip(contacts, indices)):
-        points[row] = (*contact.position_m, *contact.orientation_xyzw, contact.friction,
-                       contact.half_length_m, contact.half_width_m, contact.max_normal_force_n,
-                       index)
-    return factory.make('sensor_msgs/msg/PointCloud2', header=header(factory, stamp, frame_id),
-                        height=1, width=len(contacts), fields=_point_fields(factory),
-                        is_bigendian=False, point_step=POINT_DTYPE.itemsize,
-                        row_step=POINT_DTYPE.itemsize * len(contacts),
-                        data=factory.byte_array(points.tobytes()), is_dense=True)
+def _datatype(name: str) -> int:
+    return _UINT32 if name == INDEX_FIELD else _FLOAT64
+
+
+def _encoded_fields() -> bytes:
+    writer = CdrWriter()
+    writer.uint32(len(POINT_DTYPE.names))
+    for name in POINT_DTYPE.names:
+        writer.string(name)
+        writer.uint32(POINT_DTYPE.fields[name][1])
+        writer.uint8(_datatype(name))
+        writer.uint32(1)
+    return writer.body()
+
+
+# The PointField sequence this package writes: the same bytes in every message.
+_FIELDS_BLOCK = _encoded_fields()
+_FIELDS = tuple((name, POINT_DTYPE.fields[name][1], _datatype(name))
+                for name in POINT_DTYPE.names)
+
+
+def contacts_to_cloud(stamp: Stamp, frame_id: str, contacts: Sequence[Contact],
+                      indices: Sequence[int]) -> bytes:
+    """Return the serialized PointCloud2 of a contact set (``indices``: each contact_index)."""
+    points = b''.join(_POINT.pack(*contact.position_m, *contact.orientation_xyzw,
+                                  contact.friction, contact.half_length_m, contact.half_width_m,
+                                  contact.max_normal_force_n, index)
+                      for contact, index in zip(contacts, indices))
+    writer = CdrWriter()
+    writer.header(stamp, frame_id)
+    writer.uint32(1)   # height
+    writer.uint32(len(contacts))
+    writer.raw(_FIELDS_BLOCK)
+    writer.uint8(False)   # is_bigendian
+    writer.uint32(POINT_DTYPE.itemsize)
+    writer.uint32(POINT_DTYPE.itemsize * len(contacts))
+    writer.uint8_sequence(points)
+    writer.uint8(True)   # is_dense
+    return writer.getvalue()
+
+
+@functools.lru_cache(maxsize=16)
+def read_contacts(data: bytes, names: Optional[tuple] = None) -> ContactsReading:
+    """
+    Return a serialized ``contacts`` PointCloud2.
+
+    The same cloud is often read by several stages (solver and region in one process): a
+    small cache of decoded clouds, keyed by their bytes, decodes it once.
+
+    :param data: the message's CDR bytes.
+    :param names: the estimator's ``contacts.names``, to name the contacts (optional).
+    :raises MessageError: not a PointCloud2, missing fields, wrong sizes, NaN/Inf, or an
+        invalid contact.
+    """
+    reader = CdrReader(data, 'contacts')
+    stamp, frame_id = reader.header()
+    height, width = reader.uint32(), reader.uint32()
+    fields = _FIELDS if reader.skip_block(_FIELDS_BLOCK) else tuple(
+        _read_field(reader) for _ in range(reader.uint32()))
+    bigendian = bool(reader.uint8())
+    step, _ = reader.uint32(), reader.uint32()
+    points = reader.uint8_sequence()
+    reader.uint8()   # is_dense, unused: read so that a message cut short is noticed
+    contacts, indices = _decode(fields, bigendian, height * width, step, points, names)
+    return ContactsReading(stamp, frame_id, contacts, indices)
+
+
+def _read_field(reader: CdrReader) -> Tuple[str, int, int]:
+    name, offset, datatype, _ = reader.string(), reader.uint32(), reader.uint8(), reader.uint32()
+    return name, offset, datatype
 
 
 def contacts_from_cloud(message, names: Optional[Sequence[str]] = None
                         ) -> Tuple[Tuple[Contact, ...], Tuple[int, ...]]:
     """
-    Return the contacts and their indices from a ``contacts`` PointCloud2.
+    Return the contacts and their indices from a ``contacts`` PointCloud2 message object.
 
-    The same cloud is often read by several stages (solver and region in one process): a
-    small cache of decoded clouds, keyed by their bytes, decodes it once.
+    What a subscriber that takes messages (rclpy or rosbags) reads; the stages read the bytes
+    with :func:`read_contacts`.
 
     :param message: the PointCloud2 (rclpy or rosbags).
     :param names: the estimator's ``contacts.names``, to name the contacts (optional).
@@ -96,7 +167,7 @@ def _cloud_layout(fields: tuple, bigendian: bool, step: int) -> Tuple[np.dtype, 
     if missing:
         raise MessageError(f'contacts: missing fields {", ".join(missing)}')
     wrong = [name for name in POINT_DTYPE.names
-             if layout[name][1] != (_UINT32 if name == INDEX_FIELD else _FLOAT64)]
+             if layout[name][1] != _datatype(name)]
     if wrong:
         raise MessageError(f'contacts: fields {", ".join(wrong)} have the wrong datatype')
     if bigendian:

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
-"""msg_conversions for rclpy and rosbags messages, and the parameter checks they rely on."""
+"""msg_conversions against rclpy and rosbags messages, and the parameter checks they rely on."""
 
 import math
 
@@ -13,13 +13,15 @@ from balance_monitor.region_tracker import RegionTracker
 from conftest import quaternion
 from msg_conversions.common import MessageError, Stamp
 from msg_conversions.contacts import (contacts_from_cloud, contacts_to_cloud, FLOAT_FIELDS,
-                                      INDEX_FIELD)
+                                      INDEX_FIELD, read_contacts)
 from msg_conversions.factory import RclpyFactory, RosbagsFactory
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np
 import pytest
+from rclpy.serialization import deserialize_message, serialize_message
 from ros_harness import TALOS_CONFIG
 from rosbags.typesys import get_typestore, Stores
+from sensor_msgs.msg import PointCloud2, PointField
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 FACTORIES = {'rclpy': RclpyFactory(), 'rosbags': RosbagsFactory(TYPESTORE)}
@@ -30,22 +32,27 @@ CONTACTS = (
 )
 
 
-@pytest.mark.parametrize('library', sorted(FACTORIES))
-def test_contacts_round_trip_through_the_cloud(library):
-    factory = FACTORIES[library]
-    cloud = contacts_to_cloud(factory, Stamp(12, 345), 'world', CONTACTS, (0, 3))
-    if library == 'rosbags':   # a valid Jazzy message: it serialises
-        raw = TYPESTORE.serialize_cdr(cloud, 'sensor_msgs/msg/PointCloud2')
-        cloud = TYPESTORE.deserialize_cdr(raw, 'sensor_msgs/msg/PointCloud2')
-    contacts, indices = contacts_from_cloud(cloud, ['left', 'a', 'b', 'hand'])
-    assert indices == (0, 3)
-    assert contacts == CONTACTS
-    assert cloud.point_step == 92 and cloud.header.stamp.nanosec == 345
+NAMES = ['left', 'a', 'b', 'hand']
+CLOUD = 'sensor_msgs/msg/PointCloud2'
 
 
-def test_a_cloud_laid_out_by_another_writer_reads_the_same():
-    # Another tool may order the fields differently and pad the points: the reader must go by
-    # the field descriptions, not by this package's own layout.
+def test_the_contacts_cloud_is_the_message_rclpy_and_rosbags_read():
+    data = contacts_to_cloud(Stamp(12, 345), 'world', CONTACTS, (0, 3))
+    message = deserialize_message(data, PointCloud2)
+    assert message.point_step == 92 and message.header.stamp.nanosec == 345
+    assert [field.name for field in message.fields] == [*FLOAT_FIELDS, INDEX_FIELD]
+    assert contacts_from_cloud(message, NAMES) == (CONTACTS, (0, 3))
+    message = TYPESTORE.deserialize_cdr(data, CLOUD)
+    # Byte for byte what rosbags writes (rclpy leaves the padding bytes unset).
+    assert bytes(TYPESTORE.serialize_cdr(message, CLOUD)) == data
+    assert contacts_from_cloud(message, NAMES) == (CONTACTS, (0, 3))
+    reading = read_contacts(data, tuple(NAMES))
+    assert (reading.stamp, reading.frame_id) == (Stamp(12, 345), 'world')
+    assert (reading.contacts, reading.indices) == (CONTACTS, (0, 3))
+
+
+def other_writers_cloud() -> PointCloud2:
+    """Return the contacts as another tool may write them: fields reordered, points padded."""
     names = [INDEX_FIELD] + list(reversed(FLOAT_FIELDS))
     dtype = np.dtype({'names': names, 'formats': ['<u4'] + ['<f8'] * len(FLOAT_FIELDS),
                       'offsets': [0] + [8 + 8 * i for i in range(len(FLOAT_FIELDS))],
@@ -57,33 +64,47 @@ def test_a_cloud_laid_out_by_another_writer_reads_the_same():
         points[row][INDEX_FIELD] = index
         for name, value in zip(FLOAT_FIELDS, values):
             points[row][name] = value
-    factory = FACTORIES['rclpy']
-    cloud = contacts_to_cloud(factory, Stamp(0, 0), 'world', CONTACTS, (0, 3))
-    cloud.fields = [factory.make('sensor_msgs/msg/PointField', name=name,
-                                 offset=dtype.fields[name][1],
+    message = PointCloud2(height=1, width=len(CONTACTS), point_step=112,
+                          row_step=112 * len(CONTACTS), data=points.tobytes(), is_dense=True)
+    message.header.frame_id = 'world'
+    message.fields = [PointField(name=name, offset=dtype.fields[name][1],
                                  datatype=6 if name == INDEX_FIELD else 8, count=1)
-                    for name in names]
-    cloud.point_step, cloud.row_step = 112, 112 * len(CONTACTS)
-    cloud.data = points.tobytes()
-    contacts, indices = contacts_from_cloud(cloud, ['left', 'a', 'b', 'hand'])
-    assert indices == (0, 3) and contacts == CONTACTS
+                      for name in names]
+    return message
 
 
-def test_a_cloud_without_a_field_or_with_nan_is_rejected():
-    factory = FACTORIES['rclpy']
-    cloud = contacts_to_cloud(factory, Stamp(0, 0), 'world', CONTACTS, (0, 1))
-    cloud.fields = [field for field in cloud.fields if field.name != 'friction']
-    with pytest.raises(MessageError, match='missing fields friction'):
-        contacts_from_cloud(cloud)
-    cloud = contacts_to_cloud(factory, Stamp(0, 0), 'world', CONTACTS, (0, 1))
-    data = bytearray(cloud.data)
-    data[7 * 8:8 * 8] = np.float64(math.nan).tobytes()   # friction of the first contact
-    cloud.data = bytes(data)
-    with pytest.raises(MessageError, match='contact_0: NaN or Inf in friction'):
-        contacts_from_cloud(cloud)
-    cloud.data = bytes(data[:-4])
-    with pytest.raises(MessageError, match='data bytes for 2 points'):
-        contacts_from_cloud(cloud)
+def test_a_cloud_laid_out_by_another_writer_reads_the_same():
+    # The readers must go by the field descriptions, not by this package's own layout.
+    message = other_writers_cloud()
+    assert contacts_from_cloud(message, NAMES) == (CONTACTS, (0, 3))
+    reading = read_contacts(serialize_message(message), tuple(NAMES))
+    assert (reading.contacts, reading.indices) == (CONTACTS, (0, 3))
+
+
+def rejected(message: PointCloud2, reason: str) -> None:
+    """Check that both readers reject a cloud, the message object and its bytes, for reason."""
+    with pytest.raises(MessageError, match=reason):
+        contacts_from_cloud(message)
+    with pytest.raises(MessageError, match=reason):
+        read_contacts(serialize_message(message))
+
+
+def test_a_cloud_without_a_field_with_nan_or_too_short_is_rejected():
+    message = other_writers_cloud()
+    message.fields = [field for field in message.fields if field.name != 'friction']
+    rejected(message, 'contacts: missing fields friction')
+    message = other_writers_cloud()
+    data = bytearray(message.data)
+    friction = next(field.offset for field in message.fields if field.name == 'friction')
+    data[friction:friction + 8] = np.float64(math.nan).tobytes()   # the first contact's
+    message.data = bytes(data)
+    rejected(message, 'contacts: contact_0: NaN or Inf in friction')
+    message.data = bytes(data[:-4])
+    rejected(message, 'contacts: 220 data bytes for 2 points')
+    data = contacts_to_cloud(Stamp(0, 0), 'world', CONTACTS, (0, 1))
+    for size in (3, 20, len(data) - 1):
+        with pytest.raises(MessageError, match=rf'contacts: truncated message \({size} bytes'):
+            read_contacts(data[:size])
 
 
 @pytest.mark.parametrize('library', sorted(FACTORIES))

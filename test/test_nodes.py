@@ -15,6 +15,7 @@ import pinocchio as pin
 import pytest
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from rclpy.time import Time
 from ros_harness import Harness, talos_parameters
 
@@ -228,7 +229,7 @@ def test_contacts_in_another_frame_are_rejected(harness):
     message = harness.last('contacts')
     message.header.frame_id = 'odom'
     solver = harness.nodes[1]
-    solver.feed(solver.stage.on_contacts, message)
+    solver.feed(solver.stage.on_contacts, serialize_message(message))   # as DDS delivers it
     assert "contacts: frame_id 'odom', expected 'world'" in solver.health.message
 
 

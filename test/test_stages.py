@@ -6,10 +6,11 @@ from balance_monitor.config import read_parameter_file
 from balance_monitor.contact import Contact
 from balance_monitor.robots import talos_urdf
 from balance_monitor.stages import build_estimator_stage, build_region_stage
-from msg_conversions.common import header, point_stamped, Stamp
-from msg_conversions.contacts import contacts_from_cloud, contacts_to_cloud
+from msg_conversions.common import header, Stamp
+from msg_conversions.contacts import contacts_to_cloud, read_contacts
 from msg_conversions.diagnostics import STALE
 from msg_conversions.factory import RosbagsFactory
+from msg_conversions.serialized import point_stamped_cdr
 import numpy as np
 from ros_harness import TALOS_CONFIG
 from rosbags.typesys import get_typestore, Stores
@@ -61,8 +62,8 @@ def test_readings_before_the_first_joint_state_count():
     for contact in SENSORS:
         stage.on_wrench(contact, wrench(contact, 5.0, 400.0 if 'foot' in contact else 0.0))
     outputs = dict(stage.on_joint_state(joint_state(stage, 5.0)))
-    contacts, indices = contacts_from_cloud(outputs['contacts'])
-    assert indices == (0, 1)   # both feet on at the very first joint state
+    # Both feet on at the very first joint state.
+    assert read_contacts(outputs['contacts']).indices == (0, 1)
 
 
 def test_markers_are_built_only_while_wanted():
@@ -70,13 +71,13 @@ def test_markers_are_built_only_while_wanted():
     stage = build_region_stage(FACTORY, {**lookup, 'mass': 90.0}.__getitem__)
     feet = (Contact('left', (0.0, 0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),
             Contact('right', (0.0, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0))
-    stage.on_contacts(contacts_to_cloud(FACTORY, Stamp(0, 0), 'world', feet, (0, 1)))
+    stage.on_contacts(contacts_to_cloud(Stamp(0, 0), 'world', feet, (0, 1)))
     wanted = [False]
     stage.wanted = lambda topic: topic == 'region/markers' and wanted[0]
     topics = []
     for step in range(4):
         wanted[0] = step >= 2
-        com = point_stamped(FACTORY, Stamp(step, 0), 'world', (0.0, 0.0, 0.9))
+        com = point_stamped_cdr(Stamp(step, 0), 'world', (0.0, 0.0, 0.9))
         topics.append([topic for topic, _ in stage.on_com(com)])
     # A margin every time; markers from the first message once wanted (1 s apart: each one).
     assert topics == [['region/margin']] * 2 + [['region/margin', 'region/markers']] * 2

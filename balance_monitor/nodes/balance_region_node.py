@@ -39,10 +39,11 @@ class BalanceRegionNode(BalanceNode):
         if self.stage.mass_kg is None:
             self.subscribe_description()
         stage = self.stage
-        self.subscribe(PointCloud2, 'contacts', stage.on_contacts, SENSOR_QOS)
-        self.subscribe(PointStamped, 'com', stage.on_com, SENSOR_QOS)
-        self.subscribe(PointStamped, 'com_target', stage.on_target, SENSOR_QOS)
-        self.subscribe(Float64, 'chebyshev/com_radius', stage.on_com_radius, SENSOR_QOS)
+        self.subscribe(PointCloud2, 'contacts', stage.on_contacts, SENSOR_QOS, serialized=True)
+        self.subscribe(PointStamped, 'com', stage.on_com, SENSOR_QOS, serialized=True)
+        self.subscribe(PointStamped, 'com_target', stage.on_target, SENSOR_QOS, serialized=True)
+        self.subscribe(Float64, 'chebyshev/com_radius', stage.on_com_radius, SENSOR_QOS,
+                       serialized=True)
         self.subscribe(PointStamped, 'com_commanded', stage.on_commanded, SENSOR_QOS)
         self.watch_parameters()
 

@@ -156,8 +156,8 @@ class BalanceNode(Node):
         """
         Feed a topic's messages to a stage handler (``handler(*args, message)``).
 
-        :param serialized: the handler takes the message's CDR bytes (a sensor input, taken
-            from DDS without building a Python message).
+        :param serialized: the handler takes the message's CDR bytes (a sensor input, or a
+            per-frame topic of the stages: taken from DDS without building a Python message).
         """
         def deliver(message):
             self.feed(handler, *args, message)
@@ -168,7 +168,12 @@ class BalanceNode(Node):
             self.create_subscription(message_type, topic, deliver, qos, raw=serialized)
 
     def feed(self, handler, *args) -> None:
-        """Run a stage handler: publish its outputs, or drop the input and report why."""
+        """
+        Run a stage handler: publish its outputs, or drop the input and report why.
+
+        An output is a message object or, for the per-frame topics, its CDR bytes: rclpy
+        publishes either, and the local bus hands it on as it is.
+        """
         try:
             outputs = handler(*args)
         except InputError as error:

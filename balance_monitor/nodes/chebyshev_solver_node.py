@@ -37,8 +37,9 @@ class ChebyshevSolverNode(BalanceNode):
                         'chebyshev/com_radius': (Float64, OUTPUT_QOS)})
         if self.stage.mass_kg is None:
             self.subscribe_description()
-        self.subscribe(PointStamped, 'com', self.stage.on_com, SENSOR_QOS)
-        self.subscribe(PointCloud2, 'contacts', self.stage.on_contacts, SENSOR_QOS)
+        self.subscribe(PointStamped, 'com', self.stage.on_com, SENSOR_QOS, serialized=True)
+        self.subscribe(PointCloud2, 'contacts', self.stage.on_contacts, SENSOR_QOS,
+                       serialized=True)
         self.watch_parameters()
 
     def check_parameters(self, lookup) -> None:

@@ -1,0 +1,68 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+The stages' per-frame points and numbers (``com``, ``com_target``, radii, margins) as CDR bytes.
+
+Each frame the stages publish a handful of geometry_msgs/PointStamped and std_msgs/Float64 and
+read each other's. They build and read them serialized: rclpy publishes bytes as they are, raw
+subscriptions and the local bus of ``monitor`` hand bytes on, and the replay writes them to the
+bag unchanged, so no Python message is built or converted on the way (see
+:mod:`msg_conversions.sensor_inputs` for the inputs from the robot).
+"""
+
+from dataclasses import dataclass
+import struct
+
+from msg_conversions.cdr import CdrReader, CdrWriter
+from msg_conversions.common import finite_array, Stamp
+import numpy as np
+
+_FLOAT64_MESSAGE = struct.Struct('<4sd')
+
+
+@dataclass(frozen=True)
+class PointReading:
+    """
+    A stamped point.
+
+    :ivar stamp: the message's stamp.
+    :ivar frame_id: the frame the point is expressed in.
+    :ivar point_m: x y z [m].
+    """
+
+    stamp: Stamp
+    frame_id: str
+    point_m: np.ndarray
+
+
+def point_stamped_cdr(stamp: Stamp, frame_id: str, xyz) -> bytes:
+    """Return a serialized geometry_msgs/PointStamped."""
+    writer = CdrWriter()
+    writer.header(stamp, frame_id)
+    writer.float64s([float(value) for value in xyz])
+    return writer.getvalue()
+
+
+def float64_cdr(value: float) -> bytes:
+    """Return a serialized std_msgs/Float64."""
+    return _FLOAT64_MESSAGE.pack(b'\x00\x01\x00\x00', value)
+
+
+def read_point_stamped(data: bytes, topic: str) -> PointReading:
+    """
+    Return a serialized PointStamped.
+
+    :raises MessageError: not a PointStamped, or NaN/Inf (the error names ``topic``).
+    """
+    reader = CdrReader(data, topic)
+    stamp, frame_id = reader.header()
+    return PointReading(stamp, frame_id, finite_array(reader.float64s(3), topic))
+
+
+def read_float64(data: bytes, topic: str) -> float:
+    """
+    Return a serialized Float64's value (NaN and Inf included: the caller judges it).
+
+    :raises MessageError: not a Float64.
+    """
+    return CdrReader(data, topic).float64s(1)[0]
