@@ -5,12 +5,14 @@ The three stages wired as the live nodes are, without DDS: deterministic, in rec
 
 An input message goes to the stage that subscribes to its topic; every output goes, in order of
 publication (breadth first), to the stages that subscribe to it, as it would over DDS. The
-replay feeds recordings through it; the nodes use the same stages one by one.
+replay feeds recordings through it; the nodes use the same stages one by one. A pipeline may
+run some of the stages only: the replay runs the estimator in one process and the solver and
+the region in another, and hands the estimator's outputs on in the order it published them.
 """
 
 from collections import deque
 from dataclasses import dataclass
-from typing import Callable, Dict, List, Sequence, Tuple
+from typing import Callable, Collection, Dict, Iterable, List, Sequence, Tuple
 
 from balance_monitor.config import FORCE
 from balance_monitor.input_error import InputError
@@ -18,6 +20,7 @@ from balance_monitor.stages import (build_estimator_stage, build_region_stage,
                                     build_solver_stage, Output, Stage)
 from msg_conversions.factory import MessageFactory
 
+STAGE_NAMES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 INPUT_TOPICS = ('robot_description', 'joint_states', 'base_pose', 'com_commanded')
 OUTPUT_TOPICS = ('contacts', 'contacts/frames', 'com', 'com_target', 'chebyshev/radius',
                  'chebyshev/com_radius', 'region/polygon', 'region/margin',
@@ -45,10 +48,12 @@ class Pipeline:
 
     :param factory: builds the output messages (rosbags for the replay).
     :param lookup: parameter name -> value, as in the nodes' parameter file.
+    :param running: the stages fed here (all are built; the others' inputs are ignored).
     :raises ConfigError: an invalid parameter.
     """
 
-    def __init__(self, factory: MessageFactory, lookup: Callable):
+    def __init__(self, factory: MessageFactory, lookup: Callable,
+                 running: Collection[str] = STAGE_NAMES):
         """Build the stages and their subscriptions."""
         self.estimator = build_estimator_stage(factory, lookup)
         self.solver = build_solver_stage(factory, lookup)
@@ -80,6 +85,8 @@ class Pipeline:
                                                                                    message)))
                 serialized.add(candidate.wrench_topic)
         self.routes = routes
+        self._running_routes = {topic: [route for route in handlers if route[0] in running]
+                                for topic, handlers in routes.items()}
         self.serialized_topics = frozenset(serialized)
         self.rejections: List[Rejection] = []
 
@@ -89,17 +96,23 @@ class Pipeline:
         return [topic for topic in self.routes if topic in INPUT_TOPICS
                 or topic not in OUTPUT_TOPICS]
 
-    def feed(self, topic: str, message) -> List[Output]:
+    def runs_on(self, topic: str) -> bool:
+        """Whether a stage fed here subscribes to ``topic``."""
+        return bool(self._running_routes.get(topic))
+
+    def feed(self, topic: str, message, upstream: Iterable[Output] = ()) -> List[Output]:
         """
         Process one input message; return every output it caused, in publication order.
 
         :param message: CDR bytes on :attr:`serialized_topics`, a message object otherwise.
+        :param upstream: what the stages run elsewhere published on this message, in order:
+            delivered after it, as they would be (not returned again).
         """
         outputs: List[Output] = []
-        pending = deque([(topic, message)])
+        pending = deque([(topic, message), *upstream])
         while pending:
             current_topic, current = pending.popleft()
-            for stage_name, handler in self.routes.get(current_topic, ()):
+            for stage_name, handler in self._running_routes.get(current_topic, ()):
                 try:
                     produced = handler(current)
                 except InputError as error:

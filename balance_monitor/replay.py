@@ -5,36 +5,38 @@ Offline replay of a rosbag2 recording through the pipeline (``balance-monitor re
 
 The bag (a folder or a file, MCAP or sqlite3) is read with rosbags in recorded order and fed to
 :class:`~balance_monitor.pipeline.Pipeline`: the same stages the nodes run, deterministically
-and without DDS. Every output the nodes would publish is written to a new bag, stamped with the
-log time of the input it came from, plus ``/diagnostics`` once a second of bag time. The output
-is written under a temporary name and renamed at the end, so a failed run leaves nothing.
+and without DDS. The estimator runs ahead in a second process when there are two CPUs (see
+:mod:`balance_monitor.replay_source`); the solver and the region run here. Every output the
+nodes would publish is written to a new bag, stamped with the log time of the input it came
+from, plus ``/diagnostics`` once a second of bag time. The output is written under a temporary
+name and renamed at the end, so a failed run leaves nothing.
 """
 
 from dataclasses import asdict, dataclass, field, replace
 import os
 from pathlib import Path
 import shutil
-import struct
 import sys
 import time
 from typing import Dict, List, Optional
 
 from balance_monitor.config import bundled_config, ConfigError, read_parameter_file
 from balance_monitor.margin import Margin
-from balance_monitor.pipeline import Pipeline
+from balance_monitor.pipeline import Pipeline, STAGE_NAMES
+from balance_monitor.replay_source import (CORRUPT, ESTIMATOR, open_bag, ReplayError,
+                                           run_estimator)
 from msg_conversions.common import Stamp
 from msg_conversions.contacts import contact_name, read_contacts
 from msg_conversions.diagnostics import diagnostic_array
 from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import read_float64
 import numpy as np
-from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.highlevel import AnyReader
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
-from rosbags.rosbag2 import ReaderError, StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.typesys import get_typestore, Stores
 
-NODE_NAMES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 OUTPUT_TYPES = {
     'contacts': 'sensor_msgs/msg/PointCloud2',
     'contacts/frames': 'geometry_msgs/msg/PoseArray',
@@ -55,14 +57,6 @@ INPUT_TYPES = {
     'com_commanded': 'geometry_msgs/msg/PointStamped',
 }
 WRENCH_TYPE = 'geometry_msgs/msg/WrenchStamped'
-DIAGNOSTICS_PERIOD_NS = 10**9
-# What a bad bag makes rosbags raise, besides its own errors.
-_CORRUPT = (ReaderError, AnyReaderError, struct.error, EOFError, KeyError, IndexError,
-            ValueError, AssertionError)
-
-
-class ReplayError(ValueError):
-    """The replay cannot run; the message is one line naming what is wrong."""
 
 
 @dataclass
@@ -122,7 +116,7 @@ def read_config(path: Optional[Path]) -> dict:
     """Return the three nodes' parameters from one parameter file (default: talos.yaml)."""
     path = Path(path) if path else bundled_config('talos.yaml')
     values: dict = {}
-    for node in NODE_NAMES:
+    for node in STAGE_NAMES:
         values.update(read_parameter_file(path, node))
     return values
 
@@ -154,12 +148,15 @@ class Replay:
     :param out: output bag folder (must not exist).
     :param config: parameter file (default: the bundled talos.yaml).
     :param storage: output storage, ``mcap`` or ``sqlite3``.
+    :param parallel: run the estimator in a second process; None: when there are two CPUs.
+        The outputs are the same either way.
     """
 
     def __init__(self, bag: Path, out: Path, config: Optional[Path] = None,
-                 storage: str = 'mcap'):
+                 storage: str = 'mcap', parallel: Optional[bool] = None):
         """Check the arguments (nothing is read or written yet)."""
         self.bag, self.out, self.storage = Path(bag), Path(out), storage
+        self.parallel = parallel
         if storage not in ('mcap', 'sqlite3'):
             raise ReplayError(f"--storage: expected 'mcap' or 'sqlite3', got {storage!r}")
         if not self.bag.exists():
@@ -173,7 +170,9 @@ class Replay:
         self.typestore = get_typestore(Stores.ROS2_JAZZY)
         self.factory = RosbagsFactory(self.typestore)
         try:
-            self.pipeline = Pipeline(self.factory, self.parameters.__getitem__)
+            # The estimator runs in replay_source; its stage here only holds its health.
+            self.pipeline = Pipeline(self.factory, self.parameters.__getitem__,
+                                     [name for name in STAGE_NAMES if name != ESTIMATOR])
         except ConfigError as error:
             raise ReplayError(str(error)) from None
         self.names = list(self.parameters.get('contacts.names', []))
@@ -205,15 +204,6 @@ class Replay:
                 shutil.rmtree(partial, ignore_errors=True)
         return self.report()
 
-    def _open(self) -> AnyReader:
-        try:
-            reader = AnyReader([self.bag], default_typestore=self.typestore)
-            reader.open()
-        except _CORRUPT + (OSError,) as error:
-            raise ReplayError(f'{self.bag}: not a readable rosbag2 recording ({error})') \
-                from None
-        return reader
-
     def _connections(self, reader: AnyReader) -> list:
         available = {connection.topic.lstrip('/'): connection
                      for connection in reader.connections}
@@ -233,7 +223,7 @@ class Replay:
         return [available[topic] for topic in needed] + optional
 
     def _replay(self, partial: Path, progress: bool) -> None:
-        reader = self._open()
+        reader = open_bag(self.bag, self.typestore)
         try:
             connections = self._connections(reader)
             total = sum(connection.msgcount for connection in connections)
@@ -256,30 +246,38 @@ class Replay:
 
     def _loop(self, reader, connections, writer, outputs, bar: _Progress) -> None:
         start_ns = reader.start_time
-        next_diagnostics_ns = start_ns
         serialize = self.typestore.serialize_cdr
+        pipeline = self.pipeline
+        msgtypes = {connection.topic.lstrip('/'): connection.msgtype
+                    for connection in connections}
+        forwarded = [topic for topic in msgtypes if pipeline.runs_on(topic)]
         started = time.perf_counter()
         done = 0
         try:
-            serialized = self.pipeline.serialized_topics
-            for connection, time_ns, raw in reader.messages(connections=connections):
-                topic = connection.topic.lstrip('/')
-                message = raw if topic in serialized else reader.deserialize(
-                    raw, connection.msgtype)
-                for out_topic, out_message in self.pipeline.feed(topic, message):
+            for item in run_estimator(self.bag, [connection.id for connection in connections],
+                                      self.parameters, forwarded, self.parallel):
+                pipeline.rejections.extend(item.rejections)
+                message = item.data
+                if message is not None and item.topic not in pipeline.serialized_topics:
+                    message = self.typestore.deserialize_cdr(message, msgtypes[item.topic])
+                time_ns = item.time_ns
+                for out_topic, out_message in item.outputs + pipeline.feed(
+                        item.topic, message, item.outputs):
                     # The per-frame outputs come serialized; the others are message objects.
                     data = out_message if isinstance(out_message, bytes) else serialize(
                         out_message, OUTPUT_TYPES[out_topic])
                     writer.write(outputs[out_topic], time_ns, data)
                     self.counts[out_topic] = self.counts.get(out_topic, 0) + 1
                     self._observe(out_topic, out_message, (time_ns - start_ns) * 1e-9)
-                if time_ns >= next_diagnostics_ns:
+                if item.health is not None:
+                    pipeline.estimator.health = item.health
                     self._write_diagnostics(writer, outputs['/diagnostics'], time_ns)
-                    next_diagnostics_ns = time_ns + DIAGNOSTICS_PERIOD_NS
                 done += 1
                 if done % 200 == 0:
                     bar.update(done)
-        except _CORRUPT as error:
+        except ReplayError:
+            raise
+        except CORRUPT as error:   # a forwarded message that does not deserialize
             raise ReplayError(f'{self.bag}: corrupt or truncated recording '
                               f'({type(error).__name__}: {error})') from None
         finally:

@@ -4,6 +4,7 @@
 
 import json
 import math
+import multiprocessing
 import shutil
 
 from balance_monitor.cli import main
@@ -97,12 +98,33 @@ def test_replay_round_trip_writes_every_output_with_input_stamps(single_support,
     assert report['solve_us']['p50'] > 0.0 and report['speed_x_realtime'] > 0.0
 
 
-def test_replay_is_deterministic(single_support, tmp_path):
+def without_timings(bag):
+    """Return [(topic, log time, bytes)] of a bag, the timings in /diagnostics blanked."""
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+        messages = []
+        for connection, time_ns, raw in reader.messages():
+            if connection.topic == '/diagnostics':
+                message = reader.deserialize(raw, connection.msgtype)
+                for status in message.status:
+                    for value in status.values:
+                        value.value = '' if value.key.endswith(('_us', '_ms')) else value.value
+                raw = TYPESTORE.serialize_cdr(message, connection.msgtype)
+            messages.append((connection.topic, time_ns, bytes(raw)))
+        return messages
+
+
+def test_the_estimator_in_a_second_process_writes_the_same_bag(single_support, tmp_path):
     bag, _ = single_support
-    first = Replay(bag, tmp_path / 'a').run()
-    second = Replay(bag, tmp_path / 'b').run()
-    for key in ('topics', 'margin', 'conservativeness', 'contact_switches'):
-        assert first[key] == second[key]
+    alone = Replay(bag, tmp_path / 'one', parallel=False)
+    report = alone.run()
+    assert report == Replay(bag, tmp_path / 'same', parallel=False).run() | {
+        'solve_us': report['solve_us'], 'speed_x_realtime': report['speed_x_realtime']}
+    parallel = Replay(bag, tmp_path / 'two', parallel=True).run()
+    for key in ('topics', 'margin', 'conservativeness', 'contact_switches', 'rejected_inputs'):
+        assert parallel[key] == report[key]
+    written = without_timings(tmp_path / 'one')
+    assert {topic for topic, _, _ in written} >= {'contacts', 'region/margin', '/diagnostics'}
+    assert without_timings(tmp_path / 'two') == written
 
 
 def test_negative_intervals():
@@ -139,6 +161,22 @@ def test_a_truncated_bag_exits_2_and_leaves_nothing(single_support, tmp_path, ca
     assert 'broken' in error and ('corrupt' in error or 'not a readable' in error)
     assert not (tmp_path / 'out').exists()
     assert not list(tmp_path.glob('.out.partial-*'))
+
+
+@pytest.mark.parametrize('parallel', [False, True])
+def test_a_bag_corrupt_inside_is_reported_in_one_line(single_support, tmp_path, parallel):
+    broken = tmp_path / 'broken'
+    shutil.copytree(single_support[0], broken)
+    mcap = next(broken.glob('*.mcap'))
+    data = bytearray(mcap.read_bytes())
+    data[len(data) // 3:len(data) // 2] = b'\xff' * (len(data) // 2 - len(data) // 3)
+    mcap.write_bytes(bytes(data))   # the summary at the end is intact: it opens
+    with pytest.raises(ReplayError) as raised:
+        Replay(broken, tmp_path / 'out', parallel=parallel).run()
+    assert str(raised.value).startswith(f'{broken}: corrupt or truncated recording (')
+    assert len(str(raised.value).splitlines()) == 1
+    assert not (tmp_path / 'out').exists() and not list(tmp_path.glob('.out.partial-*'))
+    assert multiprocessing.active_children() == []   # the estimator's process is gone
 
 
 def test_a_cut_sensor_message_is_dropped_and_reported(single_support, tmp_path, capsys):

@@ -1,0 +1,192 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+The first half of a replay: the bag read in recorded order and the contact estimator run on it.
+
+The estimator depends on nothing the other stages publish, so the replay runs it apart: in a
+second process when the machine has two CPUs or more, in the same one otherwise. Either way
+the replay gets one :class:`EstimatedInput` per bag message, in order, with what the estimator
+published on it, serialized, and hands those to the solver and the region as the pipeline
+would (see :meth:`balance_monitor.pipeline.Pipeline.feed`): the outputs are the same
+whichever way it runs.
+"""
+
+import copy
+import multiprocessing
+import os
+from pathlib import Path
+import struct
+import traceback
+from typing import Collection, Iterator, List, NamedTuple, Optional, Tuple
+
+from balance_monitor.pipeline import Pipeline, Rejection
+from msg_conversions.diagnostics import Health
+from msg_conversions.factory import RosbagsFactory
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.rosbag2 import ReaderError
+from rosbags.typesys import get_typestore, Stores
+
+DIAGNOSTICS_PERIOD_NS = 10**9
+# What a bad bag makes rosbags raise, besides its own errors.
+CORRUPT = (ReaderError, AnyReaderError, struct.error, EOFError, KeyError, IndexError,
+           ValueError, AssertionError, OverflowError)
+ESTIMATOR = 'contact_estimator'
+# Messages sent to the replay together: fewer, larger sends cost the two processes less.
+BATCH_SIZE = 128
+
+
+class ReplayError(ValueError):
+    """The replay cannot run; the message is one line naming what is wrong."""
+
+
+class EstimatedInput(NamedTuple):
+    """
+    One bag message after the estimator.
+
+    :ivar time_ns: its log time [ns].
+    :ivar topic: its topic (no leading slash).
+    :ivar data: its bytes when a stage of the replay subscribes to it too, else None.
+    :ivar outputs: what the estimator published on it: (topic, CDR bytes), in order.
+    :ivar rejections: the estimator's rejections of it.
+    :ivar health: the estimator's health when diagnostics are due after it, else None.
+    """
+
+    time_ns: int
+    topic: str
+    data: Optional[bytes]
+    outputs: List[Tuple[str, bytes]]
+    rejections: List[Rejection]
+    health: Optional[Health]
+
+
+class DiagnosticsClock:
+    """
+    When the replay writes /diagnostics: at the first message, then once a second of bag time.
+
+    :param start_ns: the bag's start time [ns].
+    """
+
+    def __init__(self, start_ns: int):
+        """Be due at once."""
+        self._next_ns = start_ns
+
+    def due(self, time_ns: int) -> bool:
+        """Whether diagnostics are due after the message logged at ``time_ns``."""
+        if time_ns < self._next_ns:
+            return False
+        self._next_ns = time_ns + DIAGNOSTICS_PERIOD_NS
+        return True
+
+
+def open_bag(bag: Path, typestore) -> AnyReader:
+    """Open a bag with rosbags; raise :class:`ReplayError` if it cannot be read."""
+    try:
+        reader = AnyReader([bag], default_typestore=typestore)
+        reader.open()
+    except CORRUPT + (OSError,) as error:
+        raise ReplayError(f'{bag}: not a readable rosbag2 recording ({error})') from None
+    return reader
+
+
+def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dict,
+                     forwarded: Collection[str]) -> Iterator[EstimatedInput]:
+    """
+    Read the bag's messages on some connections and run the estimator on them.
+
+    :param connection_ids: the connections to read (rosbags numbers them the same way each
+        time the bag is opened).
+    :param parameters: the three nodes' parameters.
+    :param forwarded: the topics another stage subscribes to: their messages are passed on.
+    :raises ReplayError: the bag is corrupt or truncated.
+    """
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    reader = open_bag(bag, typestore)
+    try:
+        pipeline = Pipeline(RosbagsFactory(typestore), parameters.__getitem__, (ESTIMATOR,))
+        serialized, estimator = pipeline.serialized_topics, pipeline.estimator
+        clock = DiagnosticsClock(reader.start_time)
+        wanted = [connection for connection in reader.connections
+                  if connection.id in connection_ids]
+        for connection, time_ns, raw in reader.messages(connections=wanted):
+            topic = connection.topic.lstrip('/')
+            rejected = len(pipeline.rejections)
+            outputs = []
+            if pipeline.runs_on(topic):
+                message = raw if topic in serialized else reader.deserialize(
+                    raw, connection.msgtype)
+                outputs = [(out_topic, out if isinstance(out, bytes) else bytes(
+                    typestore.serialize_cdr(out, out.__msgtype__)))
+                    for out_topic, out in pipeline.feed(topic, message)]
+            yield EstimatedInput(
+                time_ns, topic, bytes(raw) if topic in forwarded else None, outputs,
+                pipeline.rejections[rejected:],
+                copy.deepcopy(estimator.health) if clock.due(time_ns) else None)
+    except CORRUPT as error:
+        raise ReplayError(f'{bag}: corrupt or truncated recording '
+                          f'({type(error).__name__}: {error})') from None
+    finally:
+        reader.close()
+
+
+def _produce(connection, arguments: tuple) -> None:
+    """Send the estimated inputs in batches, then None; or ('error', text) and stop."""
+    try:
+        batch = []
+        for item in estimated_inputs(*arguments):
+            batch.append(item)
+            if len(batch) == BATCH_SIZE:
+                connection.send(batch)
+                batch = []
+        connection.send(batch)
+        connection.send(None)
+    except ReplayError as error:
+        connection.send(('error', str(error)))
+    except Exception:   # a defect: the replay reports it, with where it happened
+        connection.send(('error', f'the estimator process failed:\n{traceback.format_exc()}'))
+    finally:
+        connection.close()
+
+
+def _from_process(arguments: tuple) -> Iterator[EstimatedInput]:
+    """Run :func:`estimated_inputs` in a forked process and yield what it sends."""
+    context = multiprocessing.get_context('fork')
+    receiving, sending = context.Pipe(duplex=False)
+    process = context.Process(target=_produce, args=(sending, arguments), daemon=True)
+    process.start()
+    sending.close()
+    try:
+        while True:
+            try:
+                batch = receiving.recv()
+            except EOFError:
+                raise ReplayError('the estimator process ended without a word (exit code '
+                                  f'{process.exitcode})') from None
+            if batch is None:
+                return
+            if isinstance(batch, tuple):
+                raise ReplayError(batch[1])
+            yield from batch
+    finally:
+        receiving.close()
+        if process.is_alive():
+            process.terminate()
+        process.join()
+
+
+def run_estimator(bag: Path, connection_ids: Collection[int], parameters: dict,
+                  forwarded: Collection[str], parallel: Optional[bool] = None
+                  ) -> Iterator[EstimatedInput]:
+    """
+    Return :func:`estimated_inputs`, computed in a second process or in this one.
+
+    The process is forked when the iteration starts (so it begins with what this one has
+    imported) and is ended when the iteration ends, however it ends.
+
+    :param parallel: use a second process; None: when this one may run on two CPUs or more.
+    """
+    arguments = (bag, frozenset(connection_ids), parameters, frozenset(forwarded))
+    if parallel is None:
+        parallel = len(os.sched_getaffinity(0)) >= 2
+    if parallel and 'fork' in multiprocessing.get_all_start_methods():
+        return _from_process(arguments)
+    return estimated_inputs(*arguments)
