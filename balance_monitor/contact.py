@@ -77,16 +77,15 @@ class Contact:
         # Plain floats: contacts are made several times a frame, and numpy's per-call cost
         # would dominate on 3- and 4-vectors.
         position = _finite_floats(self.name, 'position', self.position_m, 3)
-        quaternion = _finite_floats(self.name, 'orientation', self.orientation_xyzw, 4)
-        norm = math.sqrt(sum(value * value for value in quaternion))
+        x, y, z, w = _finite_floats(self.name, 'orientation', self.orientation_xyzw, 4)
+        norm = math.sqrt(x * x + y * y + z * z + w * w)
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise ContactError(self.name, 'orientation',
                                f'quaternion norm is {norm:.6g}, expected a unit quaternion')
-        for field_name, value in (('friction', self.friction),
-                                  ('half_length', self.half_length_m),
-                                  ('half_width', self.half_width_m)):
-            _non_negative_finite(self.name, field_name, value)
-        if (self.half_length_m == 0.0) != (self.half_width_m == 0.0):
+        friction = _non_negative_finite(self.name, 'friction', self.friction)
+        half_length = _non_negative_finite(self.name, 'half_length', self.half_length_m)
+        half_width = _non_negative_finite(self.name, 'half_width', self.half_width_m)
+        if (half_length == 0.0) != (half_width == 0.0):
             raise ContactError(self.name, 'half_length',
                                'half_length and half_width must be both zero (point contact) '
                                'or both positive (surface contact)')
@@ -94,14 +93,13 @@ class Contact:
         if math.isnan(force) or force <= 0.0:
             raise ContactError(self.name, 'max_normal_force',
                                f'must be positive (or inf), got {force}')
-        unit = tuple(value / norm for value in quaternion)
-        object.__setattr__(self, 'position_m', tuple(position))
-        object.__setattr__(self, 'orientation_xyzw', unit)
-        object.__setattr__(self, 'friction', float(self.friction))
-        object.__setattr__(self, 'half_length_m', float(self.half_length_m))
-        object.__setattr__(self, 'half_width_m', float(self.half_width_m))
-        object.__setattr__(self, 'max_normal_force_n', force)
-        object.__setattr__(self, 'rotation', rotation_from_quaternion(unit))
+        unit = (x / norm, y / norm, z / norm, w / norm)
+        # The fields of a frozen dataclass, normalised in one step (what object.__setattr__
+        # would do field by field).
+        self.__dict__.update(position_m=tuple(position), orientation_xyzw=unit,
+                             friction=friction, half_length_m=half_length,
+                             half_width_m=half_width, max_normal_force_n=force,
+                             rotation=rotation_from_quaternion(unit))
 
     @property
     def is_point(self) -> bool:
@@ -140,7 +138,10 @@ def _non_negative_finite(contact: str, field_name: str, value) -> float:
 
 def _finite_floats(contact: str, field_name: str, value, size: int) -> list:
     if isinstance(value, np.ndarray) and value.dtype.kind in 'fiu' and value.shape == (size,):
-        values = value.astype(float, copy=False).tolist()   # the estimator's and decoders'
+        values = value.astype(float, copy=False).tolist()   # the estimator's
+    elif type(value) in (list, tuple) and len(value) == size and \
+            all(type(item) is float for item in value):   # the decoders'
+        values = value
     else:
         values = _checked_items(contact, field_name, value, size)
     if not all(map(math.isfinite, values)):
