@@ -48,7 +48,8 @@ class EstimatedInput(NamedTuple):
     :ivar data: its bytes when a stage of the replay subscribes to it too, else None.
     :ivar outputs: what the estimator published on it: (topic, CDR bytes), in order.
     :ivar rejections: the estimator's rejections of it.
-    :ivar health: the estimator's health when diagnostics are due after it, else None.
+    :ivar health: the estimator's health when /diagnostics are due after it (at the first
+        message, then once a second of bag time), else None.
     """
 
     time_ns: int
@@ -57,25 +58,6 @@ class EstimatedInput(NamedTuple):
     outputs: List[Tuple[str, bytes]]
     rejections: List[Rejection]
     health: Optional[Health]
-
-
-class DiagnosticsClock:
-    """
-    When the replay writes /diagnostics: at the first message, then once a second of bag time.
-
-    :param start_ns: the bag's start time [ns].
-    """
-
-    def __init__(self, start_ns: int):
-        """Be due at once."""
-        self._next_ns = start_ns
-
-    def due(self, time_ns: int) -> bool:
-        """Whether diagnostics are due after the message logged at ``time_ns``."""
-        if time_ns < self._next_ns:
-            return False
-        self._next_ns = time_ns + DIAGNOSTICS_PERIOD_NS
-        return True
 
 
 def open_bag(bag: Path, typestore) -> AnyReader:
@@ -104,7 +86,7 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
     try:
         pipeline = Pipeline(RosbagsFactory(typestore), parameters.__getitem__, (ESTIMATOR,))
         serialized, estimator = pipeline.serialized_topics, pipeline.estimator
-        clock = DiagnosticsClock(reader.start_time)
+        next_diagnostics_ns = reader.start_time   # at the first message, then once a second
         wanted = [connection for connection in reader.connections
                   if connection.id in connection_ids]
         for connection, time_ns, raw in reader.messages(connections=wanted):
@@ -117,10 +99,12 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
                 outputs = [(out_topic, out if isinstance(out, bytes) else bytes(
                     typestore.serialize_cdr(out, out.__msgtype__)))
                     for out_topic, out in pipeline.feed(topic, message)]
-            yield EstimatedInput(
-                time_ns, topic, bytes(raw) if topic in forwarded else None, outputs,
-                pipeline.rejections[rejected:],
-                copy.deepcopy(estimator.health) if clock.due(time_ns) else None)
+            health = None
+            if time_ns >= next_diagnostics_ns:
+                health = copy.deepcopy(estimator.health)
+                next_diagnostics_ns = time_ns + DIAGNOSTICS_PERIOD_NS
+            yield EstimatedInput(time_ns, topic, bytes(raw) if topic in forwarded else None,
+                                 outputs, pipeline.rejections[rejected:], health)
     except CORRUPT as error:
         raise ReplayError(f'{bag}: corrupt or truncated recording '
                           f'({type(error).__name__}: {error})') from None
