@@ -10,8 +10,8 @@ estimator's sensor inputs (joint states, base pose, wrenches; see
 :mod:`msg_conversions.sensor_inputs`) and the stages' own per-frame topics (``contacts``,
 ``com``, ``com_target``, the radii and margins; see :mod:`msg_conversions.serialized`), built
 and read as CDR bytes. ``robot_description`` and ``com_commanded`` come as message objects
-(rclpy or rosbags), and the outputs only displays read (``contacts/frames``, the polygon, the
-markers) are built with a message factory. An unusable input raises
+(rclpy or rosbags); ``region/markers`` is built as CDR bytes too, and ``contacts/frames``
+and the polygon with a message factory. An unusable input raises
 :class:`~balance_monitor.input_error.InputError` (the caller drops it and reports it); the
 stage's :class:`~msg_conversions.diagnostics.Health` says how it is doing, and ``events``
 collects what is worth logging (contact switches, a model loaded).
@@ -318,7 +318,7 @@ class RegionStage(WeightedStage):
         super().__init__(factory, world_frame, mass_kg, gravity_mps2)
         self.tracker = tracker
         self.markers_rate_hz = markers_rate_hz
-        self.markers = MarkerBuilder(factory, world_frame)
+        self.markers = MarkerBuilder(world_frame)
         self.com_m: Optional[np.ndarray] = None
         self.target_m: Optional[np.ndarray] = None
         self.commanded_m: Optional[np.ndarray] = None

@@ -182,10 +182,27 @@ class CdrWriter:
         self._align(4)
         self.buffer += _struct('<I').pack(value)
 
+    def int32s(self, values) -> None:
+        """Write int32 values."""
+        self._align(4)
+        self.buffer += _struct(f'<{len(values)}i').pack(*values)
+
+    def float32s(self, values) -> None:
+        """Write float32 values (a colour)."""
+        self._align(4)
+        self.buffer += _struct(f'<{len(values)}f').pack(*values)
+
     def float64s(self, values) -> None:
-        """Write float64 values."""
-        self._align(8)
-        self.buffer += _struct(f'<{len(values)}d').pack(*values)
+        """Write float64 values (none: nothing, not even the padding)."""
+        if len(values):
+            self._align(8)
+            self.buffer += _struct(f'<{len(values)}d').pack(*values)
+
+    def float64_array(self, values: np.ndarray) -> None:
+        """Write a float64 array's values in C order (a sequence of points; none: nothing)."""
+        if values.size:
+            self._align(8)
+            self.buffer += np.ascontiguousarray(values, dtype='<f8').tobytes()
 
     def string(self, text: str) -> None:
         """Write a string: its length with the NUL, its bytes, then the NUL."""

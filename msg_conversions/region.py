@@ -8,16 +8,17 @@ namespace ``region`` (the polygon, closed LINE_STRIP), ``chebyshev_circle`` (the
 around the target), ``contacts`` (rectangles, or spheres for point contacts, at their real
 poses) and ``com`` (id 0 target green, 1 commanded yellow, 2 measured blue). Nothing with NaN
 or Inf is ever built; a missing item is a DELETE, and ``contacts`` gets a DELETEALL first when
-its count changes.
+its count changes. The markers are built as CDR bytes, the polygon with a message factory.
 """
 
 from dataclasses import dataclass
 import math
-from typing import Optional, Sequence
+from typing import NamedTuple, Optional, Sequence, Tuple
 
 from balance_monitor.contact import Contact
 from balance_monitor.polygon import EquilibriumPolygon
-from msg_conversions.common import header, point, pose, Stamp
+from msg_conversions.cdr import CdrWriter
+from msg_conversions.common import header, Stamp
 from msg_conversions.factory import MessageFactory
 import numpy as np
 
@@ -74,80 +75,125 @@ def plane_height_m(contacts: Sequence[Contact]) -> float:
     return min((contact.position_m[2] for contact in contacts), default=0.0)
 
 
+class _Marker(NamedTuple):
+    """One visualization_msgs/Marker, by the fields this package sets."""
+
+    ns: str
+    marker_id: int
+    shape: int
+    action: int = _ADD
+    points: np.ndarray = np.zeros((0, 3))   # k x 3 [m]
+    centre: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    scale: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rgba: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+
+def _encoded_marker_tail() -> bytes:
+    """Return a Marker's fields after ``points``, all empty (colours, texture, text, mesh)."""
+    writer = CdrWriter()
+    writer.uint32(0)   # colors
+    writer.string('')   # texture_resource
+    writer.header(Stamp(0, 0), '')   # texture: header, format, data
+    writer.string('')
+    writer.uint8_sequence(b'')
+    writer.uint32(0)   # uv_coordinates
+    writer.string('')   # text
+    writer.string('')   # mesh_resource
+    writer.string('')   # mesh_file: filename, data
+    writer.uint8_sequence(b'')
+    writer.uint8(False)   # mesh_use_embedded_materials
+    return writer.body()
+
+
+# The same bytes in every marker (no field in it is wider than 4 bytes: it encodes the same
+# wherever it starts on a 4-byte boundary).
+_MARKER_TAIL = _encoded_marker_tail()
+_LIFETIME_SEC = int(LIFETIME_S)
+_LIFETIME_NANOSEC = int(round((LIFETIME_S - _LIFETIME_SEC) * 1e9))
+_CIRCLE_ANGLES = np.linspace(0.0, 2.0 * math.pi, _CIRCLE_SEGMENTS, endpoint=False)
+_UNIT_CIRCLE = np.column_stack([np.cos(_CIRCLE_ANGLES), np.sin(_CIRCLE_ANGLES)])
+
+
+def _at_height(points_xy: np.ndarray, height_m: float) -> np.ndarray:
+    return np.column_stack([points_xy, np.full(len(points_xy), height_m)])
+
+
 class MarkerBuilder:
     """
-    Builds the MarkerArray, remembering the contact count to send DELETEALL on a change.
+    Builds the serialized MarkerArray, remembering the contact count for DELETEALL on a change.
 
-    :param factory: message factory.
+    Built as CDR bytes (see :class:`msg_conversions.cdr.CdrWriter`), like the per-frame topics:
+    ~0.1 ms for three contacts, where a message factory and rosbags' serializer took ~0.5 ms.
+
     :param frame_id: the world frame.
     """
 
-    def __init__(self, factory: MessageFactory, frame_id: str):
+    def __init__(self, frame_id: str):
         """Start with no contacts drawn."""
-        self.factory = factory
         self.frame_id = frame_id
         self._contact_count: Optional[int] = None
 
-    def build(self, stamp: Stamp, scene: MarkerScene):
-        """Return the MarkerArray of a scene."""
-        self._header = header(self.factory, stamp, self.frame_id)
+    def build(self, stamp: Stamp, scene: MarkerScene) -> bytes:
+        """Return the serialized visualization_msgs/MarkerArray of a scene."""
         height = plane_height_m(scene.contacts)
         markers = []
         if self._contact_count != len(scene.contacts):
-            markers.append(self._marker('contacts', 0, _LINE_STRIP, action=_DELETEALL))
+            markers.append(_Marker('contacts', 0, _LINE_STRIP, action=_DELETEALL))
             self._contact_count = len(scene.contacts)
         polygon = scene.polygon
-        vertices = [] if polygon is None else [(x, y, height) for x, y in polygon.vertices_m]
-        markers.append(self._line('region', 0, vertices, REGION_RGBA, closed=True))
-        circle = []
+        vertices = np.zeros((0, 2)) if polygon is None else polygon.vertices_m
+        markers.append(self._line('region', 0, _at_height(vertices, height), REGION_RGBA))
+        circle = np.zeros((0, 2))
         if scene.target_m is not None and scene.com_radius_m > 0.0:
-            angles = np.linspace(0.0, 2.0 * math.pi, _CIRCLE_SEGMENTS, endpoint=False)
-            circle = [(scene.target_m[0] + scene.com_radius_m * math.cos(angle),
-                       scene.target_m[1] + scene.com_radius_m * math.sin(angle), height)
-                      for angle in angles]
-        markers.append(self._line('chebyshev_circle', 0, circle, CIRCLE_RGBA, closed=True))
+            circle = np.asarray(scene.target_m[:2]) + scene.com_radius_m * _UNIT_CIRCLE
+        markers.append(self._line('chebyshev_circle', 0, _at_height(circle, height),
+                                  CIRCLE_RGBA))
         for index, contact in enumerate(scene.contacts):
             if contact.is_point:
                 markers.append(self._sphere('contacts', index, contact.position_m,
                                             _POINT_CONTACT_DIAMETER_M, CONTACT_RGBA))
             else:
                 markers.append(self._line('contacts', index, contact.corners_m(),
-                                          CONTACT_RGBA, closed=True))
+                                          CONTACT_RGBA))
         for index, (com, rgba) in enumerate(((scene.target_m, TARGET_RGBA),
                                              (scene.commanded_m, COMMANDED_RGBA),
                                              (scene.com_m, MEASURED_RGBA))):
             centre = None if com is None else (com[0], com[1], height)
             markers.append(self._sphere('com', index, centre, _COM_DIAMETER_M, rgba))
-        return self.factory.make('visualization_msgs/msg/MarkerArray', markers=markers)
+        writer = CdrWriter()
+        writer.uint32(len(markers))
+        for marker in markers:
+            self._write(writer, stamp, marker)
+        return writer.getvalue()
 
-    def _marker(self, ns: str, marker_id: int, shape: int, action: int = _ADD, points=(),
-                centre=(0.0, 0.0, 0.0), scale=(0.0, 0.0, 0.0), rgba=(0.0, 0.0, 0.0, 0.0)):
-        factory = self.factory
-        sec = int(LIFETIME_S)
-        return factory.make(
-            'visualization_msgs/msg/Marker', header=self._header, ns=ns, id=marker_id,
-            type=shape, action=action, pose=pose(factory, centre, (0.0, 0.0, 0.0, 1.0)),
-            scale=factory.make('geometry_msgs/msg/Vector3', x=float(scale[0]),
-                               y=float(scale[1]), z=float(scale[2])),
-            color=factory.make('std_msgs/msg/ColorRGBA', r=float(rgba[0]), g=float(rgba[1]),
-                               b=float(rgba[2]), a=float(rgba[3])),
-            lifetime=factory.make('builtin_interfaces/msg/Duration', sec=sec,
-                                  nanosec=int((LIFETIME_S - sec) * 1e9)),
-            points=[point(factory, xyz) for xyz in points])
+    def _write(self, writer: CdrWriter, stamp: Stamp, marker: _Marker) -> None:
+        writer.header(stamp, self.frame_id)
+        writer.string(marker.ns)
+        writer.int32s((marker.marker_id, marker.shape, marker.action))
+        writer.float64s((*marker.centre, 0.0, 0.0, 0.0, 1.0))   # pose
+        writer.float64s(marker.scale)
+        writer.float32s(marker.rgba)
+        writer.int32s((_LIFETIME_SEC,))
+        writer.uint32(_LIFETIME_NANOSEC)
+        writer.uint8(False)   # frame_locked
+        writer.uint32(len(marker.points))
+        writer.float64_array(marker.points)
+        writer.raw(_MARKER_TAIL)
 
-    def _line(self, ns: str, marker_id: int, vertices, rgba, closed: bool):
-        vertices = [tuple(vertex) for vertex in vertices]
-        if len(vertices) < 2 or not np.isfinite(vertices).all():
-            if len(vertices) == 1 and np.isfinite(vertices).all():
+    def _line(self, ns: str, marker_id: int, vertices: np.ndarray, rgba) -> _Marker:
+        """Return a closed LINE_STRIP through k x 3 vertices (a sphere for one, else DELETE)."""
+        finite = bool(np.isfinite(vertices).all())
+        if len(vertices) < 2 or not finite:
+            if len(vertices) == 1 and finite:
                 return self._sphere(ns, marker_id, vertices[0], _LINE_WIDTH_M * 2, rgba)
-            return self._marker(ns, marker_id, _LINE_STRIP, action=_DELETE)
-        if closed and len(vertices) > 2:
-            vertices.append(vertices[0])
-        return self._marker(ns, marker_id, _LINE_STRIP, points=vertices,
-                            scale=(_LINE_WIDTH_M, 0.0, 0.0), rgba=rgba)
+            return _Marker(ns, marker_id, _LINE_STRIP, action=_DELETE)
+        if len(vertices) > 2:
+            vertices = np.vstack([vertices, vertices[:1]])   # closed
+        return _Marker(ns, marker_id, _LINE_STRIP, points=vertices,
+                       scale=(_LINE_WIDTH_M, 0.0, 0.0), rgba=rgba)
 
-    def _sphere(self, ns: str, marker_id: int, centre, diameter_m: float, rgba):
+    def _sphere(self, ns: str, marker_id: int, centre, diameter_m: float, rgba) -> _Marker:
         if centre is None or not np.isfinite(centre).all():
-            return self._marker(ns, marker_id, _SPHERE, action=_DELETE)
-        return self._marker(ns, marker_id, _SPHERE, centre=centre,
-                            scale=(diameter_m,) * 3, rgba=rgba)
+            return _Marker(ns, marker_id, _SPHERE, action=_DELETE)
+        return _Marker(ns, marker_id, _SPHERE, centre=tuple(float(value) for value in centre),
+                       scale=(diameter_m,) * 3, rgba=rgba)

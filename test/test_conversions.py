@@ -14,7 +14,6 @@ from conftest import quaternion
 from msg_conversions.common import MessageError, Stamp
 from msg_conversions.contacts import (contacts_from_cloud, contacts_to_cloud, FLOAT_FIELDS,
                                       INDEX_FIELD, read_contacts)
-from msg_conversions.factory import RclpyFactory, RosbagsFactory
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np
 import pytest
@@ -22,18 +21,17 @@ from rclpy.serialization import deserialize_message, serialize_message
 from ros_harness import TALOS_CONFIG
 from rosbags.typesys import get_typestore, Stores
 from sensor_msgs.msg import PointCloud2, PointField
+from visualization_msgs.msg import MarkerArray
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-FACTORIES = {'rclpy': RclpyFactory(), 'rosbags': RosbagsFactory(TYPESTORE)}
 CONTACTS = (
     Contact('left', (0.1, 0.2, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),
     Contact('hand', (0.5, 0.0, 1.0), tuple(quaternion((0.0, 1.0, 0.0), -math.pi / 2)), 0.5,
             0.0, 0.0, 300.0),
 )
-
-
 NAMES = ['left', 'a', 'b', 'hand']
 CLOUD = 'sensor_msgs/msg/PointCloud2'
+MARKERS = 'visualization_msgs/msg/MarkerArray'
 
 
 def test_the_contacts_cloud_is_the_message_rclpy_and_rosbags_read():
@@ -107,25 +105,34 @@ def test_a_cloud_without_a_field_with_nan_or_too_short_is_rejected():
             read_contacts(data[:size])
 
 
-@pytest.mark.parametrize('library', sorted(FACTORIES))
-def test_markers_serialise_and_carry_no_nan(library):
-    factory = FACTORIES[library]
+def test_markers_are_what_rosbags_writes_and_carry_no_nan():
     polygon = PolygonComputer().compute(CONTACTS[:1], 60.0, 9.81)
-    builder = MarkerBuilder(factory, 'world')
+    builder = MarkerBuilder('wörld')
     scene = MarkerScene(polygon, CONTACTS, np.array([0.1, 0.2, 0.9]),
                         np.array([0.1, 0.2, 0.9]), None, 0.02)
-    first = builder.build(Stamp(1, 0), scene)
+    first = builder.build(Stamp(1, 500), scene)
     second = builder.build(Stamp(2, 0), scene)
-    assert [m.action for m in first.markers if m.ns == 'contacts'][0] == 3   # DELETEALL
-    assert all(m.action != 3 for m in second.markers)    # same count: no DELETEALL
-    if library == 'rosbags':
-        TYPESTORE.serialize_cdr(first, 'visualization_msgs/msg/MarkerArray')
-    for marker in first.markers:
+    message = TYPESTORE.deserialize_cdr(first, MARKERS)
+    assert bytes(TYPESTORE.serialize_cdr(message, MARKERS)) == first   # byte for byte
+    assert deserialize_message(first, MarkerArray).markers[3].points[4].y == \
+        message.markers[3].points[4].y
+    assert [m.action for m in message.markers if m.ns == 'contacts'][0] == 3   # DELETEALL
+    assert all(m.action != 3 for m in deserialize_message(second, MarkerArray).markers)
+    assert {(m.ns, m.id, m.type) for m in message.markers} == {
+        ('contacts', 0, 4), ('region', 0, 4), ('chebyshev_circle', 0, 4), ('contacts', 1, 2),
+        ('com', 0, 2), ('com', 1, 2), ('com', 2, 2)}
+    assert all(m.header.frame_id == 'wörld' and m.header.stamp.nanosec == 500 and
+               m.lifetime.sec == 1 for m in message.markers)
+    assert next(m for m in message.markers if m.ns == 'com' and m.id == 1).action == 2   # none
+    for marker in message.markers:
         values = [v for p in marker.points for v in (p.x, p.y, p.z)]
         assert all(math.isfinite(v) for v in values)
-    circle = next(m for m in first.markers if m.ns == 'chebyshev_circle')
+    circle = next(m for m in message.markers if m.ns == 'chebyshev_circle')
     radii = [math.hypot(p.x - 0.1, p.y - 0.2) for p in circle.points]
     assert radii == pytest.approx([0.02] * len(radii))
+    region = next(m for m in message.markers if m.ns == 'region')
+    assert len(region.points) == len(polygon.vertices_m) + 1   # closed
+    assert (region.points[0].x, region.points[0].y) == tuple(polygon.vertices_m[0])
 
 
 def test_hysteresis_needs_both_thresholds_and_the_hold_time():
