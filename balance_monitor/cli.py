@@ -25,6 +25,7 @@ from balance_monitor.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
 from balance_monitor.scenario import load_scenario, ScenarioError
 
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130   # 128 + SIGINT, as shells report a Ctrl-C
 
 
 class _Parser(argparse.ArgumentParser):
@@ -225,6 +226,9 @@ def main(argv=None) -> int:
     except (ScenarioError, ValueError, OSError) as error:
         print(f'balance-monitor {arguments.command}: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:   # a replay leaves nothing behind then (see Replay.run)
+        print(f'balance-monitor {arguments.command}: interrupted', file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == '__main__':

@@ -15,6 +15,7 @@ import copy
 import multiprocessing
 import os
 from pathlib import Path
+import signal
 import struct
 import traceback
 from typing import Collection, Iterator, List, NamedTuple, Optional, Tuple
@@ -114,6 +115,8 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
 
 def _produce(connection, arguments: tuple) -> None:
     """Send the estimated inputs in batches, then None; or ('error', text) and stop."""
+    # Ctrl-C reaches the whole process group: the replay handles it and ends this process.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         batch = []
         for item in estimated_inputs(*arguments):

@@ -5,7 +5,12 @@
 import json
 import math
 import multiprocessing
+import os
 import shutil
+import signal
+import subprocess
+import sys
+import time
 
 from balance_monitor.cli import main
 from balance_monitor.recording import make_recording, TalosScene
@@ -177,6 +182,30 @@ def test_a_bag_corrupt_inside_is_reported_in_one_line(single_support, tmp_path, 
     assert len(str(raised.value).splitlines()) == 1
     assert not (tmp_path / 'out').exists() and not list(tmp_path.glob('.out.partial-*'))
     assert multiprocessing.active_children() == []   # the estimator's process is gone
+
+
+def test_ctrl_c_ends_a_replay_with_130_and_leaves_nothing(single_support, tmp_path):
+    out = tmp_path / 'out'
+    # Python leaves SIGINT ignored if its parent ignored it (a background CI job): handle it.
+    command = ('import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); '
+               'from balance_monitor.cli import main; sys.exit(main(sys.argv[1:]))')
+    process = subprocess.Popen([sys.executable, '-c', command, 'replay', str(single_support[0]),
+                                '-o', str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60.0
+        while not list(tmp_path.glob('.out.partial-*')) and time.monotonic() < deadline:
+            time.sleep(0.005)
+        os.killpg(process.pid, signal.SIGINT)   # what Ctrl-C does: the whole process group
+        _, error = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, error
+    assert error.strip() == 'balance-monitor replay: interrupted'
+    assert not out.exists() and not list(tmp_path.glob('.out.partial-*'))
+    with pytest.raises(ProcessLookupError):   # the estimator's process went with it
+        os.killpg(process.pid, 0)
 
 
 def test_a_cut_sensor_message_is_dropped_and_reported(single_support, tmp_path, capsys):
