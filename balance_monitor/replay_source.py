@@ -114,7 +114,7 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
 
 
 def _produce(connection, arguments: tuple) -> None:
-    """Send the estimated inputs in batches, then None; or ('error', text) and stop."""
+    """Send the estimated inputs in batches, then None; or (kind, text) and stop."""
     # Ctrl-C reaches the whole process group: the replay handles it and ends this process.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
@@ -126,10 +126,11 @@ def _produce(connection, arguments: tuple) -> None:
                 batch = []
         connection.send(batch)
         connection.send(None)
-    except ReplayError as error:
-        connection.send(('error', str(error)))
-    except Exception:   # a defect: the replay reports it, with where it happened
-        connection.send(('error', f'the estimator process failed:\n{traceback.format_exc()}'))
+    except ReplayError as error:   # bad input: one line for the user
+        connection.send((ReplayError, str(error)))
+    except Exception:   # a defect: raised in the replay with where it happened
+        connection.send((RuntimeError,
+                         f'the estimator process failed:\n{traceback.format_exc()}'))
     finally:
         connection.close()
 
@@ -146,12 +147,14 @@ def _from_process(arguments: tuple) -> Iterator[EstimatedInput]:
             try:
                 batch = receiving.recv()
             except EOFError:
-                raise ReplayError('the estimator process ended without a word (exit code '
-                                  f'{process.exitcode})') from None
+                process.join()
+                raise RuntimeError('the estimator process ended without a word (exit code '
+                                   f'{process.exitcode})') from None
             if batch is None:
                 return
             if isinstance(batch, tuple):
-                raise ReplayError(batch[1])
+                error, text = batch
+                raise error(text)
             yield from batch
     finally:
         receiving.close()

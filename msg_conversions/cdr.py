@@ -8,7 +8,7 @@ endian, then two option bytes) followed by the fields in declaration order, each
 aligned to its own size counted from the end of that header. A string is a uint32 length
 (terminating NUL included), the bytes and the NUL; a sequence is a uint32 count then the
 elements. Padding bytes are never read: their content is unspecified (the writer writes
-zeros, as rclpy and rosbags do).
+zeros, as rosbags does; rclpy leaves them as they were in memory).
 """
 
 import struct

@@ -37,11 +37,6 @@ class Stamp:
         return self.sec + self.nanosec * 1e-9
 
     @staticmethod
-    def of(message) -> 'Stamp':
-        """Return the stamp of a message with a header."""
-        return Stamp(int(message.header.stamp.sec), int(message.header.stamp.nanosec))
-
-    @staticmethod
     def from_seconds(seconds: float) -> 'Stamp':
         """Return the stamp nearest ``seconds`` [s]."""
         nanoseconds = int(round(seconds * 1e9))

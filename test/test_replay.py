@@ -15,6 +15,7 @@ import time
 from balance_monitor.cli import main
 from balance_monitor.recording import make_recording, TalosScene
 from balance_monitor.replay import negative_intervals, Replay, ReplayError
+from balance_monitor.stages import EstimatorStage
 from conftest import REPOSITORY
 import numpy as np
 import pytest
@@ -182,6 +183,20 @@ def test_a_bag_corrupt_inside_is_reported_in_one_line(single_support, tmp_path, 
     assert len(str(raised.value).splitlines()) == 1
     assert not (tmp_path / 'out').exists() and not list(tmp_path.glob('.out.partial-*'))
     assert multiprocessing.active_children() == []   # the estimator's process is gone
+
+
+def test_a_failing_estimator_process_is_reported(single_support, tmp_path, monkeypatch):
+    def divide(*_):
+        return 1 / 0
+    # The process is forked: it runs the patched stage.
+    monkeypatch.setattr(EstimatorStage, 'on_joint_state', divide)
+    with pytest.raises(RuntimeError, match=r'(?s)the estimator process failed:.*'
+                                           r'ZeroDivisionError'):
+        Replay(single_support[0], tmp_path / 'out', parallel=True).run()
+    monkeypatch.setattr(EstimatorStage, 'on_joint_state', lambda *_: os._exit(3))
+    with pytest.raises(RuntimeError, match=r'ended without a word \(exit code 3\)'):
+        Replay(single_support[0], tmp_path / 'out', parallel=True).run()
+    assert not (tmp_path / 'out').exists() and multiprocessing.active_children() == []
 
 
 def test_ctrl_c_ends_a_replay_with_130_and_leaves_nothing(single_support, tmp_path):
