@@ -163,6 +163,14 @@ def _from_process(arguments: tuple) -> Iterator[EstimatedInput]:
         process.join()
 
 
+def _usable_cpus() -> int:
+    """Return the CPUs this process may run on (all of the machine's where that is unknown)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # not Linux
+        return os.cpu_count() or 1
+
+
 def run_estimator(bag: Path, connection_ids: Collection[int], parameters: dict,
                   forwarded: Collection[str], parallel: Optional[bool] = None
                   ) -> Iterator[EstimatedInput]:
@@ -176,7 +184,7 @@ def run_estimator(bag: Path, connection_ids: Collection[int], parameters: dict,
     """
     arguments = (bag, frozenset(connection_ids), parameters, frozenset(forwarded))
     if parallel is None:
-        parallel = len(os.sched_getaffinity(0)) >= 2
+        parallel = _usable_cpus() >= 2
     if parallel and 'fork' in multiprocessing.get_all_start_methods():
         return _from_process(arguments)
     return estimated_inputs(*arguments)
