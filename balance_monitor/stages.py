@@ -10,8 +10,8 @@ estimator's sensor inputs (joint states, base pose, wrenches; see
 :mod:`msg_conversions.sensor_inputs`) and the stages' own per-frame topics (``contacts``,
 ``com``, ``com_target``, the radii and margins; see :mod:`msg_conversions.serialized`), built
 and read as CDR bytes. ``robot_description`` and ``com_commanded`` come as message objects
-(rclpy or rosbags); ``region/markers`` is built as CDR bytes too, and ``contacts/frames``
-and the polygon with a message factory. An unusable input raises
+(rclpy or rosbags); the display outputs ``contacts/frames`` and ``region/markers`` are built
+as CDR bytes too, and the polygon (rare) with a message factory. An unusable input raises
 :class:`~balance_monitor.input_error.InputError` (the caller drops it and reports it); the
 stage's :class:`~msg_conversions.diagnostics.Health` says how it is doing, and ``events``
 collects what is worth logging (contact switches, a model loaded).
@@ -231,7 +231,7 @@ class EstimatorStage(Stage):
             self.health.update(STALE, f'waiting for the wrenches of {", ".join(unread)}')
             return []
         estimate = self.estimator.estimate(stamp.seconds)
-        factory, frame = self.factory, self.world_frame
+        frame = self.world_frame
         active = ', '.join(contact.name for contact in estimate.contacts) or 'none'
         self.health.values = {'active_contacts': active,
                               'com_m': ' '.join(f'{value:.4f}' for value in estimate.com_m)}
@@ -242,8 +242,7 @@ class EstimatorStage(Stage):
         outputs = [('contacts', contacts_to_cloud(stamp, frame, estimate.contacts,
                                                   estimate.contact_indices))]
         if self.wanted('contacts/frames'):
-            outputs.append(('contacts/frames',
-                            contact_frames(factory, stamp, frame, estimate.contacts)))
+            outputs.append(('contacts/frames', contact_frames(stamp, frame, estimate.contacts)))
         outputs.append(('com', point_stamped_cdr(stamp, frame, estimate.com_m)))
         return outputs
 

@@ -15,7 +15,8 @@ One point per active contact, little-endian, ``height`` 1, fields (all float64 b
 ``header.frame_id`` is the world frame, ``header.stamp`` the joint state's stamp. Readers look
 fields up by name, so extra fields are ignored. The stages build and read the cloud serialized
 (:func:`contacts_to_cloud`, :func:`read_contacts`); :func:`contacts_from_cloud` reads a message
-object, as a subscriber in another program gets it.
+object, as a subscriber in another program gets it. ``contacts/frames`` (geometry_msgs/PoseArray,
+the same contacts' frames for RViz) is built serialized too (:func:`contact_frames`).
 """
 
 from dataclasses import dataclass
@@ -25,8 +26,7 @@ from typing import Optional, Sequence, Tuple
 
 from balance_monitor.contact import Contact, ContactError
 from msg_conversions.cdr import CdrReader, CdrWriter
-from msg_conversions.common import header, MessageError, pose, Stamp
-from msg_conversions.factory import MessageFactory
+from msg_conversions.common import MessageError, Stamp
 import numpy as np
 
 FLOAT_FIELDS = ('x', 'y', 'z', 'qx', 'qy', 'qz', 'qw', 'friction', 'half_length', 'half_width',
@@ -218,9 +218,11 @@ def _decode(fields: tuple, bigendian: bool, count: int, step: int, data: bytes,
     return tuple(contacts), indices
 
 
-def contact_frames(factory: MessageFactory, stamp: Stamp, frame_id: str,
-                   contacts: Sequence[Contact]):
-    """Return the geometry_msgs/PoseArray of the contact frames (RViz), same order."""
-    return factory.make('geometry_msgs/msg/PoseArray', header=header(factory, stamp, frame_id),
-                        poses=[pose(factory, contact.position_m, contact.orientation_xyzw)
-                               for contact in contacts])
+def contact_frames(stamp: Stamp, frame_id: str, contacts: Sequence[Contact]) -> bytes:
+    """Return the serialized geometry_msgs/PoseArray of the contact frames (RViz), same order."""
+    writer = CdrWriter()
+    writer.header(stamp, frame_id)
+    writer.uint32(len(contacts))
+    writer.float64s([value for contact in contacts
+                     for value in (*contact.position_m, *contact.orientation_xyzw)])
+    return writer.getvalue()

@@ -11,9 +11,10 @@ from balance_monitor.contact_estimator import ContactSwitch
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.region_tracker import RegionTracker
 from conftest import quaternion
+from geometry_msgs.msg import PoseArray
 from msg_conversions.common import MessageError, Stamp
-from msg_conversions.contacts import (contacts_from_cloud, contacts_to_cloud, FLOAT_FIELDS,
-                                      INDEX_FIELD, read_contacts)
+from msg_conversions.contacts import (contact_frames, contacts_from_cloud, contacts_to_cloud,
+                                      FLOAT_FIELDS, INDEX_FIELD, read_contacts)
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np
 import pytest
@@ -47,6 +48,18 @@ def test_the_contacts_cloud_is_the_message_rclpy_and_rosbags_read():
     reading = read_contacts(data, tuple(NAMES))
     assert (reading.stamp, reading.frame_id) == (Stamp(12, 345), 'world')
     assert (reading.contacts, reading.indices) == (CONTACTS, (0, 3))
+
+
+def test_the_contact_frames_are_the_pose_array_rosbags_writes():
+    data = contact_frames(Stamp(3, 4), 'world', CONTACTS)
+    message = TYPESTORE.deserialize_cdr(data, 'geometry_msgs/msg/PoseArray')
+    assert bytes(TYPESTORE.serialize_cdr(message, 'geometry_msgs/msg/PoseArray')) == data
+    assert message.header.frame_id == 'world' and message.header.stamp.nanosec == 4
+    for pose, contact in zip(deserialize_message(data, PoseArray).poses, CONTACTS, strict=True):
+        assert (pose.position.x, pose.position.y, pose.position.z) == contact.position_m
+        assert (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+                pose.orientation.w) == contact.orientation_xyzw
+    assert deserialize_message(contact_frames(Stamp(0, 0), 'w', ()), PoseArray).poses == []
 
 
 def other_writers_cloud() -> PointCloud2:
