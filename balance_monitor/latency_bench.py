@@ -8,7 +8,8 @@ from this process, over DDS, the Talos standing in double support and raising an
 moves, the contacts do not): the four force sensors' wrenches, the base pose and a joint state
 at ``rate_hz``. Latency is the time from publishing a joint state to receiving the
 ``region/margin`` it produced; it includes both DDS hops of the feeder, so it bounds the
-latency inside the nodes from above. The arm rises monotonically, so the margin falls
+latency inside the nodes from above. The feeder spins the nodes' executor (EventsExecutor): with
+rclpy's SingleThreadedExecutor, its own dispatch added ~1 ms to the measured p99. The arm rises monotonically, so the margin falls
 monotonically: each received margin is matched to its joint state by value (the margins are
 precomputed with the core), and a joint state without a margin counts as dropped. Also
 printed: the CPU time of the node processes, in % of one core.
@@ -33,7 +34,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -67,7 +68,7 @@ class _Feeder:
 
     def __init__(self, context: Context, joint_names: List[str]):
         self.node = Node('latency_feeder', context=context)
-        self.executor = SingleThreadedExecutor(context=context)
+        self.executor = EventsExecutor(context=context)
         self.executor.add_node(self.node)
         latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
