@@ -8,11 +8,11 @@ from this process, over DDS, the Talos standing in double support and raising an
 moves, the contacts do not): the four force sensors' wrenches, the base pose and a joint state
 at ``rate_hz``. Latency is the time from publishing a joint state to receiving the
 ``region/margin`` it produced; it includes both DDS hops of the feeder, so it bounds the
-latency inside the nodes from above. The feeder spins the nodes' executor (EventsExecutor): with
-rclpy's SingleThreadedExecutor, its own dispatch added ~1 ms to the measured p99. The arm rises monotonically, so the margin falls
-monotonically: each received margin is matched to its joint state by value (the margins are
-precomputed with the core), and a joint state without a margin counts as dropped. Also
-printed: the CPU time of the node processes, in % of one core.
+latency inside the nodes from above. The feeder spins the nodes' executor (EventsExecutor):
+with rclpy's SingleThreadedExecutor, its own dispatch added ~1 ms to the measured p99. The arm
+rises monotonically, so the margin falls monotonically: each received margin is matched to its
+joint state by value (the margins are precomputed with the core), and a joint state without a
+margin counts as dropped. Also printed: the CPU time of the node processes, in % of one core.
 """
 
 import dataclasses
