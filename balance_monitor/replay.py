@@ -23,8 +23,8 @@ from typing import Dict, List, Optional
 from balance_monitor.config import bundled_config, ConfigError, read_parameter_file
 from balance_monitor.margin import Margin
 from balance_monitor.pipeline import Pipeline, STAGE_NAMES
-from balance_monitor.replay_source import (CORRUPT, ESTIMATOR, open_bag, ReplayError,
-                                           run_estimator)
+from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
+                                           ReplayError, run_estimator)
 from msg_conversions.common import Stamp
 from msg_conversions.contacts import contact_name, read_contacts
 from msg_conversions.diagnostics import diagnostic_array
@@ -278,8 +278,7 @@ class Replay:
         except ReplayError:
             raise
         except CORRUPT as error:   # a forwarded message that does not deserialize
-            raise ReplayError(f'{self.bag}: corrupt or truncated recording '
-                              f'({type(error).__name__}: {error})') from None
+            raise corrupt_recording(self.bag, error) from None
         finally:
             bar.close()
         self.wall_s = time.perf_counter() - started

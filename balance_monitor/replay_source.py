@@ -61,6 +61,11 @@ class EstimatedInput(NamedTuple):
     health: Optional[Health]
 
 
+def corrupt_recording(bag: Path, error: Exception) -> ReplayError:
+    """Return the error of a bag that rosbags could open but not read through."""
+    return ReplayError(f'{bag}: corrupt or truncated recording ({type(error).__name__}: {error})')
+
+
 def open_bag(bag: Path, typestore) -> AnyReader:
     """Open a bag with rosbags; raise :class:`ReplayError` if it cannot be read."""
     try:
@@ -94,12 +99,10 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
             topic = connection.topic.lstrip('/')
             rejected = len(pipeline.rejections)
             outputs = []
-            if pipeline.runs_on(topic):
+            if pipeline.runs_on(topic):   # the estimator's outputs are all CDR bytes
                 message = raw if topic in serialized else reader.deserialize(
                     raw, connection.msgtype)
-                outputs = [(out_topic, out if isinstance(out, bytes) else bytes(
-                    typestore.serialize_cdr(out, out.__msgtype__)))
-                    for out_topic, out in pipeline.feed(topic, message)]
+                outputs = pipeline.feed(topic, message)
             health = None
             if time_ns >= next_diagnostics_ns:
                 health = copy.deepcopy(estimator.health)
@@ -107,8 +110,7 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
             yield EstimatedInput(time_ns, topic, bytes(raw) if topic in forwarded else None,
                                  outputs, pipeline.rejections[rejected:], health)
     except CORRUPT as error:
-        raise ReplayError(f'{bag}: corrupt or truncated recording '
-                          f'({type(error).__name__}: {error})') from None
+        raise corrupt_recording(bag, error) from None
     finally:
         reader.close()
 

@@ -39,8 +39,8 @@ from msg_conversions.region import (MarkerBuilder, MarkerScene, plane_height_m,
                                     polygon_stamped)
 from msg_conversions.sensor_inputs import (ForceReading, JointStateReader, read_pose_stamped,
                                            read_wrench_stamped)
-from msg_conversions.serialized import (float64_cdr, point_stamped_cdr, read_float64,
-                                        read_point_stamped)
+from msg_conversions.serialized import (float64_cdr, point_stamped_cdr, PointReading,
+                                        read_float64, read_point_stamped)
 import numpy as np
 
 Output = Tuple[str, object]
@@ -125,11 +125,11 @@ class WeightedStage(Stage):
         weight = self.weight()
         return None if weight is None else (reading.stamp, reading.contacts) + weight
 
-    def _read_point(self, data: bytes, topic: str) -> np.ndarray:
-        """Return the point [m] of a serialized PointStamped in the world frame."""
+    def _read_point(self, data: bytes, topic: str) -> PointReading:
+        """Return a serialized PointStamped, which must be in the world frame."""
         reading = read_point_stamped(data, topic)
         require_frame(reading.frame_id, self.world_frame, topic)
-        return reading.point_m
+        return reading
 
 
 class EstimatorStage(Stage):
@@ -264,7 +264,7 @@ class SolverStage(WeightedStage):
 
     def on_com(self, data: bytes) -> List[Output]:
         """Keep the measured CoM (a serialized PointStamped) as the next solve's reference."""
-        self.reference_m = self._read_point(data, 'com')
+        self.reference_m = self._read_point(data, 'com').point_m
         return []
 
     def on_contacts(self, data: bytes) -> List[Output]:
@@ -354,8 +354,7 @@ class RegionStage(WeightedStage):
 
     def on_com(self, data: bytes) -> List[Output]:
         """Publish the measured CoM's margin, and the markers at most at markers_rate."""
-        reading = read_point_stamped(data, 'com')
-        require_frame(reading.frame_id, self.world_frame, 'com')
+        reading = self._read_point(data, 'com')
         self.com_m = reading.point_m
         outputs: List[Output] = []
         self.margin = self.tracker.margin(self.com_m, self.target_m, self.com_radius_m)
@@ -373,7 +372,7 @@ class RegionStage(WeightedStage):
 
     def on_target(self, data: bytes) -> List[Output]:
         """Publish the target's margin (the target a serialized PointStamped)."""
-        self.target_m = self._read_point(data, 'com_target')
+        self.target_m = self._read_point(data, 'com_target').point_m
         result = self.tracker.margin(self.target_m)
         if result is None or result.distance_m is None:
             return []

@@ -54,6 +54,7 @@ def test_silent_sensors_hold_the_first_outputs_for_input_timeout():
         stage.health.message
     outputs = stage.on_joint_state(joint_state(stage, 10.0 + stage.input_timeout_s))
     assert [topic for topic, _ in outputs] == ['contacts', 'contacts/frames', 'com']
+    assert all(isinstance(data, bytes) for _, data in outputs)   # what the replay sends on
     assert 'no wrench for left_foot yet' in stage.health.message
 
 
