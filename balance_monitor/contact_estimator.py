@@ -32,6 +32,17 @@ def rotation_from_rpy(roll_pitch_yaw_rad) -> np.ndarray:
     ])
 
 
+def _fixed_offsets(candidates: Sequence[ContactCandidate]) -> List[tuple]:
+    """Return each candidate's (offset [m], offset rotation), None where there is none."""
+    offsets = []
+    for candidate in candidates:
+        offset_m = np.asarray(candidate.offset_xyz_m, dtype=float)
+        offsets.append((offset_m if offset_m.any() else None,
+                        rotation_from_rpy(candidate.offset_rpy_rad)
+                        if any(candidate.offset_rpy_rad) else None))
+    return offsets
+
+
 class ContactSwitch:
     """
     Hysteresis on a sensed normal force.
@@ -105,8 +116,7 @@ class ContactEstimator:
         self.model = model
         self.candidates = tuple(candidates)
         self.input_timeout_s = input_timeout_s
-        self._offset_rotations = [rotation_from_rpy(candidate.offset_rpy_rad)
-                                  for candidate in self.candidates]
+        self._offsets = _fixed_offsets(self.candidates)
         self._switches: Dict[str, ContactSwitch] = {
             candidate.name: ContactSwitch(candidate) for candidate in self.candidates
             if candidate.activation != ALWAYS}
@@ -124,8 +134,7 @@ class ContactEstimator:
         """
         self.candidates = tuple(candidates)
         self.input_timeout_s = input_timeout_s
-        self._offset_rotations = [rotation_from_rpy(candidate.offset_rpy_rad)
-                                  for candidate in self.candidates]
+        self._offsets = _fixed_offsets(self.candidates)
         for candidate in self.candidates:
             if candidate.name in self._switches:
                 self._switches[candidate.name].candidate = candidate
@@ -182,13 +191,19 @@ class ContactEstimator:
         if contact not in self._switches:
             raise EstimatorInputError(f'wrench of {contact}: not a force-activated contact')
         sensor = self.model.frame_placement(frame_id)
-        normal = self._contact_rotation(self._index[contact])[:, 2]
+        normal = self._contact_pose(self._index[contact])[1][:, 2]
         self._wrench_stamps_s[contact] = stamp_s
         return self._switches[contact].update(float(normal @ (sensor.rotation @ force)), stamp_s)
 
-    def _contact_rotation(self, index: int) -> np.ndarray:
+    def _contact_pose(self, index: int) -> Tuple[np.ndarray, np.ndarray]:
+        """Return a candidate's contact frame in the world frame: origin [m] and rotation."""
         frame = self.model.frame_placement(self.candidates[index].frame)
-        return frame.rotation @ self._offset_rotations[index]
+        offset_m, offset_rotation = self._offsets[index]
+        position = frame.position_m if offset_m is None else \
+            frame.position_m + frame.rotation @ offset_m
+        rotation = frame.rotation if offset_rotation is None else \
+            frame.rotation @ offset_rotation
+        return position, rotation
 
     def unread_sensors(self) -> List[str]:
         """Return the force-activated contacts whose sensor has not been read yet."""
@@ -213,11 +228,9 @@ class ContactEstimator:
         for index, candidate in enumerate(self.candidates):
             if not self.is_active(candidate.name):
                 continue
-            frame = self.model.frame_placement(candidate.frame)
-            rotation = frame.rotation @ self._offset_rotations[index]
+            position, rotation = self._contact_pose(index)
             contacts.append(Contact(
-                name=candidate.name,
-                position_m=frame.position_m + frame.rotation @ np.asarray(candidate.offset_xyz_m),
+                name=candidate.name, position_m=position,
                 orientation_xyzw=quaternion_xyzw(rotation),
                 friction=candidate.friction, half_length_m=candidate.half_length_m,
                 half_width_m=candidate.half_width_m,

@@ -45,8 +45,7 @@ def signed_distance_m(polygon: EquilibriumPolygon, point_xy) -> Optional[float]:
         # The region is convex: inside it, the distance to the boundary is the smallest
         # distance to an edge's line (the ball of that radius lies in every edge's half-plane
         # and touches the nearest line on the boundary).
-        line_distances = np.einsum('ij,ij->i', point - vertices, polygon.inward_normals)
-        nearest_line = float(line_distances.min())
+        nearest_line = min((polygon.inward_normals @ point - polygon.line_offsets_m).tolist())
         if nearest_line >= 0.0:
             return nearest_line
     return -_boundary_distance(vertices, polygon.edges_m, point)

@@ -88,6 +88,11 @@ class EquilibriumPolygon:
         return np.column_stack([-edges[:, 1], edges[:, 0]]) / \
             np.where(lengths > 0.0, lengths, 1.0)[:, None]
 
+    @functools.cached_property
+    def line_offsets_m(self) -> np.ndarray:
+        """Return each edge line's ``normal . vertex`` [m] (``normal . p - offset``: distance)."""
+        return np.einsum('ij,ij->i', self.vertices_m, self.inward_normals)
+
     @property
     def is_empty(self) -> bool:
         """Whether there is no balanced CoM (or the computation failed)."""

@@ -10,7 +10,7 @@ quaternion x y z w, pinocchio's order as on the ROS wire); joints follow in mode
 
 from dataclasses import dataclass
 import math
-from typing import Dict, Sequence
+from typing import Dict, Sequence, Tuple
 
 import numpy as np
 import pinocchio as pin
@@ -18,9 +18,34 @@ import pinocchio as pin
 QUATERNION_NORM_TOLERANCE = 1e-3
 
 
-def quaternion_xyzw(rotation: np.ndarray) -> np.ndarray:
-    """Return the unit quaternion (x y z w) of a rotation matrix."""
-    return pin.Quaternion(np.asarray(rotation, dtype=float)).normalized().coeffs().copy()
+def quaternion_xyzw(rotation: np.ndarray) -> Tuple[float, float, float, float]:
+    """
+    Return the unit quaternion (x y z w) of a rotation matrix.
+
+    Eigen's method (what ``pinocchio.Quaternion`` does, so the signs are the same): from the
+    trace when it is positive (then w > 0), else from the largest diagonal entry. In plain
+    floats: the estimator converts every contact frame, every frame.
+    """
+    (xx, xy, xz), (yx, yy, yz), (zx, zy, zz) = np.asarray(rotation, dtype=float).tolist()
+    trace = xx + yy + zz
+    if trace > 0.0:
+        root = math.sqrt(trace + 1.0)
+        scale = 0.5 / root
+        quaternion = ((zy - yz) * scale, (xz - zx) * scale, (yx - xy) * scale, 0.5 * root)
+    elif xx >= yy and xx >= zz:
+        root = math.sqrt(xx - yy - zz + 1.0)
+        scale = 0.5 / root
+        quaternion = (0.5 * root, (xy + yx) * scale, (zx + xz) * scale, (zy - yz) * scale)
+    elif yy >= zz:
+        root = math.sqrt(yy - zz - xx + 1.0)
+        scale = 0.5 / root
+        quaternion = ((xy + yx) * scale, 0.5 * root, (yz + zy) * scale, (xz - zx) * scale)
+    else:
+        root = math.sqrt(zz - xx - yy + 1.0)
+        scale = 0.5 / root
+        quaternion = ((zx + xz) * scale, (yz + zy) * scale, 0.5 * root, (yx - xy) * scale)
+    norm = math.sqrt(sum(value * value for value in quaternion))
+    return tuple(value / norm for value in quaternion)
 
 
 class RobotModelError(ValueError):

@@ -156,6 +156,39 @@ class StringSequenceCache:
         self.count, self.block, self.strings = -1, b'', ()
 
 
+_STAMP_AND_LENGTH = struct.Struct('<iII')
+_FRAME_START = _HEADER_SIZE + _STAMP_AND_LENGTH.size
+
+
+def read_stamped_floats(data: bytes, topic: str, count: int) -> Tuple[Stamp, str, tuple]:
+    """
+    Read a message made of a std_msgs/Header then ``count`` float64 (PointStamped: 3, ...).
+
+    The same as :meth:`CdrReader.header` then :meth:`CdrReader.float64s`, in one step for a
+    little-endian message: these are most of what the stages read each frame, and a cursor's
+    dozen calls cost more than the message's content. Anything else goes through the cursor,
+    which gives the errors.
+
+    :return: ``(stamp, frame_id, the floats)``.
+    :raises MessageError: as :class:`CdrReader`.
+    """
+    if data[:2] == b'\x00\x01' and len(data) >= _FRAME_START:
+        sec, nanosec, length = _STAMP_AND_LENGTH.unpack_from(data, _HEADER_SIZE)
+        end = _FRAME_START + length
+        start = end + (_HEADER_SIZE - end) % 8
+        if length and start + 8 * count <= len(data):
+            try:
+                frame_id = str(data[_FRAME_START:end - 1], 'utf-8')
+            except UnicodeDecodeError:
+                pass
+            else:
+                return (Stamp(sec, nanosec), frame_id,
+                        _struct(f'<{count}d').unpack_from(data, start))
+    reader = CdrReader(data, topic)
+    stamp, frame_id = reader.header()
+    return stamp, frame_id, reader.float64s(count)
+
+
 class CdrWriter:
     """
     Builds one little-endian serialized message, field by field, in declaration order.

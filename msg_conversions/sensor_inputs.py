@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import math
 from typing import Tuple
 
-from msg_conversions.cdr import CdrReader, StringSequenceCache
+from msg_conversions.cdr import CdrReader, read_stamped_floats, StringSequenceCache
 from msg_conversions.common import finite_array, MessageError, Stamp
 import numpy as np
 
@@ -95,9 +95,7 @@ def read_pose_stamped(data: bytes, topic: str) -> PoseReading:
 
     :raises MessageError: not a PoseStamped, NaN/Inf, or a quaternion of (near) zero norm.
     """
-    reader = CdrReader(data, topic)
-    stamp, frame_id = reader.header()
-    values = reader.float64s(7)
+    stamp, frame_id, values = read_stamped_floats(data, topic, 7)
     position = finite_array(values[:3], f'{topic}: pose.position')
     quaternion = finite_array(values[3:], f'{topic}: pose.orientation')
     norm = math.sqrt(float(quaternion @ quaternion))
@@ -112,7 +110,6 @@ def read_wrench_stamped(data: bytes, topic: str) -> ForceReading:
 
     :raises MessageError: not a WrenchStamped, or NaN/Inf (torque included).
     """
-    reader = CdrReader(data, topic)
-    stamp, frame_id = reader.header()
-    values = finite_array(reader.float64s(6), f'{topic}: wrench')
+    stamp, frame_id, values = read_stamped_floats(data, topic, 6)
+    values = finite_array(values, f'{topic}: wrench')
     return ForceReading(stamp, frame_id, values[:3])

@@ -13,7 +13,7 @@ bag unchanged, so no Python message is built or converted on the way (see
 from dataclasses import dataclass
 import struct
 
-from msg_conversions.cdr import CdrReader, CdrWriter
+from msg_conversions.cdr import CdrReader, CdrWriter, read_stamped_floats
 from msg_conversions.common import finite_array, Stamp
 import numpy as np
 
@@ -54,9 +54,8 @@ def read_point_stamped(data: bytes, topic: str) -> PointReading:
 
     :raises MessageError: not a PointStamped, or NaN/Inf (the error names ``topic``).
     """
-    reader = CdrReader(data, topic)
-    stamp, frame_id = reader.header()
-    return PointReading(stamp, frame_id, finite_array(reader.float64s(3), topic))
+    stamp, frame_id, values = read_stamped_floats(data, topic, 3)
+    return PointReading(stamp, frame_id, finite_array(values, topic))
 
 
 def read_float64(data: bytes, topic: str) -> float:
@@ -65,4 +64,6 @@ def read_float64(data: bytes, topic: str) -> float:
 
     :raises MessageError: not a Float64.
     """
+    if len(data) == _FLOAT64_MESSAGE.size and data[:2] == b'\x00\x01':
+        return _FLOAT64_MESSAGE.unpack(data)[1]
     return CdrReader(data, topic).float64s(1)[0]

@@ -27,6 +27,9 @@ def test_a_point_is_what_rosbags_writes_and_rclpy_reads(frame_id):
     assert (message.header.stamp.sec, message.header.stamp.nanosec) == (-4, 999_999_999)
     assert message.header.frame_id == frame_id
     assert (message.point.x, message.point.y, message.point.z) == (0.5, -1.25, 3e-9)
+    reading = read_point_stamped(serialize_message(message), 'com')
+    assert (reading.stamp, reading.frame_id) == (Stamp(-4, 999_999_999), frame_id)
+    assert reading.point_m.tolist() == [0.5, -1.25, 3e-9]
 
 
 @pytest.mark.parametrize('little_endian', [True, False])
@@ -51,6 +54,16 @@ def test_a_bad_point_is_rejected_naming_the_topic():
     for size in (2, 10, len(data) - 1):
         with pytest.raises(MessageError, match=rf'com: truncated message \({size} bytes\)'):
             read_point_stamped(data[:size], 'com')
+
+
+def test_a_frame_that_is_not_utf8_or_overruns_the_message_is_rejected():
+    data = bytearray(point_stamped_cdr(Stamp(0, 0), 'wxyz', (1.0, 2.0, 3.0)))
+    data[16] = 0xff
+    with pytest.raises(MessageError, match=r"com: a string that is not UTF-8: b'\\xffxyz'"):
+        read_point_stamped(bytes(data), 'com')
+    data[12] = 200   # the frame's length, past the end
+    with pytest.raises(MessageError, match=r'com: truncated message \(52 bytes\)'):
+        read_point_stamped(bytes(data), 'com')
 
 
 @pytest.mark.parametrize('value', [0.0, -0.0123, 1e300, math.inf])

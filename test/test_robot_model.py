@@ -1,0 +1,70 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""Contact frames from the robot model, against pinocchio's own placements and quaternions."""
+
+from balance_monitor.config import ALWAYS, ContactCandidate, FORCE
+from balance_monitor.contact_estimator import ContactEstimator
+from balance_monitor.robot_model import quaternion_xyzw, RobotModel
+from balance_monitor.robots import talos_urdf
+import numpy as np
+import pinocchio as pin
+import pytest
+
+
+def test_quaternions_are_pinocchios_in_every_branch():
+    rng = np.random.default_rng(3)
+    rotations = [pin.Quaternion(*rng.normal(size=4)).normalized().toRotationMatrix()
+                 for _ in range(2000)]
+    # Half turns: a trace of -1, where each of the three diagonal branches is taken.
+    rotations += [np.diag(signs) for signs in ([1.0, -1.0, -1.0], [-1.0, 1.0, -1.0],
+                                               [-1.0, -1.0, 1.0], [1.0, 1.0, 1.0])]
+    for rotation in rotations:
+        expected = pin.Quaternion(rotation).normalized().coeffs()
+        assert np.allclose(quaternion_xyzw(rotation), expected, atol=1e-15, rtol=0.0)
+
+
+def candidate(name: str, offset_xyz_m, offset_rpy_rad, activation: str = ALWAYS):
+    return ContactCandidate(name, 'left_sole_link', offset_xyz_m, offset_rpy_rad, 0.6, 0.1,
+                            0.05, 1000.0, activation, 'left_ankle_ft', 50.0, 20.0, 0.0)
+
+
+@pytest.mark.parametrize('offset_xyz_m, offset_rpy_rad', [
+    ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)),
+    ((0.03, -0.01, 0.002), (0.0, 0.0, 0.0)),
+    ((0.0, 0.0, 0.0), (0.1, -0.2, 0.3)),
+    ((0.03, -0.01, 0.002), (0.1, -0.2, 0.3)),
+])
+def test_a_contact_frame_is_the_model_frame_times_its_offset(offset_xyz_m, offset_rpy_rad):
+    model = RobotModel(talos_urdf())
+    estimator = ContactEstimator(model, [candidate('foot', offset_xyz_m, offset_rpy_rad)], 1.0)
+    rng = np.random.default_rng(4)
+    names = model.joint_names
+    positions = rng.uniform(-0.3, 0.3, size=len(names))
+    estimator.set_joint_state(names, positions)
+    estimator.set_base_pose((0.2, -0.1, 1.0), (0.1, 0.0, 0.2, 0.97467943), 0.0)
+    contact, = estimator.estimate(0.0).contacts
+
+    reference = pin.buildModelFromXML(talos_urdf(), pin.JointModelFreeFlyer())
+    data = reference.createData()
+    q = pin.neutral(reference)
+    q[:7] = [0.2, -0.1, 1.0, *(np.array([0.1, 0.0, 0.2, 0.97467943]) /
+                               np.linalg.norm([0.1, 0.0, 0.2, 0.97467943]))]
+    for name, value in zip(names, positions):
+        q[reference.joints[reference.getJointId(name)].idx_q] = value
+    pin.framesForwardKinematics(reference, data, q)
+    frame = data.oMf[reference.getFrameId('left_sole_link')]
+    expected = frame * pin.SE3(pin.rpy.rpyToMatrix(*offset_rpy_rad), np.array(offset_xyz_m))
+    assert np.allclose(contact.position_m, expected.translation, atol=1e-12)
+    assert np.allclose(contact.rotation, expected.rotation, atol=1e-12)
+
+
+def test_the_normal_force_is_taken_along_the_offset_contact_normal():
+    model = RobotModel(talos_urdf())
+    tilted = candidate('foot', (0.0, 0.0, 0.0), (np.pi / 2, 0.0, 0.0), FORCE)
+    estimator = ContactEstimator(model, [tilted], 1.0)
+    estimator.set_joint_state(model.joint_names, np.zeros(len(model.joint_names)))
+    # Rolled by 90 degrees, the contact's normal is the sole's -y: 60 N along -y switch it on,
+    # 60 N along the sole's own normal (z) does not.
+    assert not estimator.add_wrench('foot', 'left_sole_link', (0.0, 0.0, 60.0), 0.0)
+    assert estimator.add_wrench('foot', 'left_sole_link', (0.0, -60.0, 0.0), 0.1)
+    assert estimator.is_active('foot')
