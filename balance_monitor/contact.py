@@ -8,7 +8,7 @@ is a rectangle centred on the frame origin (x along its length, y along its widt
 both half sizes are zero, a point.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
 
 import numpy as np
@@ -49,7 +49,7 @@ def rotation_from_quaternion(quaternion_xyzw) -> np.ndarray:
     ])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Contact:
     """
     An active contact, in the world frame.
@@ -70,36 +70,52 @@ class Contact:
     half_length_m: float = 0.0
     half_width_m: float = 0.0
     max_normal_force_n: float = math.inf
-    rotation: np.ndarray = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
-        """Validate every field and cache the rotation matrix."""
+    def __init__(self, name: str, position_m, orientation_xyzw, friction: float,
+                 half_length_m: float = 0.0, half_width_m: float = 0.0,
+                 max_normal_force_n: float = math.inf):
+        """
+        Validate every field; keep them as plain floats, the quaternion unit-normalised.
+
+        :raises ContactError: a field is not a number, NaN or Inf, out of range, or the
+            quaternion is not unit (to within ``QUATERNION_NORM_TOLERANCE``).
+        """
         # Plain floats: contacts are made several times a frame, and numpy's per-call cost
         # would dominate on 3- and 4-vectors.
-        position = _finite_floats(self.name, 'position', self.position_m, 3)
-        x, y, z, w = _finite_floats(self.name, 'orientation', self.orientation_xyzw, 4)
+        position = _finite_floats(name, 'position', position_m, 3)
+        x, y, z, w = _finite_floats(name, 'orientation', orientation_xyzw, 4)
         norm = math.sqrt(x * x + y * y + z * z + w * w)
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
-            raise ContactError(self.name, 'orientation',
+            raise ContactError(name, 'orientation',
                                f'quaternion norm is {norm:.6g}, expected a unit quaternion')
-        friction = _non_negative_finite(self.name, 'friction', self.friction)
-        half_length = _non_negative_finite(self.name, 'half_length', self.half_length_m)
-        half_width = _non_negative_finite(self.name, 'half_width', self.half_width_m)
+        friction = _non_negative_finite(name, 'friction', friction)
+        half_length = _non_negative_finite(name, 'half_length', half_length_m)
+        half_width = _non_negative_finite(name, 'half_width', half_width_m)
         if (half_length == 0.0) != (half_width == 0.0):
-            raise ContactError(self.name, 'half_length',
+            raise ContactError(name, 'half_length',
                                'half_length and half_width must be both zero (point contact) '
                                'or both positive (surface contact)')
-        force = _number(self.name, 'max_normal_force', self.max_normal_force_n)
+        force = _number(name, 'max_normal_force', max_normal_force_n)
         if math.isnan(force) or force <= 0.0:
-            raise ContactError(self.name, 'max_normal_force',
+            raise ContactError(name, 'max_normal_force',
                                f'must be positive (or inf), got {force}')
-        unit = (x / norm, y / norm, z / norm, w / norm)
-        # The fields of a frozen dataclass, normalised in one step (what object.__setattr__
-        # would do field by field).
-        self.__dict__.update(position_m=tuple(position), orientation_xyzw=unit,
+        # The fields of a frozen dataclass, set in one step (object.__setattr__ would set
+        # them one by one).
+        self.__dict__.update(name=name, position_m=tuple(position),
+                             orientation_xyzw=(x / norm, y / norm, z / norm, w / norm),
                              friction=friction, half_length_m=half_length,
-                             half_width_m=half_width, max_normal_force_n=force,
-                             rotation=rotation_from_quaternion(unit))
+                             half_width_m=half_width, max_normal_force_n=force)
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Return the 3x3 rotation matrix, world from contact (computed when first read)."""
+        # Kept in __dict__ by hand: Python 3.11's functools.cached_property takes a lock on
+        # every first read, which costs more than the computation.
+        rotation = self.__dict__.get('_rotation')
+        if rotation is None:
+            rotation = self.__dict__['_rotation'] = rotation_from_quaternion(
+                self.orientation_xyzw)
+        return rotation
 
     @property
     def is_point(self) -> bool:

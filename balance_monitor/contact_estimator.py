@@ -190,14 +190,20 @@ class ContactEstimator:
             raise EstimatorInputError(f'wrench of {contact}: no joint state yet')
         if contact not in self._switches:
             raise EstimatorInputError(f'wrench of {contact}: not a force-activated contact')
-        sensor = self.model.frame_placement(frame_id)
-        normal = self._contact_pose(self._index[contact])[1][:, 2]
+        # In the base frame: the same product, without kinematics after a new base pose.
+        sensor = self.model.placement_in_base(frame_id)
+        normal = self._contact_pose(self._index[contact], self.model.placement_in_base)[1][:, 2]
         self._wrench_stamps_s[contact] = stamp_s
         return self._switches[contact].update(float(normal @ (sensor.rotation @ force)), stamp_s)
 
-    def _contact_pose(self, index: int) -> Tuple[np.ndarray, np.ndarray]:
-        """Return a candidate's contact frame in the world frame: origin [m] and rotation."""
-        frame = self.model.frame_placement(self.candidates[index].frame)
+    def _contact_pose(self, index: int, placement=None) -> Tuple[np.ndarray, np.ndarray]:
+        """
+        Return a candidate's contact frame: origin [m] and rotation.
+
+        :param placement: the model's ``frame_placement`` (world frame, the default) or
+            ``placement_in_base``.
+        """
+        frame = (placement or self.model.frame_placement)(self.candidates[index].frame)
         offset_m, offset_rotation = self._offsets[index]
         position = frame.position_m if offset_m is None else \
             frame.position_m + frame.rotation @ offset_m

@@ -10,12 +10,12 @@ when its friction, size or force ceiling changes. Margins are cheap and taken ev
 """
 
 import math
+import operator
 from typing import Optional, Sequence, Tuple
 
 from balance_monitor.contact import Contact
 from balance_monitor.margin import Margin, margin
 from balance_monitor.polygon import EquilibriumPolygon, PolygonComputer
-import numpy as np
 
 
 def contact_sets_differ(previous: Sequence[Contact], current: Sequence[Contact],
@@ -29,8 +29,8 @@ def contact_sets_differ(previous: Sequence[Contact], current: Sequence[Contact],
     """
     if [contact.name for contact in previous] != [contact.name for contact in current]:
         return True
-    # Rotation angle theta between R1 and R2: trace(R1' R2) = 1 + 2 cos(theta).
-    least_trace = 1.0 + 2.0 * math.cos(min(tolerance, math.pi))
+    # Rotation angle theta between unit quaternions q1 and q2: |q1 . q2| = cos(theta / 2).
+    least_dot = math.cos(min(tolerance, math.pi) / 2.0)
     for before, after in zip(previous, current):
         if (before.friction, before.half_length_m, before.half_width_m,
                 before.max_normal_force_n) != (after.friction, after.half_length_m,
@@ -38,7 +38,8 @@ def contact_sets_differ(previous: Sequence[Contact], current: Sequence[Contact],
             return True
         if math.dist(before.position_m, after.position_m) > tolerance:
             return True
-        if float(np.vdot(before.rotation, after.rotation)) < least_trace:
+        if abs(sum(map(operator.mul, before.orientation_xyzw, after.orientation_xyzw))) < \
+                least_dot:
             return True
     return False
 

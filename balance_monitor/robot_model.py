@@ -4,14 +4,17 @@
 The robot's kinematic model (pinocchio): frame placements and centre of mass.
 
 The model is built from a URDF string (what ``robot_description`` carries). With a floating
-base, the configuration starts with the base pose in the world frame (x y z, then the
-quaternion x y z w, pinocchio's order as on the ROS wire); joints follow in model order.
+base, pinocchio's kinematics run with the base at the origin, when the joint positions change;
+world placements and the CoM are those composed with the base pose (world from base). A new
+base pose then costs no kinematics, and a rotation between two frames of the robot (a force
+sensor's and a contact's) is read in the base frame, where it does not depend on the base.
 """
 
 from dataclasses import dataclass
 import math
 from typing import Dict, Sequence, Tuple
 
+from balance_monitor.contact import rotation_from_quaternion
 import numpy as np
 import pinocchio as pin
 
@@ -55,10 +58,10 @@ class RobotModelError(ValueError):
 @dataclass(frozen=True)
 class FramePlacement:
     """
-    A frame's pose in the world frame.
+    A frame's pose in the world frame (or in the base frame: :meth:`RobotModel.placement_in_base`).
 
     :ivar position_m: origin [m].
-    :ivar rotation: 3x3 rotation, world from frame.
+    :ivar rotation: 3x3 rotation, world (or base) from frame.
     """
 
     position_m: np.ndarray
@@ -96,7 +99,11 @@ class RobotModel:
         self._indexed_names: tuple = ()
         self._q_indices = np.zeros(0, dtype=int)
         self.mass_kg = float(sum(inertia.mass for inertia in self._model.inertias))
-        self._placements_stale = True
+        # World from base; the kinematics run with the base at the origin (see the module).
+        self._base_position_m = np.zeros(3)
+        self._base_rotation = np.eye(3)
+        self._kinematics_stale = True
+        self._base_placements: Dict[str, FramePlacement] = {}
         self._placements: Dict[str, FramePlacement] = {}
         self._frame_ids: Dict[str, int] = {}
 
@@ -132,7 +139,7 @@ class RobotModel:
             self._indexed_names = names
             self._q_indices = np.array([self._joint_index[name] for name in names], dtype=int)
         self._q[self._q_indices] = positions
-        self._placements_stale = True
+        self._kinematics_stale = True
 
     def set_base_pose(self, position_m, orientation_xyzw) -> None:
         """
@@ -152,15 +159,39 @@ class RobotModel:
         if abs(norm - 1.0) > QUATERNION_NORM_TOLERANCE:
             raise RobotModelError(f'base orientation quaternion has norm {norm:.6g}, '
                                   'expected a unit quaternion')
-        self._q[:7] = pose[:3] + [value / norm for value in pose[3:]]
-        self._placements_stale = True
+        self._base_position_m = np.array(pose[:3])
+        self._base_rotation = rotation_from_quaternion([value / norm for value in pose[3:]])
+        self._placements.clear()
 
     def _update(self) -> None:
-        if self._placements_stale:
-            pin.forwardKinematics(self._model, self._data, self._q)
+        if self._kinematics_stale:
+            # The CoM's pass computes the joint placements too (forwardKinematics would
+            # repeat it).
             pin.centerOfMass(self._model, self._data, self._q, False)
+            self._base_placements.clear()
             self._placements.clear()
-            self._placements_stale = False
+            self._kinematics_stale = False
+
+    def placement_in_base(self, frame: str) -> FramePlacement:
+        """
+        Return a frame's pose in the base frame (the world frame with a fixed base).
+
+        It depends on the joint positions only: a new base pose leaves it as it is.
+
+        :raises RobotModelError: unknown frame.
+        """
+        self._update()
+        cached = self._base_placements.get(frame)
+        if cached is None:
+            frame_id = self._frame_ids.get(frame)
+            if frame_id is None:
+                if not self._model.existFrame(frame):
+                    raise RobotModelError(f'unknown frame {frame!r}')
+                frame_id = self._frame_ids[frame] = self._model.getFrameId(frame)
+            placement = pin.updateFramePlacement(self._model, self._data, frame_id)
+            cached = self._base_placements[frame] = FramePlacement(
+                placement.translation.copy(), placement.rotation.copy())
+        return cached
 
     def frame_placement(self, frame: str) -> FramePlacement:
         """
@@ -171,17 +202,16 @@ class RobotModel:
         self._update()
         cached = self._placements.get(frame)
         if cached is None:
-            frame_id = self._frame_ids.get(frame)
-            if frame_id is None:
-                if not self._model.existFrame(frame):
-                    raise RobotModelError(f'unknown frame {frame!r}')
-                frame_id = self._frame_ids[frame] = self._model.getFrameId(frame)
-            placement = pin.updateFramePlacement(self._model, self._data, frame_id)
-            cached = self._placements[frame] = FramePlacement(placement.translation.copy(),
-                                                              placement.rotation.copy())
+            relative = self.placement_in_base(frame)
+            cached = self._placements[frame] = relative if self.fixed_base else FramePlacement(
+                self._base_rotation @ relative.position_m + self._base_position_m,
+                self._base_rotation @ relative.rotation)
         return cached
 
     def com_m(self) -> np.ndarray:
         """Return the centre of mass in the world frame [m]."""
         self._update()
-        return self._data.com[0].copy()
+        com_in_base = self._data.com[0]
+        if self.fixed_base:
+            return com_in_base.copy()
+        return self._base_rotation @ com_in_base + self._base_position_m

@@ -11,7 +11,9 @@ bag unchanged, so no Python message is built or converted on the way (see
 """
 
 from dataclasses import dataclass
+import functools
 import struct
+from typing import Tuple
 
 from msg_conversions.cdr import CdrReader, CdrWriter, read_stamped_floats
 from msg_conversions.common import finite_array, Stamp
@@ -37,10 +39,24 @@ class PointReading:
 
 def point_stamped_cdr(stamp: Stamp, frame_id: str, xyz) -> bytes:
     """Return a serialized geometry_msgs/PointStamped."""
+    layout, frame_block = _point_stamped_layout(frame_id)
+    x, y, z = xyz
+    return layout.pack(b'\x00\x01\x00\x00', stamp.sec, stamp.nanosec, frame_block, x, y, z)
+
+
+@functools.lru_cache(maxsize=16)
+def _point_stamped_layout(frame_id: str) -> Tuple[struct.Struct, bytes]:
+    """
+    Return a PointStamped's layout in one frame and the frame's encoded string, padded.
+
+    One ``pack`` then writes a point: a frame is the same every frame, and a writer's calls
+    cost more than the point.
+    """
     writer = CdrWriter()
-    writer.header(stamp, frame_id)
-    writer.float64s([float(value) for value in xyz])
-    return writer.getvalue()
+    writer.header(Stamp(0, 0), frame_id)
+    writer.float64s([0.0])   # pads the frame string as before the point
+    frame_block = writer.body()[8:-8]
+    return struct.Struct(f'<4siI{len(frame_block)}s3d'), frame_block
 
 
 def float64_cdr(value: float) -> bytes:

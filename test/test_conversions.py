@@ -168,6 +168,19 @@ def test_region_is_recomputed_only_beyond_the_tolerance():
     assert tracker.update((far,), 61.0, 9.81)           # the weight changed
 
 
+@pytest.mark.parametrize('angle_rad, recomputed', [(0.9e-3, False), (1.1e-3, True)])
+def test_region_is_recomputed_when_a_contact_turns_beyond_the_tolerance(angle_rad, recomputed):
+    tracker = RegionTracker(PolygonComputer(), contact_tolerance=1e-3)
+    assert tracker.update(CONTACTS[:1], 60.0, 9.81)
+    turned = Contact('left', (0.1, 0.2, 0.0), quaternion((1.0, 1.0, 0.0), angle_rad), 0.7, 0.1,
+                     0.05, 1500.0)
+    assert tracker.update((turned,), 60.0, 9.81) == recomputed
+    # -q is the same rotation as q.
+    same = Contact('left', (0.1, 0.2, 0.0), tuple(-value for value in turned.orientation_xyzw),
+                   0.7, 0.1, 0.05, 1500.0)
+    assert not tracker.update((same,), 60.0, 9.81)
+
+
 @pytest.mark.parametrize('changes, message', [
     ({'contacts.left_foot.frame': ''}, "'contacts.left_foot.frame': required"),
     ({'contacts.left_foot.half_width': 0.0}, 'both 0'),

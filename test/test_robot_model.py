@@ -63,8 +63,9 @@ def test_the_normal_force_is_taken_along_the_offset_contact_normal():
     tilted = candidate('foot', (0.0, 0.0, 0.0), (np.pi / 2, 0.0, 0.0), FORCE)
     estimator = ContactEstimator(model, [tilted], 1.0)
     estimator.set_joint_state(model.joint_names, np.zeros(len(model.joint_names)))
+    estimator.set_base_pose((1.0, 2.0, 0.5), (0.38268343, 0.0, 0.0, 0.92387953), 0.0)
     # Rolled by 90 degrees, the contact's normal is the sole's -y: 60 N along -y switch it on,
-    # 60 N along the sole's own normal (z) does not.
+    # 60 N along the sole's own normal (z) does not, wherever the base is.
     assert not estimator.add_wrench('foot', 'left_sole_link', (0.0, 0.0, 60.0), 0.0)
     assert estimator.add_wrench('foot', 'left_sole_link', (0.0, -60.0, 0.0), 0.1)
     assert estimator.is_active('foot')
