@@ -72,8 +72,10 @@ def build_parser() -> argparse.ArgumentParser:
     bench_parser.add_argument('--min-seconds', type=float, default=MIN_SECONDS, metavar='S',
                               help='least time measured per figure (default 1 s: more runs '
                                    'for fast figures)')
+    # OSQP only on request: its 1000 runs of each figure take a quarter of an hour.
     bench_parser.add_argument('--solvers', nargs='+', choices=SOLVER_NAMES,
-                              default=list(SOLVER_NAMES))
+                              default=['daqp', 'highs'],
+                              help='backends to time (default: daqp highs; osqp is slow)')
     bench_parser.add_argument('--contacts', nargs='+', type=int, choices=(1, 2, 3, 4),
                               default=[1, 2, 3, 4], help='numbers of surface contacts')
     latency_parser = commands.add_parser('latency', help='latency of the live nodes over DDS')

@@ -233,8 +233,9 @@ class EstimatorStage(Stage):
         estimate = self.estimator.estimate(stamp.seconds)
         frame = self.world_frame
         active = ', '.join(contact.name for contact in estimate.contacts) or 'none'
+        com_x, com_y, com_z = estimate.com_m.tolist()
         self.health.values = {'active_contacts': active,
-                              'com_m': ' '.join(f'{value:.4f}' for value in estimate.com_m)}
+                              'com_m': f'{com_x:.4f} {com_y:.4f} {com_z:.4f}'}
         if estimate.warnings:
             self.health.update(WARN, '; '.join(estimate.warnings))
         else:

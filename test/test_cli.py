@@ -128,6 +128,11 @@ def test_bench_prints_rows(capsys):
         assert row['runs'] == 5 and 0.0 < row['p50_us'] <= row['p99_us']
 
 
+def test_bench_leaves_osqp_out_unless_asked(capsys):
+    assert main(['bench', '--json', '--runs', '1', '--min-seconds', '0', '--contacts', '1']) == 0
+    assert {row['solver'] for row in json.loads(capsys.readouterr().out)} == {'daqp', 'highs'}
+
+
 def test_bench_times_fast_figures_for_at_least_min_seconds(capsys):
     assert main(['bench', '--json', '--runs', '5', '--min-seconds', '0.05', '--contacts', '1',
                  '--solvers', 'daqp']) == 0
