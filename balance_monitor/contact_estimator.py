@@ -196,14 +196,14 @@ class ContactEstimator:
         self._wrench_stamps_s[contact] = stamp_s
         return self._switches[contact].update(float(normal @ (sensor.rotation @ force)), stamp_s)
 
-    def _contact_pose(self, index: int, placement=None) -> Tuple[np.ndarray, np.ndarray]:
+    def _contact_pose(self, index: int, placement) -> Tuple[np.ndarray, np.ndarray]:
         """
         Return a candidate's contact frame: origin [m] and rotation.
 
-        :param placement: the model's ``frame_placement`` (world frame, the default) or
+        :param placement: the model's ``frame_placement`` (world frame) or
             ``placement_in_base``.
         """
-        frame = (placement or self.model.frame_placement)(self.candidates[index].frame)
+        frame = placement(self.candidates[index].frame)
         offset_m, offset_rotation = self._offsets[index]
         position = frame.position_m if offset_m is None else \
             frame.position_m + frame.rotation @ offset_m
@@ -234,7 +234,7 @@ class ContactEstimator:
         for index, candidate in enumerate(self.candidates):
             if not self.is_active(candidate.name):
                 continue
-            position, rotation = self._contact_pose(index)
+            position, rotation = self._contact_pose(index, self.model.frame_placement)
             contacts.append(Contact(
                 name=candidate.name, position_m=position,
                 orientation_xyzw=quaternion_xyzw(rotation),

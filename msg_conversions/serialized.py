@@ -49,7 +49,7 @@ def _point_stamped_layout(frame_id: str) -> Tuple[struct.Struct, bytes]:
     """
     Return a PointStamped's layout in one frame and the frame's encoded string, padded.
 
-    One ``pack`` then writes a point: a frame is the same every frame, and a writer's calls
+    One ``pack`` then writes a point: the frame id repeats every frame, and a writer's calls
     cost more than the point.
     """
     writer = CdrWriter()
