@@ -122,7 +122,7 @@ def read_config(path: Optional[Path]) -> dict:
 
 
 class _Progress:
-    """A one-line progress bar on a terminal; silent otherwise."""
+    """A one-line progress bar on a terminal (by bag time); silent otherwise."""
 
     def __init__(self, total: int, enabled: bool):
         self.total, self.enabled, self.shown = max(total, 1), enabled, -1
@@ -226,7 +226,6 @@ class Replay:
         reader = open_bag(self.bag, self.typestore)
         try:
             connections = self._connections(reader)
-            total = sum(connection.msgcount for connection in connections)
             plugin = StoragePlugin.MCAP if self.storage == 'mcap' else StoragePlugin.SQLITE3
             try:
                 writer = Writer(partial, version=9, storage_plugin=plugin)
@@ -238,7 +237,8 @@ class Replay:
                     topic, msgtype, typestore=self.typestore,
                     offered_qos_profiles=[_qos(topic == 'region/polygon')])
                     for topic, msgtype in OUTPUT_TYPES.items()}
-                self._loop(reader, connections, writer, outputs, _Progress(total, progress))
+                self._loop(reader, connections, writer, outputs,
+                           _Progress(reader.end_time - reader.start_time, progress))
             finally:
                 writer.close()
         finally:
@@ -252,7 +252,7 @@ class Replay:
                     for connection in connections}
         forwarded = [topic for topic in msgtypes if pipeline.runs_on(topic)]
         started = time.perf_counter()
-        done = 0
+        items = 0
         try:
             for item in run_estimator(self.bag, [connection.id for connection in connections],
                                       self.parameters, forwarded, self.parallel):
@@ -272,9 +272,10 @@ class Replay:
                 if item.health is not None:
                     pipeline.estimator.health = item.health
                     self._write_diagnostics(writer, outputs['/diagnostics'], time_ns)
-                done += 1
-                if done % 200 == 0:
-                    bar.update(done)
+                items += 1
+                if items % 64 == 0:
+                    bar.update(time_ns - start_ns)
+            bar.update(reader.end_time - start_ns)
         except ReplayError:
             raise
         except CORRUPT as error:   # a forwarded message that does not deserialize

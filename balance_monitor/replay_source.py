@@ -5,10 +5,10 @@ The first half of a replay: the bag read in recorded order and the contact estim
 
 The estimator depends on nothing the other stages publish, so the replay runs it apart: in a
 second process when the machine has two CPUs or more, in the same one otherwise. Either way
-the replay gets one :class:`EstimatedInput` per bag message, in order, with what the estimator
-published on it, serialized, and hands those to the solver and the region as the pipeline
-would (see :meth:`balance_monitor.pipeline.Pipeline.feed`): the outputs are the same
-whichever way it runs.
+the replay gets an :class:`EstimatedInput` for each bag message that matters to it, in order,
+with what the estimator published on it, serialized, and hands those to the solver and the
+region as the pipeline would (see :meth:`balance_monitor.pipeline.Pipeline.feed`): the
+outputs are the same whichever way it runs.
 """
 
 import copy
@@ -43,6 +43,8 @@ class ReplayError(ValueError):
 class EstimatedInput(NamedTuple):
     """
     One bag message after the estimator.
+
+    Messages that leave nothing for the replay (most sensor readings) are not passed on.
 
     :ivar time_ns: its log time [ns].
     :ivar topic: its topic (no leading slash).
@@ -107,8 +109,10 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
             if time_ns >= next_diagnostics_ns:
                 health = copy.deepcopy(estimator.health)
                 next_diagnostics_ns = time_ns + DIAGNOSTICS_PERIOD_NS
-            yield EstimatedInput(time_ns, topic, bytes(raw) if topic in forwarded else None,
-                                 outputs, pipeline.rejections[rejected:], health)
+            rejections = pipeline.rejections[rejected:]
+            if outputs or rejections or health is not None or topic in forwarded:
+                yield EstimatedInput(time_ns, topic, bytes(raw) if topic in forwarded else None,
+                                     outputs, rejections, health)
     except CORRUPT as error:
         raise corrupt_recording(bag, error) from None
     finally:

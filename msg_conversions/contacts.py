@@ -21,6 +21,7 @@ the same contacts' frames for RViz) is built serialized too (:func:`contact_fram
 
 from dataclasses import dataclass
 import functools
+import math
 import struct
 from typing import Optional, Sequence, Tuple
 
@@ -184,7 +185,6 @@ def _cloud_layout(fields: tuple, bigendian: bool, step: int) -> Tuple[np.dtype, 
     return dtype, offsets[0] if packed else None
 
 
-@functools.lru_cache(maxsize=16)
 def _decode(fields: tuple, bigendian: bool, count: int, step: int, data: bytes,
             names: Optional[tuple]) -> Tuple[Tuple[Contact, ...], Tuple[int, ...]]:
     dtype, float_offset = _cloud_layout(fields, bigendian, step)
@@ -202,17 +202,14 @@ def _decode(fields: tuple, bigendian: bool, count: int, step: int, data: bytes,
     indices = tuple(points[INDEX_FIELD].tolist())
     if len(set(indices)) != len(indices):
         raise MessageError(f'contacts: contact_index repeats: {list(indices)}')
-    finite = np.isfinite(values).all(axis=1)
     contacts = []
-    for index, row, row_finite in zip(indices, values.tolist(), finite.tolist()):
+    for index, row in zip(indices, values.tolist()):
         name = contact_name(index, names)
-        if not row_finite:
-            bad = [field for field, value in zip(FLOAT_FIELDS, row) if not np.isfinite(value)]
+        if not all(map(math.isfinite, row)):
+            bad = [field for field, value in zip(FLOAT_FIELDS, row) if not math.isfinite(value)]
             raise MessageError(f'contacts: {name}: NaN or Inf in {", ".join(bad)}')
         try:
-            contacts.append(Contact(name=name, position_m=row[0:3], orientation_xyzw=row[3:7],
-                                    friction=row[7], half_length_m=row[8],
-                                    half_width_m=row[9], max_normal_force_n=row[10]))
+            contacts.append(Contact(name, row[0:3], row[3:7], *row[7:11]))
         except ContactError as error:
             raise MessageError(f'contacts: {error}') from None
     return tuple(contacts), indices
