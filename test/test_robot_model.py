@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
-"""Contact frames from the robot model, against pinocchio's own placements and quaternions."""
+"""Contact frames and CoM from the robot model, against pinocchio's own placements."""
 
 from balance_monitor.config import ALWAYS, ContactCandidate, FORCE
-from balance_monitor.contact_estimator import ContactEstimator
+from balance_monitor.contact_estimator import ContactEstimator, EstimatorInputError
 from balance_monitor.robot_model import quaternion_xyzw, RobotModel
 from balance_monitor.robots import talos_urdf
 import numpy as np
@@ -42,7 +42,8 @@ def test_a_contact_frame_is_the_model_frame_times_its_offset(offset_xyz_m, offse
     positions = rng.uniform(-0.3, 0.3, size=len(names))
     estimator.set_joint_state(names, positions)
     estimator.set_base_pose((0.2, -0.1, 1.0), (0.1, 0.0, 0.2, 0.97467943), 0.0)
-    contact, = estimator.estimate(0.0).contacts
+    estimate = estimator.estimate(0.0)
+    contact, = estimate.contacts
 
     reference = pin.buildModelFromXML(talos_urdf(), pin.JointModelFreeFlyer())
     data = reference.createData()
@@ -56,6 +57,7 @@ def test_a_contact_frame_is_the_model_frame_times_its_offset(offset_xyz_m, offse
     expected = frame * pin.SE3(pin.rpy.rpyToMatrix(*offset_rpy_rad), np.array(offset_xyz_m))
     assert np.allclose(contact.position_m, expected.translation, atol=1e-12)
     assert np.allclose(contact.rotation, expected.rotation, atol=1e-12)
+    assert np.allclose(estimate.com_m, pin.centerOfMass(reference, data, q), atol=1e-12)
 
 
 def test_the_normal_force_is_taken_along_the_offset_contact_normal():
@@ -69,3 +71,28 @@ def test_the_normal_force_is_taken_along_the_offset_contact_normal():
     assert not estimator.add_wrench('foot', 'left_sole_link', (0.0, 0.0, 60.0), 0.0)
     assert estimator.add_wrench('foot', 'left_sole_link', (0.0, -60.0, 0.0), 0.1)
     assert estimator.is_active('foot')
+
+
+def test_a_fixed_base_model_is_placed_as_pinocchio_places_it_and_takes_no_base_pose():
+    model = RobotModel(talos_urdf(), fixed_base=True)
+    estimator = ContactEstimator(model, [candidate('foot', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))],
+                                 1.0)
+    names = model.joint_names
+    positions = np.random.default_rng(5).uniform(-0.3, 0.3, size=len(names))
+    estimator.set_joint_state(names, positions)
+    estimate = estimator.estimate(0.0)
+    assert estimate.warnings == ()   # no base pose is waited for
+
+    reference = pin.buildModelFromXML(talos_urdf())
+    data = reference.createData()
+    q = pin.neutral(reference)
+    for name, value in zip(names, positions):
+        q[reference.joints[reference.getJointId(name)].idx_q] = value
+    pin.framesForwardKinematics(reference, data, q)
+    frame = data.oMf[reference.getFrameId('left_sole_link')]
+    contact, = estimate.contacts
+    assert np.allclose(contact.position_m, frame.translation, atol=1e-12)
+    assert np.allclose(contact.rotation, frame.rotation, atol=1e-12)
+    assert np.allclose(estimate.com_m, pin.centerOfMass(reference, data, q), atol=1e-12)
+    with pytest.raises(EstimatorInputError, match='base_pose: the model has a fixed base'):
+        estimator.set_base_pose((0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0), 0.0)
