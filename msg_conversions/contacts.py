@@ -209,7 +209,9 @@ def _decode(fields: tuple, bigendian: bool, count: int, step: int, data: bytes,
             bad = [field for field, value in zip(FLOAT_FIELDS, row) if not math.isfinite(value)]
             raise MessageError(f'contacts: {name}: NaN or Inf in {", ".join(bad)}')
         try:
-            contacts.append(Contact(name, row[0:3], row[3:7], *row[7:11]))
+            contacts.append(Contact(name=name, position_m=row[0:3], orientation_xyzw=row[3:7],
+                                    friction=row[7], half_length_m=row[8],
+                                    half_width_m=row[9], max_normal_force_n=row[10]))
         except ContactError as error:
             raise MessageError(f'contacts: {error}') from None
     return tuple(contacts), indices
