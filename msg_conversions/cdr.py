@@ -17,8 +17,9 @@ from typing import Optional, Tuple
 from msg_conversions.common import MessageError, Stamp
 import numpy as np
 
-_ENCAPSULATIONS = {b'\x00\x01': '<', b'\x00\x00': '>'}
-_LITTLE_ENDIAN = b'\x00\x01\x00\x00'
+# The encapsulation header of a little-endian plain-CDR message (what this package writes).
+LITTLE_ENDIAN = b'\x00\x01\x00\x00'
+_ENCAPSULATIONS = {LITTLE_ENDIAN[:2]: '<', b'\x00\x00': '>'}
 _HEADER_SIZE = 4
 _PADDING = (b'', b'\x00', b'\x00' * 2, b'\x00' * 3, b'\x00' * 4, b'\x00' * 5, b'\x00' * 6,
             b'\x00' * 7)
@@ -172,7 +173,7 @@ def read_stamped_floats(data: bytes, topic: str, count: int) -> Tuple[Stamp, str
     :return: ``(stamp, frame_id, the floats)``.
     :raises MessageError: as :class:`CdrReader`.
     """
-    if data[:2] == b'\x00\x01' and len(data) >= _FRAME_START:
+    if data[:2] == LITTLE_ENDIAN[:2] and len(data) >= _FRAME_START:
         sec, nanosec, length = _STAMP_AND_LENGTH.unpack_from(data, _HEADER_SIZE)
         end = _FRAME_START + length
         start = end + (_HEADER_SIZE - end) % 8
@@ -201,7 +202,7 @@ class CdrWriter:
 
     def __init__(self):
         """Start with the encapsulation header."""
-        self.buffer = bytearray(_LITTLE_ENDIAN)
+        self.buffer = bytearray(LITTLE_ENDIAN)
 
     def _align(self, size: int) -> None:
         self.buffer += _PADDING[-(len(self.buffer) - _HEADER_SIZE) % size]

@@ -15,7 +15,7 @@ import functools
 import struct
 from typing import Tuple
 
-from msg_conversions.cdr import CdrReader, CdrWriter, read_stamped_floats
+from msg_conversions.cdr import CdrReader, CdrWriter, LITTLE_ENDIAN, read_stamped_floats
 from msg_conversions.common import finite_array, Stamp
 import numpy as np
 
@@ -41,7 +41,7 @@ def point_stamped_cdr(stamp: Stamp, frame_id: str, xyz) -> bytes:
     """Return a serialized geometry_msgs/PointStamped."""
     layout, frame_block = _point_stamped_layout(frame_id)
     x, y, z = xyz
-    return layout.pack(b'\x00\x01\x00\x00', stamp.sec, stamp.nanosec, frame_block, x, y, z)
+    return layout.pack(LITTLE_ENDIAN, stamp.sec, stamp.nanosec, frame_block, x, y, z)
 
 
 @functools.lru_cache(maxsize=16)
@@ -61,7 +61,7 @@ def _point_stamped_layout(frame_id: str) -> Tuple[struct.Struct, bytes]:
 
 def float64_cdr(value: float) -> bytes:
     """Return a serialized std_msgs/Float64."""
-    return _FLOAT64_MESSAGE.pack(b'\x00\x01\x00\x00', value)
+    return _FLOAT64_MESSAGE.pack(LITTLE_ENDIAN, value)
 
 
 def read_point_stamped(data: bytes, topic: str) -> PointReading:
@@ -80,6 +80,6 @@ def read_float64(data: bytes, topic: str) -> float:
 
     :raises MessageError: not a Float64.
     """
-    if len(data) == _FLOAT64_MESSAGE.size and data[:2] == b'\x00\x01':
+    if len(data) == _FLOAT64_MESSAGE.size and data[:2] == LITTLE_ENDIAN[:2]:
         return _FLOAT64_MESSAGE.unpack(data)[1]
     return CdrReader(data, topic).float64s(1)[0]
