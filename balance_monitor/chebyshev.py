@@ -23,7 +23,8 @@ from typing import Optional, Sequence
 
 from balance_monitor.com_radius import ComRadius, NO_BOUND, proven_com_radius
 from balance_monitor.contact import Contact
-from balance_monitor.equilibrium import build_equilibrium, EquilibriumModel, least_norm_solution
+from balance_monitor.equilibrium import (build_equilibrium, EMPTY_CONTACT_SET, EquilibriumModel,
+                                         least_norm_solution)
 from balance_monitor.qp_backends import (BOUNDS, COST, DEFAULT_SOLVER, INFEASIBLE, INFINITY,
                                          make_backend, MATRIX, OPTIMAL, QpProblem)
 import numpy as np
@@ -141,7 +142,7 @@ class ChebyshevSolver:
         """
         Solve for one contact set.
 
-        :param contacts: the active contacts, world frame.
+        :param contacts: the active contacts, world frame (none: ``infeasible``).
         :param mass_kg: robot mass [kg].
         :param gravity_mps2: gravity along -z [m/s^2].
         :param reference_com_m: reference CoM (x, y[, z]) [m]: moments are summed about it and
@@ -157,8 +158,11 @@ class ChebyshevSolver:
                              f'{reference.shape}')
         if com_height_m is None:
             com_height_m = float(reference[2])
-        model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
-        result = self._solve_model(model, com_height_m)
+        if contacts:
+            model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
+            result = self._solve_model(model, com_height_m)
+        else:
+            result = self._failure(STATUS_INFEASIBLE, EMPTY_CONTACT_SET, 0)
         result.solve_time_s = time.perf_counter() - start
         return result
 

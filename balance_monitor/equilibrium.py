@@ -23,6 +23,10 @@ import numpy as np
 from scipy.linalg import lapack
 
 
+# Why nothing balances a robot that touches nothing (lifted, or every sensor below its threshold).
+EMPTY_CONTACT_SET = 'the contact set is empty: no wrench can balance gravity'
+
+
 class EmptyContactSetError(ValueError):
     """Raised when an equilibrium model is asked for with no contact."""
 
@@ -254,7 +258,7 @@ def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2:
     """
     contacts = tuple(contacts)
     if not contacts:
-        raise EmptyContactSetError('the contact set is empty: no wrench can balance gravity')
+        raise EmptyContactSetError(EMPTY_CONTACT_SET)
     weight_n = float(mass_kg) * float(gravity_mps2)
     reference = np.asarray(reference_m, dtype=float)
     cone_matrix, cone_bound, layout = _stacked_cones(tuple(

@@ -23,7 +23,7 @@ import time
 from typing import Sequence
 
 from balance_monitor.contact import Contact
-from balance_monitor.equilibrium import build_equilibrium, EquilibriumModel
+from balance_monitor.equilibrium import build_equilibrium, EMPTY_CONTACT_SET, EquilibriumModel
 from balance_monitor.qp_backends import (COST, DEFAULT_SOLVER, INFEASIBLE, INFINITY,
                                          make_backend, OPTIMAL, QpProblem)
 import numpy as np
@@ -131,13 +131,14 @@ class PolygonComputer:
         """
         Compute the region of a contact set.
 
-        :param contacts: the active contacts, world frame.
+        :param contacts: the active contacts, world frame (none: the region is empty).
         :param mass_kg: robot mass [kg].
         :param gravity_mps2: gravity along -z [m/s^2].
         """
+        if not contacts:
+            return EquilibriumPolygon(STATUS_INFEASIBLE, message=EMPTY_CONTACT_SET)
         start = time.perf_counter()
-        reference = np.mean([contact.position_m for contact in contacts], axis=0) \
-            if contacts else np.zeros(3)
+        reference = np.mean([contact.position_m for contact in contacts], axis=0)
         model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
         search = _Search(self._backend, self._problem(model), self.precision_m,
                          self.clip_half_size_m)

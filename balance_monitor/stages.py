@@ -24,7 +24,6 @@ from balance_monitor.config import (contact_candidates, ContactCandidate,
                                     ESTIMATOR_PARAMETERS, REGION_PARAMETERS, SOLVER_PARAMETERS,
                                     stage_values)
 from balance_monitor.contact_estimator import ContactEstimator
-from balance_monitor.equilibrium import EmptyContactSetError
 from balance_monitor.input_error import InputError
 from balance_monitor.margin import Margin
 from balance_monitor.polygon import (FEASIBLE as REGION_FEASIBLE, PolygonComputer,
@@ -278,12 +277,7 @@ class SolverStage(WeightedStage):
         if reference is None:
             reference = np.mean([contact.position_m for contact in contacts], axis=0) \
                 if contacts else np.zeros(3)
-        try:
-            result = self.result = self.solver.solve(contacts, mass_kg, gravity_mps2, reference)
-        except EmptyContactSetError as error:
-            self.result = None
-            self.health.update(ERROR, str(error))
-            return self._radii(0.0, 0.0)
+        result = self.result = self.solver.solve(contacts, mass_kg, gravity_mps2, reference)
         self.health.values = {'status': result.status, 'radius_n': f'{result.radius_n:.3f}',
                               'com_radius_m': f'{result.r_com_m:.4f}',
                               'com_radius_bound': result.com_radius.bound,
@@ -327,17 +321,20 @@ class RegionStage(WeightedStage):
         self._markers_stamp_s: Optional[float] = None
 
     def on_contacts(self, data: bytes) -> List[Output]:
-        """Recompute the polygon when the contact set changed, and publish it then."""
+        """
+        Recompute the polygon when the contact set changed, and publish it then.
+
+        No contact gives an empty region (ERROR): an empty polygon is published, so that the
+        latched one is not the last set's, and no margin until contacts return.
+        """
         read = self._read_contacts(data)
         if read is None:
             return []
         stamp, contacts, mass_kg, gravity_mps2 = read
-        try:
-            changed = self.tracker.update(contacts, mass_kg, gravity_mps2)
-        except EmptyContactSetError as error:
-            self.health.update(ERROR, str(error))
-            return []
+        changed = self.tracker.update(contacts, mass_kg, gravity_mps2)
         polygon = self.tracker.polygon
+        if polygon.is_empty:   # no region (no contact, or none balances): no target to show
+            self.target_m = None
         self.health.values = {'status': polygon.status, 'vertices': str(len(polygon.vertices_m)),
                               'area_m2': f'{polygon.area_m2:.4f}',
                               'compute_time_ms': f'{polygon.compute_time_s * 1e3:.2f}'}
@@ -373,10 +370,11 @@ class RegionStage(WeightedStage):
 
     def on_target(self, data: bytes) -> List[Output]:
         """Publish the target's margin (the target a serialized PointStamped)."""
-        self.target_m = self._read_point(data, 'com_target').point_m
-        result = self.tracker.margin(self.target_m)
-        if result is None or result.distance_m is None:
+        target = self._read_point(data, 'com_target').point_m
+        result = self.tracker.margin(target)
+        if result is None or result.distance_m is None:   # no region yet, or an empty one
             return []
+        self.target_m = target
         return [('region/target_margin', float64_cdr(result.distance_m))]
 
     def on_com_radius(self, data: bytes) -> List[Output]:

@@ -245,6 +245,14 @@ def test_infeasible_set_is_a_status_not_an_exception():
     assert 'balance' in result.message and result.com_target_m is None
 
 
+def test_no_contact_is_infeasible_too():
+    # A robot lifted off the ground, or with every force sensor below its threshold.
+    result = ChebyshevSolver().solve([], MASS_KG, GRAVITY, (0.0, 0.0, 0.9))
+    assert result.status == 'infeasible' and not result.ok
+    assert result.radius_n == 0.0 and result.r_com_m == 0.0 and result.com_target_m is None
+    assert result.message == 'the contact set is empty: no wrench can balance gravity'
+
+
 def test_result_reports_wrenches_that_balance_gravity():
     contacts = [flat_foot('left', 0.0, 0.1), flat_foot('right', 0.0, -0.1)]
     result = ChebyshevSolver().solve(contacts, MASS_KG, GRAVITY, (0.0, 0.03))

@@ -243,6 +243,32 @@ def test_an_infeasible_contact_set_publishes_zero_radii(harness):
     assert harness.last('chebyshev/com_radius').data == 0.0
 
 
+def test_lifted_off_the_ground_the_region_is_empty_and_the_margin_stops(harness):
+    stand(harness)
+    assert len(harness.last('region/polygon').polygon.points) >= 3
+    assert harness.received['region/target_margin']
+    q, lifted = harness.configuration(), dict.fromkeys(STANDING_LOAD_N, 0.0)
+    harness.time_ns += 10**9   # past min_hold_s
+    stand(harness, q, lifted, topic='chebyshev/com_radius')
+    region = harness.nodes[2]
+    # The latched polygon is the empty region now, not the last stance's.
+    assert harness.last('region/polygon').polygon.points == []
+    assert region.health.level == 2 and 'contact set is empty' in region.health.message
+    assert harness.nodes[1].health.level == 2
+    assert harness.received['region/margin'] == []
+    assert harness.received['region/target_margin'] == []
+    harness.time_ns += 10**9   # past the markers period
+    assert publish_until(harness, lambda: harness.publish_state(q, lifted),
+                         lambda: harness.received['region/markers'])
+    shown = {(m.ns, m.id): m.action for m in harness.received['region/markers'][-1].markers}
+    # No region, no circle, no target (the last stance's is not shown as if current).
+    assert shown[('region', 0)] == shown[('chebyshev_circle', 0)] == shown[('com', 0)] == 2
+    assert shown[('com', 2)] == 0   # the measured CoM is still drawn
+    harness.time_ns += 10**9
+    stand(harness)   # back on the ground: a margin again (stand waits for it)
+    assert len(harness.last('region/polygon').polygon.points) >= 3
+
+
 def test_invalid_parameter_update_is_rejected_and_changes_nothing(harness):
     estimator = harness.nodes[0]
     before = estimator.get_parameter('contacts.left_foot.force_off_n').value

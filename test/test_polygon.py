@@ -110,6 +110,13 @@ def test_one_point_contact_gives_a_point():
     np.testing.assert_allclose(polygon.vertices_m[0], [0.3, 0.2], atol=1e-6)
 
 
+def test_no_contact_gives_an_empty_region():
+    polygon = PolygonComputer().compute([], 90.0, GRAVITY)
+    assert polygon.status == 'infeasible' and polygon.is_empty
+    assert 'contact set is empty' in polygon.message
+    assert signed_distance_m(polygon, (0.0, 0.0)) is None
+
+
 def test_force_ceilings_shrink_the_region():
     """With a low ceiling each foot must carry at least m g - f_max: the region shrinks."""
     generous = PolygonComputer().compute([_flat('l', 0, 0.1), _flat('r', 0, -0.1)], 90.0,
