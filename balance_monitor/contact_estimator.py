@@ -6,7 +6,8 @@ Contact estimation: which candidate contacts are active, and where they are.
 Positions and orientations come from the robot model (frame placements for the current joint
 positions and base pose). A contact whose activation is ``force`` switches with hysteresis on
 the normal force its sensor reads: on above ``force_on_n``, off below ``force_off_n``, and never
-twice within ``min_hold_s``, so a noisy reading at a threshold does not flicker the set.
+twice within ``min_hold_s``, so a noisy reading at a threshold does not flicker the set. When
+time goes back (a replay that loops), the hold ends.
 """
 
 from dataclasses import dataclass
@@ -61,9 +62,11 @@ class ContactSwitch:
         Feed one reading; return whether the state changed.
 
         :param normal_force_n: sensed normal force [N] (positive: pushing on the robot).
-        :param stamp_s: the reading's time [s].
+        :param stamp_s: the reading's time [s]; earlier than the last switch (a looping
+            replay, a simulation reset), the hold is over.
         """
-        if stamp_s - self._switched_at_s < self.candidate.min_hold_s:
+        held_s = stamp_s - self._switched_at_s
+        if 0.0 <= held_s < self.candidate.min_hold_s:
             return False
         wanted = normal_force_n >= self.candidate.force_on_n if not self.active else \
             normal_force_n > self.candidate.force_off_n

@@ -158,6 +158,15 @@ def test_hysteresis_needs_both_thresholds_and_the_hold_time():
     assert switch.update(off - 0.1, hold * 2) and not switch.active
 
 
+def test_hysteresis_does_not_hold_a_contact_when_time_goes_back():
+    # A looping `balance-monitor play`, or a simulation reset: the stamps start again.
+    candidate = contact_candidates(read_parameter_file(TALOS_CONFIG, 'x').__getitem__)[2]
+    switch = ContactSwitch(candidate)
+    assert switch.update(candidate.force_on_n, 8.0) and switch.active
+    assert switch.update(0.0, 0.01) and not switch.active   # not held until 8.05 s
+    assert not switch.update(candidate.force_on_n, 0.02)   # the hold counts from 0.01 s
+
+
 def test_region_is_recomputed_only_beyond_the_tolerance():
     tracker = RegionTracker(PolygonComputer(), contact_tolerance=1e-3)
     assert tracker.update(CONTACTS[:1], 60.0, 9.81)
