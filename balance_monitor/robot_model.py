@@ -91,13 +91,23 @@ class RobotModel:
         self.fixed_base = fixed_base
         self._data = self._model.createData()
         self._q = pin.neutral(self._model)
+        # Joints with one degree of freedom, by name: where their coordinate lies in q. A
+        # continuous joint (URDF "continuous", pinocchio's unbounded revolute) has two there,
+        # cos and sin of its angle.
         self._joint_index: Dict[str, int] = {}
+        self._continuous_index: Dict[str, int] = {}
         for joint_id in range(1, self._model.njoints):
             joint = self._model.joints[joint_id]
-            if joint.nq == 1:
-                self._joint_index[self._model.names[joint_id]] = joint.idx_q
+            if joint.nv == 1:
+                index = self._joint_index if joint.nq == 1 else self._continuous_index
+                index[self._model.names[joint_id]] = joint.idx_q
+        self._joint_names = [name for name in self._model.names
+                             if name in self._joint_index or name in self._continuous_index]
+        # For the joint names of the last joint state: which of its positions go where in q.
         self._indexed_names: tuple = ()
         self._q_indices = np.zeros(0, dtype=int)
+        self._rows: object = slice(None)
+        self._continuous_rows = self._continuous_q_indices = np.zeros(0, dtype=int)
         self.mass_kg = float(sum(inertia.mass for inertia in self._model.inertias))
         # World from base; the kinematics run with the base at the origin (see the module).
         self._base_position_m = np.zeros(3)
@@ -109,8 +119,8 @@ class RobotModel:
 
     @property
     def joint_names(self) -> Sequence[str]:
-        """Return the names of the one-degree-of-freedom joints, in model order."""
-        return list(self._joint_index)
+        """Return the names of the one-degree-of-freedom joints (continuous too), model order."""
+        return list(self._joint_names)
 
     def has_frame(self, frame: str) -> bool:
         """Whether the model has a frame (link, joint or sensor) of this name."""
@@ -120,7 +130,7 @@ class RobotModel:
         """
         Set joint positions by name; joints not named keep their value.
 
-        :param names: joint names.
+        :param names: joint names (continuous joints included: their angle, unwrapped or not).
         :param positions_rad: positions [rad or m], same length as ``names``.
         :raises RobotModelError: unequal lengths, NaN/Inf or an unknown joint name; nothing is
             changed then.
@@ -133,13 +143,27 @@ class RobotModel:
             raise RobotModelError(f'joint positions contain NaN or Inf: {", ".join(bad)}')
         names = tuple(names)
         if names != self._indexed_names:   # joint_states name the same joints every time
-            unknown = [name for name in names if name not in self._joint_index]
-            if unknown:
-                raise RobotModelError(f'unknown joint names: {", ".join(unknown)}')
-            self._indexed_names = names
-            self._q_indices = np.array([self._joint_index[name] for name in names], dtype=int)
-        self._q[self._q_indices] = positions
+            self._index_joints(names)
+        self._q[self._q_indices] = positions[self._rows]
+        if len(self._continuous_rows):
+            angles = positions[self._continuous_rows]
+            self._q[self._continuous_q_indices] = np.cos(angles)
+            self._q[self._continuous_q_indices + 1] = np.sin(angles)
         self._kinematics_stale = True
+
+    def _index_joints(self, names: tuple) -> None:
+        unknown = [name for name in names
+                   if name not in self._joint_index and name not in self._continuous_index]
+        if unknown:
+            raise RobotModelError(f'unknown joint names: {", ".join(unknown)}')
+        rows = [row for row, name in enumerate(names) if name in self._joint_index]
+        continuous = [row for row, name in enumerate(names) if name in self._continuous_index]
+        self._indexed_names = names
+        self._q_indices = np.array([self._joint_index[names[row]] for row in rows], dtype=int)
+        self._rows = np.array(rows, dtype=int) if continuous else slice(None)
+        self._continuous_rows = np.array(continuous, dtype=int)
+        self._continuous_q_indices = np.array(
+            [self._continuous_index[names[row]] for row in continuous], dtype=int)
 
     def set_base_pose(self, position_m, orientation_xyzw) -> None:
         """

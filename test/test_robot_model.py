@@ -2,10 +2,12 @@
 # Copyright 2026 The balance_monitor authors
 """Contact frames and CoM from the robot model, against pinocchio's own placements."""
 
+import math
+
 from balance_monitor.config import ALWAYS, ContactCandidate, FORCE
 from balance_monitor.contact_estimator import ContactEstimator, EstimatorInputError
-from balance_monitor.robot_model import quaternion_xyzw, RobotModel
-from balance_monitor.robots import talos_urdf
+from balance_monitor.robot_model import quaternion_xyzw, RobotModel, RobotModelError
+from balance_monitor.robots import robots_directory, talos_urdf
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -96,3 +98,32 @@ def test_a_fixed_base_model_is_placed_as_pinocchio_places_it_and_takes_no_base_p
     assert np.allclose(estimate.com_m, pin.centerOfMass(reference, data, q), atol=1e-12)
     with pytest.raises(EstimatorInputError, match='base_pose: the model has a fixed base'):
         estimator.set_base_pose((0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0), 0.0)
+
+
+def test_a_continuous_joint_is_set_by_its_angle():
+    # TIAGo's wheels are URDF "continuous" joints: pinocchio holds the cosine and sine of
+    # their angle in q, where a one-coordinate joint holds the angle.
+    urdf = (robots_directory() / 'tiago_description/robots/tiago.urdf').read_text()
+    model = RobotModel(urdf)
+    assert {'wheel_left_joint', 'torso_lift_joint'} <= set(model.joint_names)
+    angle_rad = 2.0
+    model.set_joint_positions(['wheel_left_joint', 'torso_lift_joint'], [angle_rad, 0.2])
+    reference = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
+    q = pin.neutral(reference)
+    q[reference.joints[reference.getJointId('torso_lift_joint')].idx_q] = 0.2
+    wheel = reference.joints[reference.getJointId('wheel_left_joint')].idx_q
+    q[wheel:wheel + 2] = math.cos(angle_rad), math.sin(angle_rad)
+    data = reference.createData()
+    pin.framesForwardKinematics(reference, data, q)
+    for frame in ('wheel_left_link', 'arm_1_link'):
+        expected = data.oMf[reference.getFrameId(frame)]
+        np.testing.assert_allclose(model.frame_placement(frame).rotation, expected.rotation,
+                                   atol=1e-12)
+        np.testing.assert_allclose(model.frame_placement(frame).position_m,
+                                   expected.translation, atol=1e-12)
+    np.testing.assert_allclose(model.com_m(), pin.centerOfMass(reference, data, q), atol=1e-12)
+    with pytest.raises(RobotModelError, match='unknown joint names: wheel_joint'):
+        model.set_joint_positions(['wheel_left_joint', 'wheel_joint'], [0.0, 0.0])
+    np.testing.assert_allclose(model.frame_placement('wheel_left_link').rotation,
+                               data.oMf[reference.getFrameId('wheel_left_link')].rotation,
+                               atol=1e-12)   # the rejected state changed nothing
