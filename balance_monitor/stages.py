@@ -88,6 +88,7 @@ class WeightedStage(Stage):
         self.mass_parameter_kg = mass_kg
         self.mass_kg: Optional[float] = mass_kg or None
         self.gravity_mps2 = gravity_mps2
+        self._urdf: Optional[str] = None
         if self.mass_kg is None:
             self.health.update(STALE, 'waiting for robot_description (or set the mass)')
 
@@ -100,11 +101,14 @@ class WeightedStage(Stage):
 
     def on_robot_description(self, message) -> List[Output]:
         """Take the mass from the URDF (unless the mass is set); a bad URDF is an ERROR."""
+        if message.data == self._urdf:   # published again (a looping play): nothing new
+            return []
         try:
             mass = RobotModel(message.data).mass_kg
         except RobotModelError as error:
             self.health.update(ERROR, f'robot_description rejected: {error}')
             return []
+        self._urdf = message.data
         if not self.mass_parameter_kg:
             self.mass_kg = mass
             self.events.append(f'mass from robot_description: {mass:.3f} kg')
@@ -149,6 +153,7 @@ class EstimatorStage(Stage):
         self.fixed_base = fixed_base
         self.input_timeout_s = input_timeout_s
         self.estimator: Optional[ContactEstimator] = None
+        self._urdf: Optional[str] = None
         self._first_joint_state_s: Optional[float] = None
         self._early_wrenches: Dict[str, ForceReading] = {}
         self._joint_states = JointStateReader()
@@ -162,6 +167,9 @@ class EstimatorStage(Stage):
         """
         model = RobotModel(urdf, fixed_base=self.fixed_base)
         self.estimator = ContactEstimator(model, self.candidates, self.input_timeout_s)
+        self._urdf = urdf
+        # A new model starts as the first did: readings wait for its first joint state.
+        self._first_joint_state_s = None
         self.events.append(f'robot model: {len(model.joint_names)} joints, '
                            f'{model.mass_kg:.2f} kg')
         self.health.update(STALE, 'waiting for joint_states')
@@ -175,7 +183,13 @@ class EstimatorStage(Stage):
             self.estimator.update_candidates(self.candidates, input_timeout_s)
 
     def on_robot_description(self, message) -> List[Output]:
-        """Build the model; a URDF that does not parse is an ERROR and the old model stays."""
+        """
+        Build the model; a URDF that does not parse is an ERROR and the old model stays.
+
+        The same URDF again (a looping play publishes it at every start) changes nothing.
+        """
+        if message.data == self._urdf:
+            return []
         try:
             self.load_model(message.data)
         except RobotModelError as error:

@@ -1,11 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
-"""The estimator stage at start-up, and the region stage's markers."""
+"""The estimator stage at start-up and on a new robot_description; the region's markers."""
 
 from balance_monitor.config import read_parameter_file
 from balance_monitor.contact import Contact
 from balance_monitor.robots import talos_urdf
-from balance_monitor.stages import build_estimator_stage, build_region_stage
+from balance_monitor.stages import build_estimator_stage, build_region_stage, build_solver_stage
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
 from msg_conversions.diagnostics import STALE
@@ -82,3 +82,35 @@ def test_markers_are_built_only_while_wanted():
         topics.append([topic for topic, _ in stage.on_com(com)])
     # A margin every time; markers from the first message once wanted (1 s apart: each one).
     assert topics == [['region/margin']] * 2 + [['region/margin', 'region/markers']] * 2
+
+
+def stand(stage, seconds: float) -> dict:
+    """Feed both feet loaded, then a joint state; return the estimator's outputs."""
+    for contact in SENSORS:
+        stage.on_wrench(contact, wrench(contact, seconds, 400.0 if 'foot' in contact else 0.0))
+    return dict(stage.on_joint_state(joint_state(stage, seconds)))
+
+
+def test_the_same_robot_description_again_changes_nothing():
+    # `balance-monitor play --loop` publishes it at every start.
+    description = FACTORY.make('std_msgs/msg/String', data=talos_urdf())
+    stage = estimator()
+    assert read_contacts(stand(stage, 1.0)['contacts']).indices == (0, 1)
+    model = stage.estimator
+    stage.drain_events()
+    stage.on_robot_description(description)
+    assert stage.estimator is model and stage.drain_events() == []
+    solver = build_solver_stage(FACTORY, read_parameter_file(TALOS_CONFIG, 'x').__getitem__)
+    solver.on_robot_description(description)
+    assert solver.drain_events() == [f'mass from robot_description: {model.model.mass_kg:.3f} kg']
+    solver.on_robot_description(description)
+    assert solver.drain_events() == []
+
+
+def test_a_new_robot_description_keeps_the_contacts_from_its_first_frame():
+    stage = estimator()
+    stand(stage, 1.0)
+    stage.on_robot_description(FACTORY.make('std_msgs/msg/String', data=talos_urdf() + '\n'))
+    assert stage.drain_events()[-1].startswith('robot model')
+    # The readings of the frame before the new model's first joint state count.
+    assert read_contacts(stand(stage, 1.002)['contacts']).indices == (0, 1)
