@@ -318,18 +318,25 @@ class RegionStage(WeightedStage):
 
     :param tracker: the polygon cache.
     :param markers_rate_hz: largest rate of ``region/markers`` (by input stamps) [Hz].
+    :param input_timeout_s: a commanded CoM is no longer drawn when none came for this long,
+        by the measured CoM's stamps (the controller stopped sending it) [s].
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str, tracker: RegionTracker,
-                 mass_kg: float, gravity_mps2: float, markers_rate_hz: float):
+                 mass_kg: float, gravity_mps2: float, markers_rate_hz: float,
+                 input_timeout_s: float):
         """Start with nothing known."""
         super().__init__(factory, world_frame, mass_kg, gravity_mps2)
         self.tracker = tracker
         self.markers_rate_hz = markers_rate_hz
+        self.input_timeout_s = input_timeout_s
         self.markers = MarkerBuilder(world_frame)
         self.com_m: Optional[np.ndarray] = None
         self.target_m: Optional[np.ndarray] = None
         self.commanded_m: Optional[np.ndarray] = None
+        # The measured CoM's stamp when the commanded one came (its own stamp may be unset).
+        self._commanded_at_s: Optional[float] = None
+        self._com_stamp_s: Optional[float] = None
         self.com_radius_m = 0.0
         self.margin: Optional[Margin] = None
         self._markers_stamp_s: Optional[float] = None
@@ -368,12 +375,18 @@ class RegionStage(WeightedStage):
         """Publish the measured CoM's margin, and the markers at most at markers_rate."""
         reading = self._read_point(data, 'com')
         self.com_m = reading.point_m
+        stamp = reading.stamp
+        self._com_stamp_s = stamp.seconds
+        if self.commanded_m is not None:
+            if self._commanded_at_s is None:   # it came before the first measured CoM
+                self._commanded_at_s = stamp.seconds
+            elif abs(stamp.seconds - self._commanded_at_s) > self.input_timeout_s:
+                self.commanded_m = None
         outputs: List[Output] = []
         self.margin = self.tracker.margin(self.com_m, self.target_m, self.com_radius_m)
         if self.margin is not None and self.margin.distance_m is not None:
             outputs.append(('region/margin', float64_cdr(self.margin.distance_m)))
             self.health.values['margin_m'] = f'{self.margin.distance_m:.4f}'
-        stamp = reading.stamp
         if (self._markers_stamp_s is None or not 0.0 <= stamp.seconds - self._markers_stamp_s
                 < 1.0 / self.markers_rate_hz) and self.wanted('region/markers'):
             self._markers_stamp_s = stamp.seconds
@@ -400,9 +413,10 @@ class RegionStage(WeightedStage):
         return []
 
     def on_commanded(self, message) -> List[Output]:
-        """Keep the commanded CoM for the markers."""
+        """Keep the commanded CoM for the markers (until input_timeout_s without one)."""
         require_frame(message.header.frame_id, self.world_frame, 'com_commanded')
         self.commanded_m = read_point(message, 'com_commanded')
+        self._commanded_at_s = self._com_stamp_s
         return []
 
 
@@ -435,4 +449,5 @@ def build_region_stage(factory: MessageFactory, lookup) -> RegionStage:
     """Return the region stage for parameter values; raise ConfigError if invalid."""
     values = stage_values(REGION_PARAMETERS, lookup)
     return RegionStage(factory, values['world_frame'], build_region_tracker(values),
-                       values['mass'], values['gravity'], values['markers_rate'])
+                       values['mass'], values['gravity'], values['markers_rate'],
+                       values['input_timeout_s'])

@@ -114,3 +114,28 @@ def test_a_new_robot_description_keeps_the_contacts_from_its_first_frame():
     assert stage.drain_events()[-1].startswith('robot model')
     # The readings of the frame before the new model's first joint state count.
     assert read_contacts(stand(stage, 1.002)['contacts']).indices == (0, 1)
+
+
+def test_a_commanded_com_that_stops_coming_is_no_longer_drawn():
+    lookup = read_parameter_file(TALOS_CONFIG, 'balance_region')
+    stage = build_region_stage(FACTORY, {**lookup, 'mass': 90.0}.__getitem__)
+    feet = (Contact('left', (0.0, 0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),
+            Contact('right', (0.0, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0))
+    stage.on_contacts(contacts_to_cloud(Stamp(0, 0), 'world', feet, (0, 1)))
+    # A controller that leaves its stamps unset: its CoM's age counts by the measured CoM's.
+    stage.on_commanded(FACTORY.make('geometry_msgs/msg/PointStamped',
+                                    header=header(FACTORY, Stamp(0, 0), 'world'),
+                                    point=FACTORY.make('geometry_msgs/msg/Point', x=0.01,
+                                                       y=0.0, z=0.9)))
+
+    def commanded_marker_action(seconds: float) -> int:
+        outputs = dict(stage.on_com(point_stamped_cdr(Stamp.from_seconds(seconds), 'world',
+                                                      (0.0, 0.0, 0.9))))
+        markers = TYPESTORE.deserialize_cdr(outputs['region/markers'],
+                                            'visualization_msgs/msg/MarkerArray').markers
+        return next(m.action for m in markers if (m.ns, m.id) == ('com', 1))
+
+    assert stage.input_timeout_s == 0.5
+    assert commanded_marker_action(100.0) == 0   # drawn
+    assert commanded_marker_action(100.5) == 0   # drawn: none for 0.5 s, not more
+    assert commanded_marker_action(101.01) == 2   # none for 1.01 s: deleted

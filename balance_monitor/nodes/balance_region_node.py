@@ -56,6 +56,7 @@ class BalanceRegionNode(BalanceNode):
         self.stage.tracker = build_region_tracker(stage_values(REGION_PARAMETERS,
                                                                self.lookup()))
         self.stage.markers_rate_hz = self.value('markers_rate')
+        self.stage.input_timeout_s = self.value('input_timeout_s')
         self.stage.set_weight(self.value('mass'), self.value('gravity'))
 
 
