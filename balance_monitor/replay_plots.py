@@ -5,7 +5,8 @@ Plots of a replay: top views at chosen instants and the time series.
 
 ``top_view_<label>.png``: the seed paper's Fig. 2 at the start, at the first hand contact and
 at the lowest margin. ``time_series.png``: margin, target margin and r_com against time over
-coloured bands of the active contact set, and the Chebyshev solve time.
+coloured bands of the active contact set (the margins break where there is no region), and
+the Chebyshev solve time (log scale).
 """
 
 from pathlib import Path
@@ -50,6 +51,19 @@ def _series(pairs):
     return array[:, 0], array[:, 1]
 
 
+def on_frames(pairs, frame_times_s) -> tuple:
+    """
+    Return a series at every frame, NaN where it has no value, so its line breaks there.
+
+    :param pairs: (t [s], value) of the frames that have one (margins: a region).
+    :param frame_times_s: every frame's time [s] (the solver answers every frame).
+    """
+    values = dict(pairs)
+    times = np.array(frame_times_s, dtype=float)
+    return times, np.array([values.get(time_s, np.nan) for time_s in frame_times_s],
+                           dtype=float)
+
+
 def _time_series(path: Path, timeline) -> None:
     figure, (margins, solve) = plt.subplots(2, 1, figsize=(10.0, 6.5), dpi=110, sharex=True,
                                             gridspec_kw={'height_ratios': [3, 1]})
@@ -65,9 +79,10 @@ def _time_series(path: Path, timeline) -> None:
             margins.axvspan(start_s, stop_s, color=colour, alpha=0.12,
                             label=label if label not in margins.get_legend_handles_labels()[1]
                             else None)
-        margins.plot(*_series(timeline.margin), color=MEASURED_COLOUR,
+        frames = [time_s for time_s, _ in timeline.com_radius]
+        margins.plot(*on_frames(timeline.margin, frames), color=MEASURED_COLOUR,
                      label='margin of the measured CoM')
-        margins.plot(*_series(timeline.target_margin), color=TARGET_COLOUR,
+        margins.plot(*on_frames(timeline.target_margin, frames), color=TARGET_COLOUR,
                      label='margin of the CoM target')
         margins.plot(*_series(timeline.com_radius), color=TARGET_COLOUR, linestyle='--',
                      label='r_com (guaranteed radius)')
@@ -77,6 +92,7 @@ def _time_series(path: Path, timeline) -> None:
         margins.legend(fontsize=7, loc='lower left')
         margins.set_title('Balance margins along the recording (bands: active contacts)')
         solve.plot(*_series(timeline.solve_us), color='tab:red', linewidth=0.6)
+        solve.set_yscale('log')   # the typical solve and the rare slow one, both readable
         solve.set_ylabel('Chebyshev solve [us]')
         solve.set_xlabel('time from the first message [s]')
         solve.grid(True, alpha=0.3)

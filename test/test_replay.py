@@ -15,6 +15,7 @@ import time
 from balance_monitor.cli import main
 from balance_monitor.recording import make_recording, TalosScene
 from balance_monitor.replay import negative_intervals, Replay, ReplayError
+from balance_monitor.replay_plots import on_frames
 from balance_monitor.stages import EstimatorStage
 from conftest import REPOSITORY
 import numpy as np
@@ -278,6 +279,13 @@ def test_a_topic_of_the_wrong_type_is_named(single_support, tmp_path, capsys):
     assert status == 2
     assert 'topic joint_states has type std_msgs/msg/String, expected ' \
         'sensor_msgs/msg/JointState' in error
+
+
+def test_plotted_margins_break_at_frames_without_a_region():
+    # Frame 2 had no region (no contact): its margin was not published.
+    times, values = on_frames([(0.0, 0.1), (0.004, 0.2)], [0.0, 0.002, 0.004])
+    assert times.tolist() == [0.0, 0.002, 0.004]
+    assert values[0] == 0.1 and math.isnan(values[1]) and values[2] == 0.2
 
 
 def test_replay_command_writes_report_and_plots(single_support, tmp_path, capsys):
