@@ -14,6 +14,7 @@ Per-contact parameters are templated by the contact's name: ``contacts.<name>.fr
 from dataclasses import dataclass
 import math
 from pathlib import Path
+import re
 from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 import yaml
@@ -21,6 +22,15 @@ import yaml
 ALWAYS = 'always'
 FORCE = 'force'
 ACTIVATIONS = (ALWAYS, FORCE)
+
+# The topics of the package's interface (relative names); the sensors' wrench topics are more.
+INPUT_TOPICS = ('robot_description', 'joint_states', 'base_pose', 'com_commanded')
+OUTPUT_TOPICS = ('contacts', 'contacts/frames', 'com', 'com_target', 'chebyshev/radius',
+                 'chebyshev/com_radius', 'region/polygon', 'region/margin',
+                 'region/target_margin', 'region/markers')
+# A ROS 2 topic name: relative, absolute (/) or private (~/); tokens of letters, digits and
+# underscores, none starting with a digit (substitutions such as {node} are not taken).
+_TOPIC_NAME = re.compile(r'(~/|/)?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*')
 
 
 class ConfigError(ValueError):
@@ -266,8 +276,16 @@ def _candidate(lookup: Lookup, name: str) -> ContactCandidate:
         raise ConfigError(prefix + 'activation',
                           f"expected 'always' or 'force', got {values['activation']!r}")
     if values['activation'] == FORCE:
-        if not values['wrench_topic']:
+        topic = values['wrench_topic']
+        if not topic:
             raise ConfigError(prefix + 'wrench_topic', "required when activation is 'force'")
+        if not _TOPIC_NAME.fullmatch(topic):
+            raise ConfigError(prefix + 'wrench_topic', f'{topic!r} is not a ROS topic name '
+                              '(letters, digits and underscores between slashes, no token '
+                              'starting with a digit)')
+        if topic.lstrip('/') in INPUT_TOPICS + OUTPUT_TOPICS + ('diagnostics',):
+            raise ConfigError(prefix + 'wrench_topic',
+                              f'{topic!r} is a topic of balance_monitor itself')
         if values['force_off_n'] >= values['force_on_n']:
             raise ConfigError(prefix + 'force_off_n',
                               f"{values['force_off_n']} N must be below force_on_n "
@@ -289,6 +307,8 @@ def stage_values(specs: Sequence[ParameterSpec], lookup: Lookup) -> Dict[str, An
     """
     values = {spec.name: check_value(spec, _get(lookup, spec)) for spec in specs
               if '{name}' not in spec.name and spec.name != 'contacts.names'}
+    if values.get('world_frame') == '':
+        raise ConfigError('world_frame', 'required: the frame_id of every input and output')
     solver = values.get('solver')
     if solver is not None and solver not in ('daqp', 'highs', 'osqp'):
         raise ConfigError('solver', f"expected 'daqp', 'highs' or 'osqp', got {solver!r}")

@@ -14,17 +14,13 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Callable, Collection, Dict, Iterable, List, Sequence, Tuple
 
-from balance_monitor.config import FORCE
+from balance_monitor.config import FORCE, INPUT_TOPICS, OUTPUT_TOPICS
 from balance_monitor.input_error import InputError
 from balance_monitor.stages import (build_estimator_stage, build_region_stage,
                                     build_solver_stage, Output, Stage)
 from msg_conversions.factory import MessageFactory
 
 STAGE_NAMES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
-INPUT_TOPICS = ('robot_description', 'joint_states', 'base_pose', 'com_commanded')
-OUTPUT_TOPICS = ('contacts', 'contacts/frames', 'com', 'com_target', 'chebyshev/radius',
-                 'chebyshev/com_radius', 'region/polygon', 'region/margin',
-                 'region/target_margin', 'region/markers')
 
 
 @dataclass(frozen=True)

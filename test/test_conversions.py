@@ -195,6 +195,11 @@ def test_region_is_recomputed_when_a_contact_turns_beyond_the_tolerance(angle_ra
     ({'contacts.left_foot.half_width': 0.0}, 'both 0'),
     ({'contacts.left_foot.activation': 'sometimes'}, "expected 'always' or 'force'"),
     ({'contacts.left_foot.wrench_topic': ''}, "required when activation is 'force'"),
+    ({'contacts.left_foot.wrench_topic': 'left ankle'}, "'left ankle' is not a ROS topic name"),
+    ({'contacts.left_foot.wrench_topic': 'ft/6_axis'}, 'not a ROS topic name'),
+    ({'contacts.left_foot.wrench_topic': 'ft//left'}, 'not a ROS topic name'),
+    ({'contacts.left_foot.wrench_topic': '/joint_states'}, 'a topic of balance_monitor itself'),
+    ({'contacts.left_foot.wrench_topic': 'region/margin'}, 'a topic of balance_monitor itself'),
     ({'contacts.left_foot.friction': math.nan}, 'must be finite'),
     ({'contacts.left_foot.friction': 'high'}, 'expected a number'),
     ({'contacts.names': ['left_foot', 'left_foot']}, 'names repeat'),
@@ -210,6 +215,18 @@ def test_invalid_contact_parameters_name_the_parameter(changes, message):
 def test_solver_name_is_checked():
     with pytest.raises(ConfigError, match="expected 'daqp', 'highs' or 'osqp'"):
         stage_values(SOLVER_PARAMETERS, {'solver': 'cplex'}.__getitem__)
+
+
+def test_wrench_topics_of_every_ros_form_are_taken():
+    for topic in ('left_ankle_ft', '/robot/ft/left_ankle', '~/ft', 'ft_6'):
+        values = {**read_parameter_file(TALOS_CONFIG, 'x'),
+                  'contacts.left_foot.wrench_topic': topic}
+        assert contact_candidates(values.__getitem__)[0].wrench_topic == topic
+
+
+def test_world_frame_is_required():
+    with pytest.raises(ConfigError, match="'world_frame': required"):
+        stage_values(SOLVER_PARAMETERS, {'world_frame': ''}.__getitem__)
 
 
 def test_parameter_file_errors_are_clear(tmp_path):

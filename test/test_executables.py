@@ -79,6 +79,18 @@ def test_a_node_with_invalid_parameters_exits_2_with_the_reason():
         completed.stderr
 
 
+def test_a_wrench_topic_that_is_not_a_topic_name_exits_2_with_the_reason():
+    # Before it was checked, rclpy's subscription raised a traceback out of the node.
+    completed = subprocess.run(
+        [str(BIN / 'contact_estimator'), '--ros-args', '--params-file', str(TALOS_CONFIG),
+         '-p', 'contacts.left_foot.wrench_topic:=left ankle'],
+        capture_output=True, text=True, timeout=30)
+    assert completed.returncode == 2
+    assert "parameter 'contacts.left_foot.wrench_topic': 'left ankle' is not a ROS topic" in \
+        completed.stderr
+    assert 'Traceback' not in completed.stderr
+
+
 def test_a_teardown_that_hangs_is_ended_by_the_watchdog():
     code = ('import time\n'
             'from balance_monitor.nodes.base import shutdown_watchdog\n'
