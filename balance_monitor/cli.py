@@ -24,6 +24,7 @@ from balance_monitor.polygon import DEFAULT_PRECISION_M
 from balance_monitor.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
 from balance_monitor.scenario import load_scenario, ScenarioError
 
+EXIT_NOT_BALANCED = 1   # analyze: the set balances no CoM (or the solver failed to say)
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130   # 128 + SIGINT, as shells report a Ctrl-C
 
@@ -202,6 +203,10 @@ def run_analyze(arguments) -> int:
         print(json.dumps(analysis_to_dict(analysis), indent=2))
     else:
         print(analysis_summary(analysis))
+    if analysis.polygon.is_empty:
+        print(f'balance-monitor analyze: {arguments.scenario}: {analysis.status}: '
+              f'{analysis.polygon.message}', file=sys.stderr)
+        return EXIT_NOT_BALANCED
     return 0
 
 

@@ -41,9 +41,13 @@ def test_json_output_has_the_documented_fields():
     assert set(result['timing_ms']) == {'chebyshev', 'polygon'}
 
 
-def test_infeasible_json_has_null_polygon():
-    completed = run_cli('analyze', SCENARIO_DIR / 'infeasible_wall_only.yaml', '--json')
-    assert completed.returncode == 0
+def test_infeasible_json_has_null_polygon_and_exit_status_1():
+    scenario = SCENARIO_DIR / 'infeasible_wall_only.yaml'
+    completed = run_cli('analyze', scenario, '--json')
+    # 1, not 2: the file is good; the set balances nothing, and stderr says so in one line.
+    assert completed.returncode == 1
+    assert completed.stderr == (f'balance-monitor analyze: {scenario}: infeasible: no CoM '
+                                'position is balanced: the region is empty\n')
     result = json.loads(completed.stdout)
     assert result['status'] == 'infeasible' and result['polygon'] is None
     assert result['margin']['distance'] is None
