@@ -67,16 +67,16 @@ def test_colcon_build_gives_the_install_tree_ros2_run_needs(tmp_path):
     marker = prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'balance_monitor'
     assert marker.is_file()
     assert (prefix / 'share' / 'balance_monitor' / 'package.xml').is_file()
-    scenarios = list((prefix / 'share' / 'balance_monitor' / 'config' / 'scenarios')
-                     .glob('*.yaml'))
+    scenarios = {path.name: path for path in (
+        prefix / 'share' / 'balance_monitor' / 'config' / 'scenarios').glob('*.yaml')}
     assert len(scenarios) >= 6
     for name in EXECUTABLES:
         executable = prefix / 'lib' / 'balance_monitor' / name
         assert executable.is_file() and os.access(executable, os.X_OK), name
     # The installed command runs from the install tree.
     run = subprocess.run([str(prefix / 'lib' / 'balance_monitor' / 'balance-monitor'),
-                          'analyze', str(scenarios[0]), '--json'], capture_output=True,
-                         text=True, timeout=120,
+                          'analyze', str(scenarios['double_support_flat.yaml']), '--json'],
+                         capture_output=True, text=True, timeout=120,
                          env=dict(os.environ, PYTHONPATH=str(next(prefix.rglob(
                              'site-packages')))))
     assert run.returncode == 0, run.stderr
