@@ -12,6 +12,7 @@ from, plus ``/diagnostics`` once a second of bag time. The output is written und
 name and renamed at the end, so a failed run leaves nothing.
 """
 
+from array import array
 from dataclasses import asdict, dataclass, field, replace
 import os
 from pathlib import Path
@@ -84,23 +85,67 @@ class Snapshot:
     com_radius_m: float
 
 
+class Series:
+    """
+    One figure at each frame that has it: times and values, kept as float64 arrays.
+
+    A long recording has many frames: an hour at 500 Hz is 1.8 million, 29 MB per series
+    here, where (t, value) tuples in a list took ~200 MB.
+    """
+
+    def __init__(self):
+        """Start empty."""
+        self._times_s = array('d')
+        self._values = array('d')
+
+    def append(self, time_s: float, value: float) -> None:
+        """Add a frame's value."""
+        self._times_s.append(time_s)
+        self._values.append(value)
+
+    def __len__(self) -> int:
+        """Return the number of frames."""
+        return len(self._times_s)
+
+    @property
+    def times_s(self) -> np.ndarray:
+        """Return the frames' times [s] (a copy)."""
+        return np.array(self._times_s, dtype=float)
+
+    @property
+    def values(self) -> np.ndarray:
+        """Return the frames' values, in the figure's unit (a copy)."""
+        return np.array(self._values, dtype=float)
+
+    def at(self, times_s) -> np.ndarray:
+        """Return the values at given frame times [s], NaN where a frame has none."""
+        times_s = np.asarray(times_s, dtype=float)
+        result = np.full(len(times_s), np.nan)
+        own = self.times_s   # in order: frames come in bag order
+        if len(own):
+            index = np.minimum(np.searchsorted(own, times_s), len(own) - 1)
+            found = own[index] == times_s
+            result[found] = self.values[index[found]]
+        return result
+
+
 @dataclass
 class Timeline:
     """
-    Per-frame series of a replay (times in seconds from the bag's first message).
+    Per-frame series of a replay (times in seconds from the bag's first message, in order).
 
-    :ivar margin: (t, margin [m]) of the measured CoM.
-    :ivar target_margin: (t, margin [m]) of the target.
-    :ivar com_radius: (t, r_com [m]).
-    :ivar solve_us: (t, Chebyshev solve time [us]).
+    :ivar margin: margin [m] of the measured CoM (frames with a region).
+    :ivar target_margin: margin [m] of the target (frames with a region and a target).
+    :ivar com_radius: r_com [m] (every frame the solver answered).
+    :ivar solve_us: Chebyshev solve time [us].
     :ivar contact_sets: (t, active contact names) at each change.
     :ivar snapshots: the instants to draw.
     """
 
-    margin: List[tuple] = field(default_factory=list)
-    target_margin: List[tuple] = field(default_factory=list)
-    com_radius: List[tuple] = field(default_factory=list)
-    solve_us: List[tuple] = field(default_factory=list)
+    margin: Series = field(default_factory=Series)
+    target_margin: Series = field(default_factory=Series)
+    com_radius: Series = field(default_factory=Series)
+    solve_us: Series = field(default_factory=Series)
     contact_sets: List[tuple] = field(default_factory=list)
     snapshots: Dict[str, Snapshot] = field(default_factory=dict)
 
@@ -297,14 +342,14 @@ class Replay:
     def _observe(self, topic: str, message, time_s: float) -> None:
         timeline, solver = self.timeline, self.pipeline.solver
         if topic == 'region/margin':
-            timeline.margin.append((time_s, read_float64(message, topic)))
+            timeline.margin.append(time_s, read_float64(message, topic))
             self._snapshot(time_s)
         elif topic == 'region/target_margin':
-            timeline.target_margin.append((time_s, read_float64(message, topic)))
+            timeline.target_margin.append(time_s, read_float64(message, topic))
         elif topic == 'chebyshev/com_radius':
-            timeline.com_radius.append((time_s, read_float64(message, topic)))
+            timeline.com_radius.append(time_s, read_float64(message, topic))
             if solver.result is not None:
-                timeline.solve_us.append((time_s, solver.result.solve_time_s * 1e6))
+                timeline.solve_us.append(time_s, solver.result.solve_time_s * 1e6)
         elif topic == 'contacts':
             names = tuple(contact_name(index, self.names)
                           for index in read_contacts(message).indices)
@@ -340,14 +385,13 @@ class Replay:
 
     def report(self) -> dict:
         """Build the summary of the run (fields described in the README)."""
-        margins = np.array([value for _, value in self.timeline.margin])
-        times = np.array([time_s for time_s, _ in self.timeline.margin])
-        conservativeness = []
-        radii = dict(self.timeline.com_radius)
-        for time_s, target_margin in self.timeline.target_margin:
-            if target_margin > 0.0 and time_s in radii:
-                conservativeness.append(radii[time_s] / target_margin)
-        solve = np.array([value for _, value in self.timeline.solve_us])
+        timeline = self.timeline
+        margins, times = timeline.margin.values, timeline.margin.times_s
+        target_margins = timeline.target_margin.values
+        radii = timeline.com_radius.at(timeline.target_margin.times_s)
+        inside = (target_margins > 0.0) & ~np.isnan(radii)
+        conservativeness = radii[inside] / target_margins[inside]
+        solve = timeline.solve_us.values
         return {
             'topics': dict(sorted(self.counts.items())),
             'margin': {
@@ -355,10 +399,10 @@ class Replay:
                 'p50': _percentile(margins, 50),
                 'negative_intervals': negative_intervals(times, margins),
             },
-            'conservativeness': {'p50': _percentile(np.array(conservativeness), 50),
-                                 'max': _stat(np.max, np.array(conservativeness))},
+            'conservativeness': {'p50': _percentile(conservativeness, 50),
+                                 'max': _stat(np.max, conservativeness)},
             'contact_switches': [[round(time_s, 4), *names]
-                                 for time_s, names in self.timeline.contact_sets],
+                                 for time_s, names in timeline.contact_sets],
             'solve_us': {'p50': _percentile(solve, 50), 'p99': _percentile(solve, 99)},
             'speed_x_realtime': self.duration_s / self.wall_s if self.wall_s else None,
             'rejected_inputs': len(self.pipeline.rejections),

@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import List
 
 from balance_monitor.plotting import draw_top_view, MEASURED_COLOUR, plt, TARGET_COLOUR
-import numpy as np
 
 _BAND_COLOURS = ('tab:gray', 'tab:orange', 'tab:purple', 'tab:cyan', 'tab:olive',
                  'tab:pink', 'tab:brown')
@@ -46,30 +45,12 @@ def save_replay_plots(directory: Path, timeline) -> List[Path]:
     return written
 
 
-def _series(pairs):
-    array = np.array(pairs, dtype=float).reshape(-1, 2)
-    return array[:, 0], array[:, 1]
-
-
-def on_frames(pairs, frame_times_s) -> tuple:
-    """
-    Return a series at every frame, NaN where it has no value, so its line breaks there.
-
-    :param pairs: (t [s], value) of the frames that have one (margins: a region).
-    :param frame_times_s: every frame's time [s] (the solver answers every frame).
-    """
-    values = dict(pairs)
-    times = np.array(frame_times_s, dtype=float)
-    return times, np.array([values.get(time_s, np.nan) for time_s in frame_times_s],
-                           dtype=float)
-
-
 def _time_series(path: Path, timeline) -> None:
     figure, (margins, solve) = plt.subplots(2, 1, figsize=(10.0, 6.5), dpi=110, sharex=True,
                                             gridspec_kw={'height_ratios': [3, 1]})
     try:
-        end_s = max((pairs[-1][0] for pairs in (timeline.margin, timeline.solve_us) if pairs),
-                    default=0.0)
+        frames_s = timeline.com_radius.times_s   # the solver answers every frame
+        end_s = frames_s[-1] if len(frames_s) else 0.0
         sets = timeline.contact_sets
         colours = {}
         for index, (start_s, names) in enumerate(sets):
@@ -79,19 +60,20 @@ def _time_series(path: Path, timeline) -> None:
             margins.axvspan(start_s, stop_s, color=colour, alpha=0.12,
                             label=label if label not in margins.get_legend_handles_labels()[1]
                             else None)
-        frames = [time_s for time_s, _ in timeline.com_radius]
-        margins.plot(*on_frames(timeline.margin, frames), color=MEASURED_COLOUR,
+        # At every frame, NaN where there was no region: the lines break there.
+        margins.plot(frames_s, timeline.margin.at(frames_s), color=MEASURED_COLOUR,
                      label='margin of the measured CoM')
-        margins.plot(*on_frames(timeline.target_margin, frames), color=TARGET_COLOUR,
+        margins.plot(frames_s, timeline.target_margin.at(frames_s), color=TARGET_COLOUR,
                      label='margin of the CoM target')
-        margins.plot(*_series(timeline.com_radius), color=TARGET_COLOUR, linestyle='--',
+        margins.plot(frames_s, timeline.com_radius.values, color=TARGET_COLOUR, linestyle='--',
                      label='r_com (guaranteed radius)')
         margins.axhline(0.0, color='black', linewidth=0.8)
         margins.set_ylabel('distance [m]')
         margins.grid(True, alpha=0.3)
         margins.legend(fontsize=7, loc='lower left')
         margins.set_title('Balance margins along the recording (bands: active contacts)')
-        solve.plot(*_series(timeline.solve_us), color='tab:red', linewidth=0.6)
+        solve.plot(timeline.solve_us.times_s, timeline.solve_us.values, color='tab:red',
+                   linewidth=0.6)
         solve.set_yscale('log')   # the typical solve and the rare slow one, both readable
         solve.set_ylabel('Chebyshev solve [us]')
         solve.set_xlabel('time from the first message [s]')

@@ -14,8 +14,7 @@ import time
 
 from balance_monitor.cli import main
 from balance_monitor.recording import make_recording, TalosScene
-from balance_monitor.replay import negative_intervals, Replay, ReplayError
-from balance_monitor.replay_plots import on_frames
+from balance_monitor.replay import negative_intervals, Replay, ReplayError, Series
 from balance_monitor.stages import EstimatorStage
 from conftest import REPOSITORY
 import numpy as np
@@ -281,11 +280,15 @@ def test_a_topic_of_the_wrong_type_is_named(single_support, tmp_path, capsys):
         'sensor_msgs/msg/JointState' in error
 
 
-def test_plotted_margins_break_at_frames_without_a_region():
-    # Frame 2 had no region (no contact): its margin was not published.
-    times, values = on_frames([(0.0, 0.1), (0.004, 0.2)], [0.0, 0.002, 0.004])
-    assert times.tolist() == [0.0, 0.002, 0.004]
+def test_a_series_at_every_frame_is_nan_where_it_has_no_value():
+    # The plotted margins break there: frames 2 and 4 had no region (no contact).
+    margin = Series()
+    margin.append(0.0, 0.1)
+    margin.append(0.004, 0.2)
+    values = margin.at([0.0, 0.002, 0.004, 0.006])
     assert values[0] == 0.1 and math.isnan(values[1]) and values[2] == 0.2
+    assert math.isnan(values[3])
+    assert np.isnan(Series().at([0.0, 1.0])).all()
 
 
 def test_replay_command_writes_report_and_plots(single_support, tmp_path, capsys):
