@@ -92,6 +92,11 @@ class Pipeline:
         return [topic for topic in self.routes if topic in INPUT_TOPICS
                 or topic not in OUTPUT_TOPICS]
 
+    def take_rejections(self) -> List[Rejection]:
+        """Return the inputs dropped since the last call, and forget them."""
+        rejections, self.rejections = self.rejections, []
+        return rejections
+
     def runs_on(self, topic: str) -> bool:
         """Whether a stage fed here subscribes to ``topic``."""
         return bool(self._running_routes.get(topic))

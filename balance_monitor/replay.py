@@ -23,7 +23,7 @@ from typing import Dict, List, Optional
 
 from balance_monitor.config import bundled_config, ConfigError, read_parameter_file
 from balance_monitor.margin import Margin
-from balance_monitor.pipeline import Pipeline, STAGE_NAMES
+from balance_monitor.pipeline import Pipeline, Rejection, STAGE_NAMES
 from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
                                            ReplayError, run_estimator)
 from msg_conversions.common import Stamp
@@ -226,6 +226,8 @@ class Replay:
         self.wall_s = 0.0
         self.duration_s = 0.0
         self.lowest_margin_m = float('inf')
+        self.rejected_inputs = 0
+        self.first_rejection: Optional[Rejection] = None
 
     def _needed(self) -> Dict[str, str]:
         needed = {'joint_states': INPUT_TYPES['joint_states']}
@@ -301,7 +303,7 @@ class Replay:
         try:
             for item in run_estimator(self.bag, [connection.id for connection in connections],
                                       self.parameters, forwarded, self.parallel):
-                pipeline.rejections.extend(item.rejections)
+                self._count_rejections(item.rejections)
                 message = item.data
                 if message is not None and item.topic not in pipeline.serialized_topics:
                     message = self.typestore.deserialize_cdr(message, msgtypes[item.topic])
@@ -314,6 +316,7 @@ class Replay:
                     writer.write(outputs[out_topic], time_ns, data)
                     self.counts[out_topic] = self.counts.get(out_topic, 0) + 1
                     self._observe(out_topic, out_message, (time_ns - start_ns) * 1e-9)
+                self._count_rejections(pipeline.take_rejections())
                 if item.health is not None:
                     pipeline.estimator.health = item.health
                     self._write_diagnostics(writer, outputs['/diagnostics'], time_ns)
@@ -330,6 +333,12 @@ class Replay:
         self.wall_s = time.perf_counter() - started
         self.duration_s = (reader.end_time - start_ns) * 1e-9
         self._name_snapshots()
+
+    def _count_rejections(self, rejections: List[Rejection]) -> None:
+        """Count dropped inputs; keep the first (the report names it)."""
+        if rejections and self.first_rejection is None:
+            self.first_rejection = rejections[0]
+        self.rejected_inputs += len(rejections)
 
     def _write_diagnostics(self, writer, connection, time_ns: int) -> None:
         stamp = Stamp(time_ns // 10**9, time_ns % 10**9)
@@ -405,9 +414,9 @@ class Replay:
                                  for time_s, names in timeline.contact_sets],
             'solve_us': {'p50': _percentile(solve, 50), 'p99': _percentile(solve, 99)},
             'speed_x_realtime': self.duration_s / self.wall_s if self.wall_s else None,
-            'rejected_inputs': len(self.pipeline.rejections),
-            'first_rejection': asdict(self.pipeline.rejections[0])
-            if self.pipeline.rejections else None,
+            'rejected_inputs': self.rejected_inputs,
+            'first_rejection': asdict(self.first_rejection)
+            if self.first_rejection is not None else None,
         }
 
 

@@ -99,7 +99,6 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
                   if connection.id in connection_ids]
         for connection, time_ns, raw in reader.messages(connections=wanted):
             topic = connection.topic.lstrip('/')
-            rejected = len(pipeline.rejections)
             outputs = []
             if pipeline.runs_on(topic):   # the estimator's outputs are all CDR bytes
                 message = raw if topic in serialized else reader.deserialize(
@@ -109,7 +108,7 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
             if time_ns >= next_diagnostics_ns:
                 health = copy.deepcopy(estimator.health)
                 next_diagnostics_ns = time_ns + DIAGNOSTICS_PERIOD_NS
-            rejections = pipeline.rejections[rejected:]
+            rejections = pipeline.take_rejections()   # a long, bad recording piles none up
             if outputs or rejections or health is not None or topic in forwarded:
                 yield EstimatedInput(time_ns, topic, bytes(raw) if topic in forwarded else None,
                                      outputs, rejections, health)
