@@ -89,18 +89,18 @@ class WeightedStage(Stage):
         self.mass_kg: Optional[float] = mass_kg or None
         self.gravity_mps2 = gravity_mps2
         self._urdf: Optional[str] = None
+        self._description_mass_kg: Optional[float] = None
         if self.mass_kg is None:
             self.health.update(STALE, 'waiting for robot_description (or set the mass)')
 
     def set_weight(self, mass_kg: float, gravity_mps2: float) -> None:
-        """Take new parameter values (mass 0: keep the mass from robot_description)."""
+        """Take new parameter values (mass 0: the mass from robot_description, once known)."""
         self.mass_parameter_kg = mass_kg
         self.gravity_mps2 = gravity_mps2
-        if mass_kg:
-            self.mass_kg = mass_kg
+        self.mass_kg = mass_kg or self._description_mass_kg
 
     def on_robot_description(self, message) -> List[Output]:
-        """Take the mass from the URDF (unless the mass is set); a bad URDF is an ERROR."""
+        """Keep the URDF's mass, used while the mass parameter is 0; a bad URDF is an ERROR."""
         if message.data == self._urdf:   # published again (a looping play): nothing new
             return []
         try:
@@ -109,6 +109,7 @@ class WeightedStage(Stage):
             self.health.update(ERROR, f'robot_description rejected: {error}')
             return []
         self._urdf = message.data
+        self._description_mass_kg = mass
         if not self.mass_parameter_kg:
             self.mass_kg = mass
             self.events.append(f'mass from robot_description: {mass:.3f} kg')

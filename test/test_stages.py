@@ -12,6 +12,7 @@ from msg_conversions.diagnostics import STALE
 from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import point_stamped_cdr
 import numpy as np
+import pytest
 from ros_harness import TALOS_CONFIG
 from rosbags.typesys import get_typestore, Stores
 
@@ -139,3 +140,14 @@ def test_a_commanded_com_that_stops_coming_is_no_longer_drawn():
     assert commanded_marker_action(100.0) == 0   # drawn
     assert commanded_marker_action(100.5) == 0   # drawn: none for 0.5 s, not more
     assert commanded_marker_action(101.01) == 2   # none for 1.01 s: deleted
+
+
+def test_mass_set_back_to_zero_is_the_urdfs_again():
+    solver = build_solver_stage(FACTORY, {**read_parameter_file(TALOS_CONFIG, 'x'),
+                                          'mass': 60.0}.__getitem__)
+    solver.on_robot_description(FACTORY.make('std_msgs/msg/String', data=talos_urdf()))
+    assert solver.weight() == (60.0, 9.81)   # the parameter wins while it is set
+    solver.set_weight(0.0, 9.81)
+    assert solver.weight()[0] == pytest.approx(estimator().estimator.model.mass_kg)
+    solver.set_weight(75.0, 9.81)
+    assert solver.weight() == (75.0, 9.81)

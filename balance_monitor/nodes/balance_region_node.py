@@ -5,10 +5,10 @@ balance_region: the static-equilibrium polygon, the margins and the RViz markers
 
 Subscribes ``contacts`` (the polygon is recomputed only when the set changes beyond
 ``contact_tolerance``), ``com`` (``region/margin`` on every message), ``com_target`` and
-``chebyshev/com_radius`` (``region/target_margin``), ``com_commanded`` (drawn only) and, while
-``mass`` is 0, ``robot_description``. Publishes ``region/polygon`` (PolygonStamped,
-transient-local), the margins (Float64 [m], positive inside) and ``region/markers`` at most at
-``markers_rate``. The work is :class:`balance_monitor.stages.RegionStage`'s.
+``chebyshev/com_radius`` (``region/target_margin``), ``com_commanded`` (drawn only) and
+``robot_description`` (its mass counts while ``mass`` is 0). Publishes ``region/polygon``
+(PolygonStamped, transient-local), the margins (Float64 [m], positive inside) and
+``region/markers`` at most at ``markers_rate``. The work is :class:`balance_monitor.stages.RegionStage`'s.
 """
 
 from balance_monitor.config import REGION_PARAMETERS, stage_values
@@ -36,8 +36,7 @@ class BalanceRegionNode(BalanceNode):
                         'region/margin': (Float64, OUTPUT_QOS),
                         'region/target_margin': (Float64, OUTPUT_QOS),
                         'region/markers': (MarkerArray, OUTPUT_QOS)})
-        if self.stage.mass_kg is None:
-            self.subscribe_description()
+        self.subscribe_description()   # its mass counts whenever the mass parameter is 0
         stage = self.stage
         self.subscribe(PointCloud2, 'contacts', stage.on_contacts, SENSOR_QOS, serialized=True)
         self.subscribe(PointStamped, 'com', stage.on_com, SENSOR_QOS, serialized=True)

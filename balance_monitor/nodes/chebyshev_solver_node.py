@@ -4,10 +4,10 @@
 chebyshev_solver: the CoM target and the guaranteed CoM radius of each contact set.
 
 Subscribes ``contacts`` and ``com`` (the measured CoM: the target is the near-optimal CoM
-closest to it) and, while the ``mass`` parameter is 0, ``robot_description``. On every contact
-set it publishes ``com_target`` (PointStamped, the contacts' stamp), ``chebyshev/radius`` (r
-[N]) and ``chebyshev/com_radius`` (r_com [m], 0 when no guarantee holds). An infeasible set
-publishes both radii as 0 and no target. The work is
+closest to it) and ``robot_description`` (its mass counts while the ``mass`` parameter is 0). On
+every contact set it publishes ``com_target`` (PointStamped, the contacts' stamp),
+``chebyshev/radius`` (r [N]) and ``chebyshev/com_radius`` (r_com [m], 0 when no guarantee
+holds). An infeasible set publishes both radii as 0 and no target. The work is
 :class:`balance_monitor.stages.SolverStage`'s.
 """
 
@@ -35,8 +35,7 @@ class ChebyshevSolverNode(BalanceNode):
         self.advertise({'com_target': (PointStamped, OUTPUT_QOS),
                         'chebyshev/radius': (Float64, OUTPUT_QOS),
                         'chebyshev/com_radius': (Float64, OUTPUT_QOS)})
-        if self.stage.mass_kg is None:
-            self.subscribe_description()
+        self.subscribe_description()   # its mass counts whenever the mass parameter is 0
         self.subscribe(PointStamped, 'com', self.stage.on_com, SENSOR_QOS, serialized=True)
         self.subscribe(PointCloud2, 'contacts', self.stage.on_contacts, SENSOR_QOS,
                        serialized=True)
