@@ -8,7 +8,8 @@ Subscribes ``contacts`` (the polygon is recomputed only when the set changes bey
 ``chebyshev/com_radius`` (``region/target_margin``), ``com_commanded`` (drawn only) and
 ``robot_description`` (its mass counts while ``mass`` is 0). Publishes ``region/polygon``
 (PolygonStamped, transient-local), the margins (Float64 [m], positive inside) and
-``region/markers`` at most at ``markers_rate``. The work is :class:`balance_monitor.stages.RegionStage`'s.
+``region/markers`` at most at ``markers_rate``. The work is
+:class:`balance_monitor.stages.RegionStage`'s.
 """
 
 from balance_monitor.config import REGION_PARAMETERS, stage_values
