@@ -12,7 +12,7 @@ the region in another, and hands the estimator's outputs on in the order it publ
 
 from collections import deque
 from dataclasses import dataclass
-from typing import Callable, Collection, Dict, Iterable, List, Sequence, Tuple
+from typing import Any, Callable, Collection, Dict, Iterable, List, Mapping, Sequence, Tuple
 
 from balance_monitor.config import FORCE, INPUT_TOPICS, OUTPUT_TOPICS
 from balance_monitor.input_error import InputError
@@ -43,17 +43,19 @@ class Pipeline:
     contact_estimator, chebyshev_solver and balance_region in one process.
 
     :param factory: builds the output messages (rosbags for the replay).
-    :param lookup: parameter name -> value, as in the nodes' parameter file.
+    :param parameters: each node's parameters by node name (``contact_estimator`` …), each a
+        ``name -> value`` mapping as the node gets from its parameter file; unset: default.
     :param running: the stages fed here (all are built; the others' inputs are ignored).
     :raises ConfigError: an invalid parameter.
     """
 
-    def __init__(self, factory: MessageFactory, lookup: Callable,
+    def __init__(self, factory: MessageFactory, parameters: Mapping[str, Mapping[str, Any]],
                  running: Collection[str] = STAGE_NAMES):
         """Build the stages and their subscriptions."""
-        self.estimator = build_estimator_stage(factory, lookup)
-        self.solver = build_solver_stage(factory, lookup)
-        self.region = build_region_stage(factory, lookup)
+        self.estimator = build_estimator_stage(factory,
+                                               parameters['contact_estimator'].__getitem__)
+        self.solver = build_solver_stage(factory, parameters['chebyshev_solver'].__getitem__)
+        self.region = build_region_stage(factory, parameters['balance_region'].__getitem__)
         self.stages: Dict[str, Stage] = {'contact_estimator': self.estimator,
                                          'chebyshev_solver': self.solver,
                                          'balance_region': self.region}

@@ -157,13 +157,15 @@ def _qos(latched: bool) -> Qos:
                zero, zero, QosLiveliness.AUTOMATIC, zero, False)
 
 
-def read_config(path: Optional[Path]) -> dict:
-    """Return the three nodes' parameters from one parameter file (default: talos.yaml)."""
+def read_config(path: Optional[Path]) -> Dict[str, dict]:
+    """
+    Return each node's parameters, by node name, from one parameter file (default talos.yaml).
+
+    Each node gets ``/**`` and its own section, as ``--params-file`` gives them: a value set
+    for one node (its ``solver``, its ``input_timeout_s``) is not the others'.
+    """
     path = Path(path) if path else bundled_config('talos.yaml')
-    values: dict = {}
-    for node in STAGE_NAMES:
-        values.update(read_parameter_file(path, node))
-    return values
+    return {node: read_parameter_file(path, node) for node in STAGE_NAMES}
 
 
 class _Progress:
@@ -216,11 +218,11 @@ class Replay:
         self.factory = RosbagsFactory(self.typestore)
         try:
             # The estimator runs in replay_source; its stage here only holds its health.
-            self.pipeline = Pipeline(self.factory, self.parameters.__getitem__,
+            self.pipeline = Pipeline(self.factory, self.parameters,
                                      [name for name in STAGE_NAMES if name != ESTIMATOR])
         except ConfigError as error:
             raise ReplayError(str(error)) from None
-        self.names = list(self.parameters.get('contacts.names', []))
+        self.names = list(self.parameters[ESTIMATOR].get('contacts.names', []))
         self.timeline = Timeline()
         self.counts: Dict[str, int] = {}
         self.wall_s = 0.0
@@ -231,9 +233,10 @@ class Replay:
 
     def _needed(self) -> Dict[str, str]:
         needed = {'joint_states': INPUT_TYPES['joint_states']}
-        if not self.parameters.get('urdf_path'):
+        estimator = self.parameters[ESTIMATOR]
+        if not estimator.get('urdf_path'):
             needed['robot_description'] = INPUT_TYPES['robot_description']
-        if not self.parameters.get('fixed_base', False):
+        if not estimator.get('fixed_base', False):
             needed['base_pose'] = INPUT_TYPES['base_pose']
         for topic in self.pipeline.input_topics:
             if topic not in INPUT_TYPES:

@@ -85,14 +85,14 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
 
     :param connection_ids: the connections to read (rosbags numbers them the same way each
         time the bag is opened).
-    :param parameters: the three nodes' parameters.
+    :param parameters: each node's parameters, by node name (see :class:`Pipeline`).
     :param forwarded: the topics another stage subscribes to: their messages are passed on.
     :raises ReplayError: the bag is corrupt or truncated.
     """
     typestore = get_typestore(Stores.ROS2_JAZZY)
     reader = open_bag(bag, typestore)
     try:
-        pipeline = Pipeline(RosbagsFactory(typestore), parameters.__getitem__, (ESTIMATOR,))
+        pipeline = Pipeline(RosbagsFactory(typestore), parameters, (ESTIMATOR,))
         serialized, estimator = pipeline.serialized_topics, pipeline.estimator
         next_diagnostics_ns = reader.start_time   # at the first message, then once a second
         wanted = [connection for connection in reader.connections

@@ -315,6 +315,19 @@ def test_config_errors_are_one_line(single_support, tmp_path, capsys):
     assert "'contacts.left_foot.force_off_n': 90.0 N must be below force_on_n" in error
 
 
+def test_each_stage_gets_its_own_nodes_parameters(single_support, tmp_path):
+    # As with --params-file: '/**' for all, a node's section for that node only.
+    config = tmp_path / 'per_node.yaml'
+    config.write_text(CONFIG.read_text() + (
+        'chebyshev_solver:\n  ros__parameters:\n    solver: highs\n'
+        'balance_region:\n  ros__parameters:\n    input_timeout_s: 2.0\n'
+        'contact_estimator:\n  ros__parameters:\n    input_timeout_s: 0.25\n'))
+    pipeline = Replay(single_support[0], tmp_path / 'out', config).pipeline
+    assert pipeline.solver.solver.solver == 'highs'
+    assert pipeline.region.tracker.computer.solver == 'daqp'
+    assert (pipeline.estimator.input_timeout_s, pipeline.region.input_timeout_s) == (0.25, 2.0)
+
+
 def test_replay_error_for_an_unknown_storage(single_support, tmp_path):
     with pytest.raises(ReplayError, match="expected 'mcap' or 'sqlite3'"):
         Replay(single_support[0], tmp_path / 'out', storage='rosbag1')
