@@ -132,8 +132,8 @@ class RobotModel:
 
         :param names: joint names (continuous joints included: their angle, unwrapped or not).
         :param positions_rad: positions [rad or m], same length as ``names``.
-        :raises RobotModelError: unequal lengths, NaN/Inf or an unknown joint name; nothing is
-            changed then.
+        :raises RobotModelError: unequal lengths, NaN/Inf, an unknown or a repeated joint name;
+            nothing is changed then.
         """
         positions = np.asarray(positions_rad, dtype=float)
         if len(names) != len(positions):
@@ -156,6 +156,9 @@ class RobotModel:
                    if name not in self._joint_index and name not in self._continuous_index]
         if unknown:
             raise RobotModelError(f'unknown joint names: {", ".join(unknown)}')
+        if len(set(names)) != len(names):
+            repeated = sorted({name for name in names if names.count(name) > 1})
+            raise RobotModelError(f'joint names repeat: {", ".join(repeated)}')
         rows = [row for row, name in enumerate(names) if name in self._joint_index]
         continuous = [row for row, name in enumerate(names) if name in self._continuous_index]
         self._indexed_names = names

@@ -172,6 +172,7 @@ def test_hand_contact_switches_with_hysteresis(harness):
     ('nan_joint', 'joint_states: joint positions contain NaN or Inf: leg_left_1_joint'),
     ('unequal_lengths', 'joint_states: 32 joint names but 31 positions'),
     ('unknown_joint', 'unknown joint names: no_such_joint'),
+    ('repeated_joint', 'joint_states: joint names repeat: leg_left_1_joint'),
     ('zero_quaternion', 'quaternion of zero norm'),
     ('wrench_unknown_frame', "frame 'no_such_frame' is not in the model"),
     ('nan_wrench', 'left_foot wrench: wrench contains NaN or Inf'),
@@ -190,6 +191,8 @@ def test_bad_input_is_dropped_with_a_diagnostic(harness, bad_input, expected):
     elif bad_input == 'unknown_joint':
         harness.publish_state(q, STANDING_LOAD_N, bad_stamp,
                               joint_names=names[:-1] + ['no_such_joint'])
+    elif bad_input == 'repeated_joint':
+        harness.publish_state(q, STANDING_LOAD_N, bad_stamp, joint_names=names[:-1] + names[:1])
     elif bad_input == 'zero_quaternion':
         zero = q.copy()
         zero[3:7] = 0.0
@@ -202,7 +205,7 @@ def test_bad_input_is_dropped_with_a_diagnostic(harness, bad_input, expected):
     estimator = harness.nodes[0]
     assert harness.spin_until(lambda: expected in estimator.health.message), \
         estimator.health.message
-    if bad_input in ('nan_joint', 'unequal_lengths', 'unknown_joint'):
+    if bad_input in ('nan_joint', 'unequal_lengths', 'unknown_joint', 'repeated_joint'):
         # A rejected joint state produces no output: nothing carries its stamp.
         assert not any(message.header.stamp == bad_stamp
                        for message in harness.received['contacts'])
