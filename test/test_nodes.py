@@ -272,6 +272,19 @@ def test_lifted_off_the_ground_the_region_is_empty_and_the_margin_stops(harness)
     assert len(harness.last('region/polygon').polygon.points) >= 3
 
 
+def test_a_namespaced_node_names_its_namespace_in_diagnostics():
+    # Two robots' nodes publish on the same /diagnostics.
+    live = Harness([lambda context: NODE_CLASSES[1](
+        context=context, namespace='robot1', parameter_overrides=talos_parameters())])
+    try:
+        live.nodes[0].publish_health()
+        assert live.spin_until(lambda: any(
+            (status.name, status.hardware_id) == ('robot1/chebyshev_solver', '/robot1')
+            for array in live.received['/diagnostics'] for status in array.status))
+    finally:
+        live.close()
+
+
 def test_invalid_parameter_update_is_rejected_and_changes_nothing(harness):
     estimator = harness.nodes[0]
     before = estimator.get_parameter('contacts.left_foot.force_off_n').value

@@ -229,15 +229,21 @@ class BalanceNode(Node):
             self.apply_parameters()
 
     def publish_health(self) -> None:
-        """Publish the node's DiagnosticArray (STALE when inputs stopped)."""
+        """
+        Publish the node's DiagnosticArray (STALE when inputs stopped).
+
+        The status is named by the node's name with its namespace (``robot1/balance_region``;
+        ``balance_region`` at the root), so that two robots' nodes can be told apart.
+        """
         timeout = self.value('input_timeout_s')
         health = self.stage.health
         if self._last_input_s is not None and health.level != STALE and \
                 time.monotonic() - self._last_input_s > timeout:
             health.update(STALE, f'no input for more than {timeout:g} s')
         now = self.get_clock().now().seconds_nanoseconds()
-        self._diagnostics.publish(diagnostic_array(self.factory, Stamp(*now), self.get_name(),
-                                                   self.get_namespace(), health))
+        self._diagnostics.publish(diagnostic_array(
+            self.factory, Stamp(*now), self.get_fully_qualified_name().lstrip('/'),
+            self.get_namespace(), health))
 
 
 @contextlib.contextmanager
