@@ -106,6 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
     replay_parser.add_argument('--config', default=None, metavar='YAML',
                                help='parameter file (default: the bundled talos.yaml)')
     replay_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    replay_parser.add_argument('--namespace', default='/', metavar='NS',
+                               help="the nodes' namespace on the robot (default /): topics "
+                                    'are read and written under it')
     replay_parser.add_argument('--plot', default=None, metavar='DIR', help='write PNG plots')
     replay_parser.add_argument('--report', default=None, metavar='FILE.json',
                                help='write the JSON report')
@@ -163,7 +166,7 @@ def run_replay(arguments) -> int:
     """Run ``replay``; return the exit status."""
     from balance_monitor.replay import Replay, replay_summary
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
-                    arguments.storage)
+                    arguments.storage, namespace=arguments.namespace)
     report = replay.run(progress=sys.stderr.isatty())
     if arguments.report:
         Path(arguments.report).write_text(json.dumps(report, indent=2))

@@ -31,6 +31,38 @@ OUTPUT_TOPICS = ('contacts', 'contacts/frames', 'com', 'com_target', 'chebyshev/
 # A ROS 2 topic name: relative, absolute (/) or private (~/); tokens of letters, digits and
 # underscores, none starting with a digit (substitutions such as {node} are not taken).
 _TOPIC_NAME = re.compile(r'(~/|/)?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*')
+_NAMESPACE = re.compile(r'/?([A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*)?/?')
+
+
+def namespace_name(namespace: str) -> str:
+    """
+    Return a namespace in its full form (``/`` or ``/talos``); ``talos`` and ``/talos/`` too.
+
+    :raises ValueError: not a ROS namespace.
+    """
+    if not _NAMESPACE.fullmatch(namespace):
+        raise ValueError(f'{namespace!r} is not a ROS namespace (letters, digits and '
+                         'underscores between slashes)')
+    return '/' + namespace.strip('/')
+
+
+def resolve_topic(name: str, namespace: str = '/', node_name: str = '') -> str:
+    """
+    Return a topic's full name as ROS 2 resolves it for a node.
+
+    Absolute names stay; relative ones go under the namespace, private ones (``~/``) under
+    the node's name in it: ``joint_states`` in ``/talos`` is ``/talos/joint_states``.
+
+    :param name: the topic as configured.
+    :param namespace: the node's namespace, full form (see :func:`namespace_name`).
+    :param node_name: the node's name, for private names.
+    """
+    if name.startswith('/'):
+        return name
+    base = namespace.rstrip('/')
+    if name.startswith('~/'):
+        return f'{base}/{node_name}/{name[2:]}'
+    return f'{base}/{name}'
 
 
 class ConfigError(ValueError):

@@ -21,7 +21,8 @@ import sys
 import time
 from typing import Dict, List, Optional
 
-from balance_monitor.config import bundled_config, ConfigError, read_parameter_file
+from balance_monitor.config import (bundled_config, ConfigError, namespace_name,
+                                    read_parameter_file, resolve_topic)
 from balance_monitor.margin import Margin
 from balance_monitor.pipeline import Pipeline, Rejection, STAGE_NAMES
 from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
@@ -197,15 +198,22 @@ class Replay:
     :param storage: output storage, ``mcap`` or ``sqlite3``.
     :param parallel: run the estimator in a second process; None: when there are two CPUs.
         The outputs are the same either way.
+    :param namespace: the nodes' namespace on the robot: the bag's topics are read, and the
+        outputs written, under it (``/talos/joint_states`` for ``/talos``), as the nodes
+        resolve their names.
     """
 
     def __init__(self, bag: Path, out: Path, config: Optional[Path] = None,
-                 storage: str = 'mcap', parallel: Optional[bool] = None):
+                 storage: str = 'mcap', parallel: Optional[bool] = None, namespace: str = '/'):
         """Check the arguments (nothing is read or written yet)."""
         self.bag, self.out, self.storage = Path(bag), Path(out), storage
         self.parallel = parallel
         if storage not in ('mcap', 'sqlite3'):
             raise ReplayError(f"--storage: expected 'mcap' or 'sqlite3', got {storage!r}")
+        try:
+            self.namespace = namespace_name(namespace)
+        except ValueError as error:
+            raise ReplayError(f'--namespace: {error}') from None
         if not self.bag.exists():
             raise ReplayError(f'{self.bag}: no such bag')
         if self.out.exists():
@@ -254,23 +262,32 @@ class Replay:
                 shutil.rmtree(partial, ignore_errors=True)
         return self.report()
 
-    def _connections(self, reader: AnyReader) -> list:
-        available = {connection.topic.lstrip('/'): connection
+    def _full_name(self, topic: str) -> str:
+        """Return a topic's name in the bag: resolved as the nodes resolve it."""
+        return resolve_topic(topic, self.namespace, ESTIMATOR)
+
+    def _connections(self, reader: AnyReader) -> dict:
+        """Return the bag's connection of each topic the pipeline reads, by pipeline name."""
+        # rosbag2 stores full names; a bag written by other tools may leave the slash out.
+        available = {'/' + connection.topic.lstrip('/'): connection
                      for connection in reader.connections}
         needed = self._needed()
-        missing = [topic for topic in needed if topic not in available]
+        missing = [self._full_name(topic) for topic in needed
+                   if self._full_name(topic) not in available]
         if missing:
             listing = ', '.join(f'{topic} ({connection.msgtype})' for topic, connection in
                                 sorted(available.items())) or 'nothing'
             raise ReplayError(f'{self.bag}: missing topics {", ".join(missing)}; the bag has '
                               f'{listing}')
+        found = {topic: available[self._full_name(topic)] for topic in needed}
         for topic, msgtype in needed.items():
-            if available[topic].msgtype != msgtype:
-                raise ReplayError(f'{self.bag}: topic {topic} has type '
-                                  f'{available[topic].msgtype}, expected {msgtype}')
-        optional = [available[topic] for topic in ('com_commanded',) if topic in available
-                    and available[topic].msgtype == INPUT_TYPES['com_commanded']]
-        return [available[topic] for topic in needed] + optional
+            if found[topic].msgtype != msgtype:
+                raise ReplayError(f'{self.bag}: topic {self._full_name(topic)} has type '
+                                  f'{found[topic].msgtype}, expected {msgtype}')
+        commanded = available.get(self._full_name('com_commanded'))
+        if commanded is not None and commanded.msgtype == INPUT_TYPES['com_commanded']:
+            found['com_commanded'] = commanded
+        return found
 
     def _replay(self, partial: Path, progress: bool) -> None:
         reader = open_bag(self.bag, self.typestore)
@@ -284,7 +301,7 @@ class Replay:
                 raise ReplayError(f'{self.out}: cannot write: {error}') from None
             try:
                 outputs = {topic: writer.add_connection(
-                    topic, msgtype, typestore=self.typestore,
+                    self._full_name(topic), msgtype, typestore=self.typestore,
                     offered_qos_profiles=[_qos(topic == 'region/polygon')])
                     for topic, msgtype in OUTPUT_TYPES.items()}
                 self._loop(reader, connections, writer, outputs,
@@ -294,17 +311,17 @@ class Replay:
         finally:
             reader.close()
 
-    def _loop(self, reader, connections, writer, outputs, bar: _Progress) -> None:
+    def _loop(self, reader, connections: dict, writer, outputs, bar: _Progress) -> None:
         start_ns = reader.start_time
         serialize = self.typestore.serialize_cdr
         pipeline = self.pipeline
-        msgtypes = {connection.topic.lstrip('/'): connection.msgtype
-                    for connection in connections}
+        msgtypes = {topic: connection.msgtype for topic, connection in connections.items()}
         forwarded = [topic for topic in msgtypes if pipeline.runs_on(topic)]
         started = time.perf_counter()
         items = 0
         try:
-            for item in run_estimator(self.bag, [connection.id for connection in connections],
+            for item in run_estimator(self.bag, {connection.id: topic for topic, connection
+                                                 in connections.items()},
                                       self.parameters, forwarded, self.parallel):
                 self._count_rejections(item.rejections)
                 message = item.data

@@ -18,7 +18,7 @@ from pathlib import Path
 import signal
 import struct
 import traceback
-from typing import Collection, Iterator, List, NamedTuple, Optional, Tuple
+from typing import Collection, Iterator, List, Mapping, NamedTuple, Optional, Tuple
 
 from balance_monitor.pipeline import Pipeline, Rejection
 from msg_conversions.diagnostics import Health
@@ -47,7 +47,7 @@ class EstimatedInput(NamedTuple):
     Messages that leave nothing for the replay (most sensor readings) are not passed on.
 
     :ivar time_ns: its log time [ns].
-    :ivar topic: its topic (no leading slash).
+    :ivar topic: its topic, as the pipeline names it (``joint_states``, a wrench topic).
     :ivar data: its bytes when a stage of the replay subscribes to it too, else None.
     :ivar outputs: what the estimator published on it: (topic, CDR bytes), in order.
     :ivar rejections: the estimator's rejections of it.
@@ -78,13 +78,13 @@ def open_bag(bag: Path, typestore) -> AnyReader:
     return reader
 
 
-def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dict,
+def estimated_inputs(bag: Path, topics: Mapping[int, str], parameters: dict,
                      forwarded: Collection[str]) -> Iterator[EstimatedInput]:
     """
     Read the bag's messages on some connections and run the estimator on them.
 
-    :param connection_ids: the connections to read (rosbags numbers them the same way each
-        time the bag is opened).
+    :param topics: the connections to read, by id (rosbags numbers them the same way each
+        time the bag is opened), each with the pipeline's name of its topic.
     :param parameters: each node's parameters, by node name (see :class:`Pipeline`).
     :param forwarded: the topics another stage subscribes to: their messages are passed on.
     :raises ReplayError: the bag is corrupt or truncated.
@@ -96,9 +96,9 @@ def estimated_inputs(bag: Path, connection_ids: Collection[int], parameters: dic
         serialized, estimator = pipeline.serialized_topics, pipeline.estimator
         next_diagnostics_ns = reader.start_time   # at the first message, then once a second
         wanted = [connection for connection in reader.connections
-                  if connection.id in connection_ids]
+                  if connection.id in topics]
         for connection, time_ns, raw in reader.messages(connections=wanted):
-            topic = connection.topic.lstrip('/')
+            topic = topics[connection.id]
             outputs = []
             if pipeline.runs_on(topic):   # the estimator's outputs are all CDR bytes
                 message = raw if topic in serialized else reader.deserialize(
@@ -176,7 +176,7 @@ def _usable_cpus() -> int:
         return os.cpu_count() or 1
 
 
-def run_estimator(bag: Path, connection_ids: Collection[int], parameters: dict,
+def run_estimator(bag: Path, topics: Mapping[int, str], parameters: dict,
                   forwarded: Collection[str], parallel: Optional[bool] = None
                   ) -> Iterator[EstimatedInput]:
     """
@@ -187,7 +187,7 @@ def run_estimator(bag: Path, connection_ids: Collection[int], parameters: dict,
 
     :param parallel: use a second process; None: when this one may run on two CPUs or more.
     """
-    arguments = (bag, frozenset(connection_ids), parameters, frozenset(forwarded))
+    arguments = (bag, dict(topics), parameters, frozenset(forwarded))
     if parallel is None:
         parallel = _usable_cpus() >= 2
     if parallel and 'fork' in multiprocessing.get_all_start_methods():

@@ -4,8 +4,9 @@
 
 import math
 
-from balance_monitor.config import (ConfigError, contact_candidates, read_parameter_file,
-                                    SOLVER_PARAMETERS, stage_values)
+from balance_monitor.config import (ConfigError, contact_candidates, namespace_name,
+                                    read_parameter_file, resolve_topic, SOLVER_PARAMETERS,
+                                    stage_values)
 from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import ContactSwitch
 from balance_monitor.polygon import PolygonComputer
@@ -222,6 +223,25 @@ def test_wrench_topics_of_every_ros_form_are_taken():
         values = {**read_parameter_file(TALOS_CONFIG, 'x'),
                   'contacts.left_foot.wrench_topic': topic}
         assert contact_candidates(values.__getitem__)[0].wrench_topic == topic
+
+
+@pytest.mark.parametrize('name, namespace, full', [
+    ('joint_states', '/', '/joint_states'),
+    ('joint_states', '/talos', '/talos/joint_states'),
+    ('/sensors/left_ankle', '/talos', '/sensors/left_ankle'),
+    ('~/ft', '/talos', '/talos/contact_estimator/ft'),
+    ('~/ft', '/', '/contact_estimator/ft'),
+])
+def test_topics_resolve_as_ros_resolves_them(name, namespace, full):
+    assert resolve_topic(name, namespace, 'contact_estimator') == full
+
+
+def test_namespaces_take_every_form_and_nothing_else():
+    assert [namespace_name(text) for text in ('', '/', 'talos', '/talos/', '/a/b')] == \
+        ['/', '/', '/talos', '/talos', '/a/b']
+    for bad in ('ta los', '//talos', '/9a', 'a//b'):
+        with pytest.raises(ValueError, match='is not a ROS namespace'):
+            namespace_name(bad)
 
 
 def test_world_frame_is_required():

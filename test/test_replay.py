@@ -47,7 +47,9 @@ def rectangle_margin_m(centre_xy, half_length, half_width, point_xy) -> float:
 def read_outputs(bag, topic):
     """Return [(log time ns, message)] of a topic of a bag."""
     with AnyReader([bag], default_typestore=TYPESTORE) as reader:
-        connections = [c for c in reader.connections if c.topic == topic]
+        connections = [c for c in reader.connections
+                       if c.topic.lstrip('/') == topic.lstrip('/')]
+        assert connections, f'{bag} has no {topic}'   # none would read every topic
         return [(time_ns, reader.deserialize(raw, connection.msgtype))
                 for connection, time_ns, raw in reader.messages(connections=connections)]
 
@@ -129,7 +131,7 @@ def test_the_estimator_in_a_second_process_writes_the_same_bag(single_support, t
     for key in ('topics', 'margin', 'conservativeness', 'contact_switches', 'rejected_inputs'):
         assert parallel[key] == report[key]
     written = without_timings(tmp_path / 'one')
-    assert {topic for topic, _, _ in written} >= {'contacts', 'region/margin', '/diagnostics'}
+    assert {topic for topic, _, _ in written} >= {'/contacts', '/region/margin', '/diagnostics'}
     assert without_timings(tmp_path / 'two') == written
 
 
@@ -263,8 +265,8 @@ def test_a_bag_without_the_needed_topics_lists_what_it_has(tmp_path, capsys):
     status, _, error = run_cli(capsys, 'replay', str(tmp_path / 'bag'), '-o',
                                str(tmp_path / 'out'))
     assert status == 2
-    assert 'missing topics joint_states, robot_description, base_pose' in error
-    assert 'the bag has chatter (std_msgs/msg/String)' in error
+    assert 'missing topics /joint_states, /robot_description, /base_pose' in error
+    assert 'the bag has /chatter (std_msgs/msg/String)' in error
 
 
 def test_a_topic_of_the_wrong_type_is_named(single_support, tmp_path, capsys):
@@ -276,8 +278,37 @@ def test_a_topic_of_the_wrong_type_is_named(single_support, tmp_path, capsys):
     status, _, error = run_cli(capsys, 'replay', str(tmp_path / 'bag'), '-o',
                                str(tmp_path / 'out'))
     assert status == 2
-    assert 'topic joint_states has type std_msgs/msg/String, expected ' \
+    assert 'topic /joint_states has type std_msgs/msg/String, expected ' \
         'sensor_msgs/msg/JointState' in error
+
+
+def test_a_namespaced_bag_and_an_absolute_wrench_topic_replay_as_the_nodes_resolve_them(
+        single_support, tmp_path):
+    # As recorded from nodes started in /talos, the left ankle's sensor on an absolute name.
+    bag, _ = single_support
+    moved = tmp_path / 'talos_bag'
+    renamed = {'left_ankle_ft': '/sensors/left_ankle'}
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader, \
+            Writer(moved, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        connections = {c.id: writer.add_connection(
+            renamed.get(c.topic.lstrip('/'), '/talos/' + c.topic.lstrip('/')), c.msgtype,
+            typestore=TYPESTORE) for c in reader.connections}
+        for connection, time_ns, raw in reader.messages():
+            writer.write(connections[connection.id], time_ns, raw)
+    config = tmp_path / 'absolute.yaml'
+    config.write_text(CONFIG.read_text().replace('wrench_topic: left_ankle_ft',
+                                                 'wrench_topic: /sensors/left_ankle'))
+    plain = Replay(bag, tmp_path / 'plain').run()
+    with pytest.raises(ReplayError, match='missing topics /joint_states'):
+        Replay(moved, tmp_path / 'root', config).run()
+    report = Replay(moved, tmp_path / 'out', config, namespace='talos').run()
+    assert report['margin'] == plain['margin']
+    assert report['contact_switches'] == plain['contact_switches']
+    with AnyReader([tmp_path / 'out'], default_typestore=TYPESTORE) as reader:
+        topics = {connection.topic for connection in reader.connections}
+    assert {'/talos/region/margin', '/talos/contacts', '/diagnostics'} <= topics
+    with pytest.raises(ReplayError, match="--namespace: 'ta los' is not a ROS namespace"):
+        Replay(moved, tmp_path / 'bad', config, namespace='ta los')
 
 
 def test_a_series_at_every_frame_is_nan_where_it_has_no_value():
