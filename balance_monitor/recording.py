@@ -439,7 +439,7 @@ def write_recording(path: Path, scene: TalosScene, frames: Sequence[Frame], seed
                      'left_hand': 'left_wrist_ft', 'right_hand': 'right_wrist_ft'}
     with Writer(path, version=9, storage_plugin=plugin) as writer:
         connections = {topic: writer.add_connection(
-            topic, msgtype, typestore=typestore,
+            '/' + topic, msgtype, typestore=typestore,   # full names, as ros2 bag records
             offered_qos_profiles=[_qos(topic == 'robot_description')])
             for topic, msgtype in TOPICS.items()}
 

@@ -233,7 +233,7 @@ def test_a_cut_sensor_message_is_dropped_and_reported(single_support, tmp_path, 
                        for c in reader.connections}
         joint_states = 0
         for connection, time_ns, raw in reader.messages():
-            if connection.topic == 'joint_states':
+            if connection.topic == '/joint_states':
                 joint_states += 1
                 if joint_states == 100:
                     raw = raw[:40]
