@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 from balance_monitor.chebyshev import ChebyshevResult, ChebyshevSolver
+from balance_monitor.contact import centroid_m
 from balance_monitor.margin import Margin, margin
 from balance_monitor.polygon import DEFAULT_PRECISION_M, EquilibriumPolygon, PolygonComputer
 from balance_monitor.qp_backends import DEFAULT_SOLVER
@@ -35,7 +36,7 @@ class Analysis:
 
 def contact_centroid_xy(scenario: Scenario) -> np.ndarray:
     """Return the mean horizontal position of the contacts [m]."""
-    return np.mean([contact.position_m for contact in scenario.contacts], axis=0)[:2]
+    return centroid_m(scenario.contacts)[:2]
 
 
 def analyze(scenario: Scenario, com_xy=None, precision_m: float = DEFAULT_PRECISION_M,

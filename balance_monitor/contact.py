@@ -10,6 +10,7 @@ both half sizes are zero, a point.
 
 from dataclasses import dataclass
 import math
+from typing import Sequence
 
 import numpy as np
 
@@ -134,6 +135,18 @@ class Contact:
         local[:, 0] = signs[:, 0] * self.half_length_m
         local[:, 1] = signs[:, 1] * self.half_width_m
         return np.asarray(self.position_m) + local @ self.rotation.T
+
+
+def centroid_m(contacts: Sequence[Contact]) -> np.ndarray:
+    """
+    Return the mean position of contacts [m], world frame (at least one contact).
+
+    Taken relative to the first one, so that coordinates near the largest float do not
+    overflow in the sum.
+    """
+    first = np.asarray(contacts[0].position_m, dtype=float)
+    return first + np.mean([np.asarray(contact.position_m) - first for contact in contacts],
+                           axis=0)
 
 
 def _number(contact: str, field_name: str, value) -> float:

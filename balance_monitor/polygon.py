@@ -22,7 +22,7 @@ import math
 import time
 from typing import Sequence
 
-from balance_monitor.contact import Contact
+from balance_monitor.contact import centroid_m, Contact
 from balance_monitor.equilibrium import build_equilibrium, EMPTY_CONTACT_SET, EquilibriumModel
 from balance_monitor.qp_backends import (COST, DEFAULT_SOLVER, INFEASIBLE, INFINITY,
                                          make_backend, OPTIMAL, QpProblem)
@@ -138,7 +138,7 @@ class PolygonComputer:
         if not contacts:
             return EquilibriumPolygon(STATUS_INFEASIBLE, message=EMPTY_CONTACT_SET)
         start = time.perf_counter()
-        reference = np.mean([contact.position_m for contact in contacts], axis=0)
+        reference = centroid_m(contacts)
         model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
         search = _Search(self._backend, self._problem(model), self.precision_m,
                          self.clip_half_size_m)

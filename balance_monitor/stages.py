@@ -23,6 +23,7 @@ from balance_monitor.chebyshev import ChebyshevResult, ChebyshevSolver, FEASIBLE
 from balance_monitor.config import (contact_candidates, ContactCandidate,
                                     ESTIMATOR_PARAMETERS, REGION_PARAMETERS, SOLVER_PARAMETERS,
                                     stage_values)
+from balance_monitor.contact import centroid_m
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.input_error import InputError
 from balance_monitor.margin import Margin
@@ -290,8 +291,7 @@ class SolverStage(WeightedStage):
         stamp, contacts, mass_kg, gravity_mps2 = read
         reference = self.reference_m
         if reference is None:
-            reference = np.mean([contact.position_m for contact in contacts], axis=0) \
-                if contacts else np.zeros(3)
+            reference = centroid_m(contacts) if contacts else np.zeros(3)
         result = self.result = self.solver.solve(contacts, mass_kg, gravity_mps2, reference)
         self.health.values = {'status': result.status, 'radius_n': f'{result.radius_n:.3f}',
                               'com_radius_m': f'{result.r_com_m:.4f}',

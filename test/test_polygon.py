@@ -6,7 +6,7 @@ import math
 
 from balance_monitor.bench import scene
 from balance_monitor.chebyshev import ChebyshevSolver
-from balance_monitor.contact import Contact
+from balance_monitor.contact import centroid_m, Contact
 from balance_monitor.margin import margin, signed_distance_m
 from balance_monitor.polygon import PolygonComputer
 from conftest import quaternion, random_contact_set
@@ -115,6 +115,15 @@ def test_no_contact_gives_an_empty_region():
     assert polygon.status == 'infeasible' and polygon.is_empty
     assert 'contact set is empty' in polygon.message
     assert signed_distance_m(polygon, (0.0, 0.0)) is None
+
+
+def test_the_contacts_centroid_is_their_mean_and_does_not_overflow():
+    np.testing.assert_allclose(centroid_m([_flat('l', 0.2, 0.1), _flat('r', 0.0, -0.3)]),
+                               [0.1, -0.1, 0.0])
+    # A plain mean sums first: 2 x 1.7e308 is inf, and the polygon's vertices were NaN.
+    far = [_flat('l', 1.7e308, 0.1), _flat('r', 1.7e308, -0.1)]
+    assert centroid_m(far).tolist() == [1.7e308, 0.0, 0.0]
+    assert np.isfinite(PolygonComputer().compute(far, 90.0, GRAVITY).vertices_m).all()
 
 
 def test_force_ceilings_shrink_the_region():
