@@ -125,6 +125,8 @@ class ContactEstimator:
             if candidate.activation != ALWAYS}
         self._index = {candidate.name: index for index, candidate in enumerate(self.candidates)}
         self._wrench_stamps_s: Dict[str, float] = {}
+        # The last normal force each sensor read [N], for the diagnostics.
+        self.normal_forces_n: Dict[str, float] = {}
         self._base_stamp_s: Optional[float] = None
         self._has_joint_state = False
 
@@ -196,8 +198,10 @@ class ContactEstimator:
         # In the base frame: the same product, without kinematics after a new base pose.
         sensor = self.model.placement_in_base(frame_id)
         normal = self._contact_pose(self._index[contact], self.model.placement_in_base)[1][:, 2]
+        normal_force_n = float(normal @ (sensor.rotation @ force))
         self._wrench_stamps_s[contact] = stamp_s
-        return self._switches[contact].update(float(normal @ (sensor.rotation @ force)), stamp_s)
+        self.normal_forces_n[contact] = normal_force_n
+        return self._switches[contact].update(normal_force_n, stamp_s)
 
     def _contact_pose(self, index: int, placement) -> Tuple[np.ndarray, np.ndarray]:
         """

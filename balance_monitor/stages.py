@@ -251,6 +251,10 @@ class EstimatorStage(Stage):
         com_x, com_y, com_z = estimate.com_m.tolist()
         self.health.values = {'active_contacts': active,
                               'com_m': f'{com_x:.4f} {com_y:.4f} {com_z:.4f}'}
+        # What each sensor reads along its contact's normal: a sign or frame mistake shows.
+        for contact, force_n in self.estimator.normal_forces_n.items():
+            self.health.values[f'{contact}_normal_force_n'] = f'{force_n:.1f}'
+
         if estimate.warnings:
             self.health.update(WARN, '; '.join(estimate.warnings))
         else:

@@ -92,6 +92,13 @@ def stand(stage, seconds: float) -> dict:
     return dict(stage.on_joint_state(joint_state(stage, seconds)))
 
 
+def test_the_diagnostics_show_each_sensors_normal_force():
+    stage = estimator()
+    stand(stage, 1.0)
+    assert stage.health.values['left_foot_normal_force_n'] == '400.0'
+    assert stage.health.values['left_hand_normal_force_n'] == '0.0'
+
+
 def test_the_same_robot_description_again_changes_nothing():
     # `balance-monitor play --loop` publishes it at every start.
     description = FACTORY.make('std_msgs/msg/String', data=talos_urdf())
