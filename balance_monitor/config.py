@@ -156,6 +156,9 @@ CONTACT_PARAMETERS = (
           "'always' or 'force' (active while the sensed normal force says so)", read_only=True),
     _spec('contacts.{name}.wrench_topic', '', 'string',
           'WrenchStamped topic of the force sensor (activation: force)', read_only=True),
+    _spec('contacts.{name}.wrench_on_robot', True, 'bool',
+          "the sensor's wrench is the environment's on the robot; false: the robot's on the "
+          'environment (negated)'),
     _spec('contacts.{name}.force_on_n', 50.0, 'double',
           'normal force above which the contact becomes active', 'N', 0.0, 1e6),
     _spec('contacts.{name}.force_off_n', 20.0, 'double',
@@ -202,6 +205,8 @@ class ContactCandidate:
     :ivar force_on_n: switch-on normal force [N].
     :ivar force_off_n: switch-off normal force [N].
     :ivar min_hold_s: least time between two switches [s].
+    :ivar wrench_on_robot: the sensor's wrench is the one the environment exerts on the robot
+        (False: the one the robot exerts on the environment, which is negated).
     """
 
     name: str
@@ -217,6 +222,7 @@ class ContactCandidate:
     force_on_n: float
     force_off_n: float
     min_hold_s: float
+    wrench_on_robot: bool = True
 
 
 Lookup = Callable[[str], Any]
@@ -329,7 +335,8 @@ def _candidate(lookup: Lookup, name: str) -> ContactCandidate:
         half_length_m=values['half_length'], half_width_m=values['half_width'],
         max_normal_force_n=values['max_normal_force'], activation=values['activation'],
         wrench_topic=values['wrench_topic'], force_on_n=values['force_on_n'],
-        force_off_n=values['force_off_n'], min_hold_s=values['min_hold_s'])
+        force_off_n=values['force_off_n'], min_hold_s=values['min_hold_s'],
+        wrench_on_robot=values['wrench_on_robot'])
 
 
 def stage_values(specs: Sequence[ParameterSpec], lookup: Lookup) -> Dict[str, Any]:

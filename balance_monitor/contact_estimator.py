@@ -180,7 +180,8 @@ class ContactEstimator:
 
         :param contact: the contact the sensor belongs to.
         :param frame_id: model frame the force is expressed in.
-        :param force_n: force the environment exerts on the robot, in ``frame_id`` [N].
+        :param force_n: force the environment exerts on the robot, in ``frame_id`` [N] (the
+            robot's on the environment for a candidate whose ``wrench_on_robot`` is False).
         :param stamp_s: the reading's time [s].
         :raises EstimatorInputError: unknown frame, NaN/Inf, or no joint state yet.
         """
@@ -196,9 +197,12 @@ class ContactEstimator:
         if contact not in self._switches:
             raise EstimatorInputError(f'wrench of {contact}: not a force-activated contact')
         # In the base frame: the same product, without kinematics after a new base pose.
+        index = self._index[contact]
         sensor = self.model.placement_in_base(frame_id)
-        normal = self._contact_pose(self._index[contact], self.model.placement_in_base)[1][:, 2]
+        normal = self._contact_pose(index, self.model.placement_in_base)[1][:, 2]
         normal_force_n = float(normal @ (sensor.rotation @ force))
+        if not self.candidates[index].wrench_on_robot:
+            normal_force_n = -normal_force_n
         self._wrench_stamps_s[contact] = stamp_s
         self.normal_forces_n[contact] = normal_force_n
         return self._switches[contact].update(normal_force_n, stamp_s)

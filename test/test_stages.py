@@ -22,9 +22,10 @@ SENSORS = {'left_foot': 'leg_left_6_link', 'right_foot': 'leg_right_6_link',
            'left_hand': 'wrist_left_ft_link', 'right_hand': 'wrist_right_ft_link'}
 
 
-def estimator():
-    """Return the Talos estimator stage with its model loaded."""
-    stage = build_estimator_stage(FACTORY, read_parameter_file(TALOS_CONFIG, 'x').__getitem__)
+def estimator(**changes):
+    """Return the Talos estimator stage with its model loaded (parameters changed by name)."""
+    values = {**read_parameter_file(TALOS_CONFIG, 'x'), **changes}
+    stage = build_estimator_stage(FACTORY, values.__getitem__)
     stage.load_model(talos_urdf())
     return stage
 
@@ -97,6 +98,16 @@ def test_the_diagnostics_show_each_sensors_normal_force():
     stand(stage, 1.0)
     assert stage.health.values['left_foot_normal_force_n'] == '400.0'
     assert stage.health.values['left_hand_normal_force_n'] == '0.0'
+
+
+def test_a_sensor_that_gives_the_robots_wrench_on_the_environment_is_negated():
+    stage = estimator(**{'contacts.left_foot.wrench_on_robot': False})
+    for contact in SENSORS:
+        load = {'left_foot': -400.0, 'right_foot': 400.0}.get(contact, 0.0)
+        stage.on_wrench(contact, wrench(contact, 1.0, load))
+    outputs = dict(stage.on_joint_state(joint_state(stage, 1.0)))
+    assert read_contacts(outputs['contacts']).indices == (0, 1)
+    assert stage.health.values['left_foot_normal_force_n'] == '400.0'
 
 
 def test_the_same_robot_description_again_changes_nothing():
