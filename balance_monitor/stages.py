@@ -254,9 +254,13 @@ class EstimatorStage(Stage):
         # What each sensor reads along its contact's normal: a sign or frame mistake shows.
         for contact, force_n in self.estimator.normal_forces_n.items():
             self.health.values[f'{contact}_normal_force_n'] = f'{force_n:.1f}'
-
-        if estimate.warnings:
-            self.health.update(WARN, '; '.join(estimate.warnings))
+        warnings = list(estimate.warnings)
+        if not estimate.contacts:   # nothing can balance the robot: say why first
+            warnings.insert(0, 'no active contact: every sensor reads below its force_on_n'
+                            if self.candidates else
+                            'no candidate contacts: contacts.names is empty')
+        if warnings:
+            self.health.update(WARN, '; '.join(warnings))
         else:
             self.health.update(OK, f'{len(estimate.contacts)} active contacts')
         outputs = [('contacts', contacts_to_cloud(stamp, frame, estimate.contacts,

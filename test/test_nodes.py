@@ -258,6 +258,9 @@ def test_lifted_off_the_ground_the_region_is_empty_and_the_margin_stops(harness)
     assert harness.last('region/polygon').polygon.points == []
     assert region.health.level == 2 and 'contact set is empty' in region.health.message
     assert harness.nodes[1].health.level == 2
+    assert harness.nodes[0].health.level == 1 and \
+        harness.nodes[0].health.message == 'no active contact: every sensor reads below its ' \
+        'force_on_n'
     assert harness.received['region/margin'] == []
     assert harness.received['region/target_margin'] == []
     harness.time_ns += 10**9   # past the markers period

@@ -8,7 +8,7 @@ from balance_monitor.robots import talos_urdf
 from balance_monitor.stages import build_estimator_stage, build_region_stage, build_solver_stage
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
-from msg_conversions.diagnostics import STALE
+from msg_conversions.diagnostics import STALE, WARN
 from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import point_stamped_cdr
 import numpy as np
@@ -91,6 +91,14 @@ def stand(stage, seconds: float) -> dict:
     for contact in SENSORS:
         stage.on_wrench(contact, wrench(contact, seconds, 400.0 if 'foot' in contact else 0.0))
     return dict(stage.on_joint_state(joint_state(stage, seconds)))
+
+
+def test_no_candidate_contact_is_a_warning_that_says_so():
+    stage = estimator(**{'contacts.names': []})
+    assert [topic for topic, _ in stage.on_joint_state(joint_state(stage, 1.0))] == \
+        ['contacts', 'contacts/frames', 'com']
+    assert stage.health.level == WARN
+    assert stage.health.message.startswith('no candidate contacts: contacts.names is empty; ')
 
 
 def test_the_diagnostics_show_each_sensors_normal_force():
