@@ -47,7 +47,7 @@ def _recorded_qos(connection) -> QoSProfile:
 
 
 def play(bag: Path, rate: float = 1.0, loop: bool = False,
-         context: Optional[Context] = None) -> int:
+         context: Optional[Context] = None, topics: Optional[Sequence[str]] = None) -> int:
     """
     Publish a bag at its recorded timing (times ``1 / rate``); return the messages sent.
 
@@ -55,7 +55,10 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
     :param rate: playback speed factor (2: twice as fast).
     :param loop: start again at the end, until interrupted.
     :param context: rclpy context (initialised here when None).
-    :raises BagToolError: unreadable bag, or a message type rclpy does not know.
+    :param topics: publish only these (a robot's bag holds many topics, some of types this
+        machine lacks); None: all.
+    :raises BagToolError: unreadable bag, a topic it lacks, or a message type rclpy does
+        not know.
     """
     if not rate > 0.0:
         raise BagToolError(f'--rate must be positive, got {rate}')
@@ -74,19 +77,21 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
         except (ReaderError, AnyReaderError, OSError, ValueError, KeyError) as error:
             raise BagToolError(f'{bag}: not a readable rosbag2 recording ({error})') from None
         try:
+            connections = _chosen(bag, reader.connections, topics)
             publishers = {}
-            for connection in reader.connections:
+            for connection in connections:
                 try:
                     message_type = factory.message_class(connection.msgtype)
                 except (ImportError, AttributeError, ValueError):
                     raise BagToolError(f'{bag}: unknown message type {connection.msgtype} '
-                                       f'on {connection.topic}') from None
+                                       f'on {connection.topic} (--topics leaves it out)'
+                                       ) from None
                 publishers[connection.id] = node.create_publisher(
                     message_type, connection.topic, _recorded_qos(connection))
             _await_subscribers(publishers.values())
             while rclpy.ok(context=context):
                 start_wall, start_bag = time.monotonic(), reader.start_time
-                for connection, time_ns, raw in reader.messages():
+                for connection, time_ns, raw in reader.messages(connections=connections):
                     due = start_wall + (time_ns - start_bag) * 1e-9 / rate
                     delay = due - time.monotonic()
                     if delay > 0.0:
@@ -102,6 +107,20 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
         if own_context:
             rclpy.try_shutdown(context=context)
     return sent
+
+
+def _chosen(bag: Path, connections: Sequence, topics: Optional[Sequence[str]]) -> list:
+    """Return the connections of the chosen topics (full names: a leading slash or not)."""
+    if topics is None:
+        return list(connections)
+    wanted = {'/' + topic.lstrip('/') for topic in topics}
+    present = {'/' + connection.topic.lstrip('/') for connection in connections}
+    missing = sorted(wanted - present)
+    if missing:
+        raise BagToolError(f'{bag}: no topic {", ".join(missing)}; the bag has '
+                           f'{", ".join(sorted(present)) or "nothing"}')
+    return [connection for connection in connections
+            if '/' + connection.topic.lstrip('/') in wanted]
 
 
 def _await_subscribers(publishers, timeout_s: float = 3.0) -> None:

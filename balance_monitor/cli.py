@@ -116,6 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
     play_parser.add_argument('bag', help='rosbag2 folder or file')
     play_parser.add_argument('--rate', type=_positive, default=1.0, help='speed factor')
     play_parser.add_argument('--loop', action='store_true', help='play again at the end')
+    play_parser.add_argument('--topics', nargs='+', default=None, metavar='T',
+                             help='publish only these topics (default: all)')
     record_parser = commands.add_parser('record', help='record topics from DDS to MCAP')
     record_parser.add_argument('out', help='bag folder to create')
     record_parser.add_argument('--topics', nargs='+', required=True, help='topics to record')
@@ -128,7 +130,8 @@ def run_play(arguments) -> int:
     """Run ``play``; return the exit status."""
     from balance_monitor.bag_tools import play
     try:
-        sent = play(Path(arguments.bag), arguments.rate, arguments.loop)
+        sent = play(Path(arguments.bag), arguments.rate, arguments.loop,
+                    topics=arguments.topics)
     except KeyboardInterrupt:
         return 0
     print(f'published {sent} messages')

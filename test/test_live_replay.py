@@ -17,7 +17,8 @@ from balance_monitor.replay import Replay
 from conftest import REPOSITORY
 import pytest
 from rosbags.highlevel import AnyReader
-from rosbags.typesys import get_typestore, Stores
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 
 BIN = Path(sys.executable).parent
 CONFIG = REPOSITORY / 'config' / 'talos.yaml'
@@ -55,6 +56,27 @@ def test_play_rejects_what_is_not_a_bag(tmp_path):
     (tmp_path / 'empty').mkdir()
     with pytest.raises(BagToolError, match='not a readable rosbag2 recording'):
         play(tmp_path / 'empty')
+
+
+def test_play_publishes_only_the_chosen_topics(tmp_path):
+    # A robot's bag holds topics of types this machine lacks: --topics leaves them out.
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    typestore.register(get_types_from_msg('string name', 'vendor_msgs/msg/Thing'))
+    bag = tmp_path / 'bag'
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        chatter = writer.add_connection('/chatter', 'std_msgs/msg/String', typestore=typestore)
+        thing = writer.add_connection('/thing', 'vendor_msgs/msg/Thing', typestore=typestore)
+        for index in range(3):
+            message = typestore.types['std_msgs/msg/String'](data=str(index))
+            writer.write(chatter, index, typestore.serialize_cdr(message, 'std_msgs/msg/String'))
+        message = typestore.types['vendor_msgs/msg/Thing'](name='x')
+        writer.write(thing, 5, typestore.serialize_cdr(message, 'vendor_msgs/msg/Thing'))
+    with pytest.raises(BagToolError, match=r'unknown message type vendor_msgs/msg/Thing on '
+                                           r'/thing \(--topics leaves it out\)'):
+        play(bag)
+    with pytest.raises(BagToolError, match='no topic /nothing; the bag has /chatter, /thing'):
+        play(bag, topics=['nothing'])
+    assert play(bag, rate=100.0, topics=['chatter']) == 3
 
 
 def test_play_and_record_errors_exit_2(tmp_path, capsys):
