@@ -141,7 +141,8 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     :param duration_s: stop after this long [s] (None: until interrupted).
     :param context: rclpy context (initialised here when None).
     :return: messages written per topic.
-    :raises BagToolError: output exists, or a topic never appeared within 10 s.
+    :raises BagToolError: output exists, a topic never appeared within 10 s, or its type is
+        not installed here.
     """
     out = Path(out)
     if out.exists():
@@ -161,11 +162,20 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
                 for number in (signal.SIGINT, signal.SIGTERM)} if own_context else {}
     try:
         types = _discover(node, executor, names)
+        factory = RclpyFactory()
+        for name in names:   # before anything is written
+            try:
+                factory.message_class(types[name])
+            except (ImportError, AttributeError, ValueError):
+                raise BagToolError(f'cannot record {name}: its type {types[name]} is not '
+                                   'installed here') from None
+            if types[name] not in typestore.types:
+                raise BagToolError(f'cannot record {name}: rosbags does not know its type '
+                                   f'{types[name]}')
         writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
         with writer:
             connections = {name: writer.add_connection(name, types[name], typestore=typestore)
                            for name in names}
-            factory = RclpyFactory()
             for name in names:
                 latched = name.lstrip('/') in LATCHED_TOPICS
                 qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,

@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+from balance_monitor import bag_tools
 from balance_monitor.bag_tools import BagToolError, play
 from balance_monitor.cli import main
 from balance_monitor.compare import compare_margins
@@ -77,6 +78,16 @@ def test_play_publishes_only_the_chosen_topics(tmp_path):
     with pytest.raises(BagToolError, match='no topic /nothing; the bag has /chatter, /thing'):
         play(bag, topics=['nothing'])
     assert play(bag, rate=100.0, topics=['chatter']) == 3
+
+
+def test_record_refuses_a_type_not_installed_here_and_writes_nothing(tmp_path, monkeypatch):
+    # What discovery finds for a vendor's topic: a type this machine has no module for.
+    monkeypatch.setattr(bag_tools, '_discover',
+                        lambda node, executor, names: dict.fromkeys(names, 'vendor_msgs/msg/X'))
+    with pytest.raises(BagToolError, match='cannot record /thing: its type vendor_msgs/msg/X '
+                                           'is not installed here'):
+        bag_tools.record(tmp_path / 'out', ['thing'], duration_s=0.1)
+    assert not (tmp_path / 'out').exists()
 
 
 def test_play_and_record_errors_exit_2(tmp_path, capsys):
