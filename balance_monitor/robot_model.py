@@ -79,7 +79,7 @@ class RobotModel:
     def __init__(self, urdf_xml: str, fixed_base: bool = False):
         """Parse the URDF; raise :class:`RobotModelError` with pinocchio's reason if it fails."""
         if not isinstance(urdf_xml, str) or not urdf_xml.strip():
-            raise RobotModelError('robot_description is empty')
+            raise RobotModelError('the URDF is empty')
         try:
             if fixed_base:
                 self._model = pin.buildModelFromXML(urdf_xml)
@@ -87,7 +87,7 @@ class RobotModel:
                 self._model = pin.buildModelFromXML(urdf_xml, pin.JointModelFreeFlyer())
         except (RuntimeError, ValueError) as error:
             first_line = str(error).strip().splitlines()[0] if str(error).strip() else 'error'
-            raise RobotModelError(f'robot_description does not parse: {first_line}') from None
+            raise RobotModelError(f'the URDF does not parse: {first_line}') from None
         self.fixed_base = fixed_base
         self._data = self._model.createData()
         self._q = pin.neutral(self._model)

@@ -91,6 +91,17 @@ def test_a_wrench_topic_that_is_not_a_topic_name_exits_2_with_the_reason():
     assert 'Traceback' not in completed.stderr
 
 
+def test_a_urdf_path_that_does_not_parse_exits_2_naming_the_file(tmp_path):
+    urdf = tmp_path / 'broken.urdf'
+    urdf.write_text('<robot name="broken"')
+    completed = subprocess.run(
+        [str(BIN / 'contact_estimator'), '--ros-args', '--params-file', str(TALOS_CONFIG),
+         '-p', f'urdf_path:={urdf}'], capture_output=True, text=True, timeout=30)
+    assert completed.returncode == 2
+    assert f'contact_estimator: cannot start: urdf_path {urdf}: the URDF does not parse' in \
+        completed.stderr
+
+
 def test_a_teardown_that_hangs_is_ended_by_the_watchdog():
     code = ('import time\n'
             'from balance_monitor.nodes.base import shutdown_watchdog\n'

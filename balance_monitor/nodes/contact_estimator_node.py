@@ -46,6 +46,8 @@ class ContactEstimatorNode(BalanceNode):
                 self.stage.load_model(Path(urdf_path).read_text())
             except OSError as error:
                 raise RobotModelError(f'urdf_path: cannot read {urdf_path}: {error}') from None
+            except RobotModelError as error:
+                raise RobotModelError(f'urdf_path {urdf_path}: {error}') from None
         else:
             self.subscribe_description()
         self.subscribe(JointState, 'joint_states', self.stage.on_joint_state, SENSOR_QOS,
