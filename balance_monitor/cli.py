@@ -14,6 +14,7 @@ Bad input exits with status 2 and one line on standard error.
 import argparse
 import json
 import math
+import os
 from pathlib import Path
 import sys
 
@@ -168,6 +169,10 @@ def run_make_recording(arguments) -> int:
 def run_replay(arguments) -> int:
     """Run ``replay``; return the exit status."""
     from balance_monitor.replay import Replay, replay_summary
+    if arguments.report:   # found out before the replay, not after it
+        folder = Path(arguments.report).resolve().parent
+        if not folder.is_dir() or not os.access(folder, os.W_OK):
+            raise ValueError(f'--report: cannot write into {folder}')
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
                     arguments.storage, namespace=arguments.namespace)
     report = replay.run(progress=sys.stderr.isatty())

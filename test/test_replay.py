@@ -359,6 +359,15 @@ def test_each_stage_gets_its_own_nodes_parameters(single_support, tmp_path):
     assert (pipeline.estimator.input_timeout_s, pipeline.region.input_timeout_s) == (0.25, 2.0)
 
 
+def test_an_unwritable_report_is_refused_before_the_replay(single_support, tmp_path, capsys):
+    status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                               str(tmp_path / 'out'), '--report',
+                               str(tmp_path / 'no_such_folder' / 'report.json'))
+    assert status == 2
+    assert f'--report: cannot write into {tmp_path / "no_such_folder"}' in error
+    assert not (tmp_path / 'out').exists()
+
+
 def test_replay_error_for_an_unknown_storage(single_support, tmp_path):
     with pytest.raises(ReplayError, match="expected 'mcap' or 'sqlite3'"):
         Replay(single_support[0], tmp_path / 'out', storage='rosbag1')
