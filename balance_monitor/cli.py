@@ -169,10 +169,11 @@ def run_make_recording(arguments) -> int:
 def run_replay(arguments) -> int:
     """Run ``replay``; return the exit status."""
     from balance_monitor.replay import Replay, replay_summary
-    if arguments.report:   # found out before the replay, not after it
-        folder = Path(arguments.report).resolve().parent
-        if not folder.is_dir() or not os.access(folder, os.W_OK):
-            raise ValueError(f'--report: cannot write into {folder}')
+    # Found out before the replay, not after it.
+    if arguments.report:
+        _check_writable('--report', Path(arguments.report).resolve().parent)
+    if arguments.plot:
+        _check_writable('--plot', Path(arguments.plot).resolve(), create=True)
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
                     arguments.storage, namespace=arguments.namespace)
     report = replay.run(progress=sys.stderr.isatty())
@@ -183,6 +184,20 @@ def run_replay(arguments) -> int:
         save_replay_plots(Path(arguments.plot), replay.timeline)
     print(replay_summary(report, Path(arguments.out)))
     return 0
+
+
+def _check_writable(option: str, folder: Path, create: bool = False) -> None:
+    """
+    Raise ValueError unless files can be written into ``folder``.
+
+    :param create: the folder may not exist yet: then its nearest existing parent must be
+        writable.
+    """
+    existing = folder
+    while create and not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir() or not os.access(existing, os.W_OK):
+        raise ValueError(f'{option}: cannot write into {folder}')
 
 
 def run_latency(arguments) -> int:

@@ -359,12 +359,16 @@ def test_each_stage_gets_its_own_nodes_parameters(single_support, tmp_path):
     assert (pipeline.estimator.input_timeout_s, pipeline.region.input_timeout_s) == (0.25, 2.0)
 
 
-def test_an_unwritable_report_is_refused_before_the_replay(single_support, tmp_path, capsys):
+def test_an_unwritable_report_or_plot_folder_is_refused_first(single_support, tmp_path, capsys):
     status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
                                str(tmp_path / 'out'), '--report',
                                str(tmp_path / 'no_such_folder' / 'report.json'))
     assert status == 2
     assert f'--report: cannot write into {tmp_path / "no_such_folder"}' in error
+    (tmp_path / 'a_file').write_text('')
+    status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                               str(tmp_path / 'out'), '--plot', str(tmp_path / 'a_file'))
+    assert status == 2 and f'--plot: cannot write into {tmp_path / "a_file"}' in error
     assert not (tmp_path / 'out').exists()
 
 
