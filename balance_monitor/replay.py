@@ -21,12 +21,12 @@ import sys
 import time
 from typing import Dict, List, Optional
 
-from balance_monitor.config import (bundled_config, ConfigError, namespace_name,
-                                    read_parameter_file, resolve_topic)
+from balance_monitor.config import bundled_config, ConfigError, read_parameter_file
 from balance_monitor.margin import Margin
 from balance_monitor.pipeline import Pipeline, Rejection, STAGE_NAMES
 from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
                                            ReplayError, run_estimator)
+from balance_monitor.topic_names import namespace_name, resolve_topic
 from msg_conversions.common import Stamp
 from msg_conversions.contacts import contact_name, read_contacts
 from msg_conversions.diagnostics import diagnostic_array

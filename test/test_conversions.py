@@ -4,13 +4,13 @@
 
 import math
 
-from balance_monitor.config import (ConfigError, contact_candidates, namespace_name,
-                                    read_parameter_file, resolve_topic, SOLVER_PARAMETERS,
-                                    stage_values)
+from balance_monitor.config import (ConfigError, contact_candidates, read_parameter_file,
+                                    SOLVER_PARAMETERS, stage_values)
 from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import ContactSwitch
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.region_tracker import RegionTracker
+from balance_monitor.topic_names import namespace_name, resolve_topic
 from conftest import quaternion
 from geometry_msgs.msg import PoseArray
 from msg_conversions.common import MessageError, Stamp
