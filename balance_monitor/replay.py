@@ -363,7 +363,9 @@ class Replay:
     def _write_diagnostics(self, writer, connection, time_ns: int) -> None:
         stamp = Stamp(time_ns // 10**9, time_ns % 10**9)
         for name, stage in self.pipeline.stages.items():
-            message = diagnostic_array(self.factory, stamp, name, 'replay', stage.health)
+            # Named as the node names it in its namespace (see BalanceNode.publish_health).
+            node = f'{self.namespace}/{name}'.lstrip('/')
+            message = diagnostic_array(self.factory, stamp, node, 'replay', stage.health)
             writer.write(connection, time_ns,
                          self.typestore.serialize_cdr(message, OUTPUT_TYPES['/diagnostics']))
             self.counts['/diagnostics'] = self.counts.get('/diagnostics', 0) + 1

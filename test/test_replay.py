@@ -307,6 +307,9 @@ def test_a_namespaced_bag_and_an_absolute_wrench_topic_replay_as_the_nodes_resol
     with AnyReader([tmp_path / 'out'], default_typestore=TYPESTORE) as reader:
         topics = {connection.topic for connection in reader.connections}
     assert {'/talos/region/margin', '/talos/contacts', '/diagnostics'} <= topics
+    assert {message.status[0].name for _, message in read_outputs(tmp_path / 'out',
+                                                                  '/diagnostics')} == {
+        'talos/contact_estimator', 'talos/chebyshev_solver', 'talos/balance_region'}
     with pytest.raises(ReplayError, match="--namespace: 'ta los' is not a ROS namespace"):
         Replay(moved, tmp_path / 'bad', config, namespace='ta los')
 
