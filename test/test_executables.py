@@ -69,11 +69,17 @@ def test_a_signal_ends_a_waiting_node_with_status_0(signal_number):
     assert code == 0, process.stderr.read()
 
 
+def estimator_with(*parameters: str) -> subprocess.CompletedProcess:
+    """Run contact_estimator on talos.yaml with ``-p`` overrides, until it exits."""
+    arguments = [str(BIN / 'contact_estimator'), '--ros-args', '--params-file',
+                 str(TALOS_CONFIG)]
+    for parameter in parameters:
+        arguments += ['-p', parameter]
+    return subprocess.run(arguments, capture_output=True, text=True, timeout=30)
+
+
 def test_a_node_with_invalid_parameters_exits_2_with_the_reason():
-    completed = subprocess.run(
-        [str(BIN / 'contact_estimator'), '--ros-args', '--params-file', str(TALOS_CONFIG),
-         '-p', 'contacts.left_foot.force_off_n:=500.0'],
-        capture_output=True, text=True, timeout=30)
+    completed = estimator_with('contacts.left_foot.force_off_n:=500.0')
     assert completed.returncode == 2
     assert "parameter 'contacts.left_foot.force_off_n': 500.0 N must be below force_on_n" in \
         completed.stderr
@@ -81,10 +87,7 @@ def test_a_node_with_invalid_parameters_exits_2_with_the_reason():
 
 def test_a_wrench_topic_that_is_not_a_topic_name_exits_2_with_the_reason():
     # Before it was checked, rclpy's subscription raised a traceback out of the node.
-    completed = subprocess.run(
-        [str(BIN / 'contact_estimator'), '--ros-args', '--params-file', str(TALOS_CONFIG),
-         '-p', 'contacts.left_foot.wrench_topic:=left ankle'],
-        capture_output=True, text=True, timeout=30)
+    completed = estimator_with('contacts.left_foot.wrench_topic:=left ankle')
     assert completed.returncode == 2
     assert "parameter 'contacts.left_foot.wrench_topic': 'left ankle' is not a ROS topic" in \
         completed.stderr
@@ -94,9 +97,7 @@ def test_a_wrench_topic_that_is_not_a_topic_name_exits_2_with_the_reason():
 def test_a_urdf_path_that_does_not_parse_exits_2_naming_the_file(tmp_path):
     urdf = tmp_path / 'broken.urdf'
     urdf.write_text('<robot name="broken"')
-    completed = subprocess.run(
-        [str(BIN / 'contact_estimator'), '--ros-args', '--params-file', str(TALOS_CONFIG),
-         '-p', f'urdf_path:={urdf}'], capture_output=True, text=True, timeout=30)
+    completed = estimator_with(f'urdf_path:={urdf}')
     assert completed.returncode == 2
     assert f'contact_estimator: cannot start: urdf_path {urdf}: the URDF does not parse' in \
         completed.stderr

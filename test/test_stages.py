@@ -69,12 +69,18 @@ def test_readings_before_the_first_joint_state_count():
     assert read_contacts(outputs['contacts']).indices == (0, 1)
 
 
-def test_markers_are_built_only_while_wanted():
+def region_on_two_feet():
+    """Return the region stage (talos.yaml, 90 kg) after a double-support contact set."""
     lookup = read_parameter_file(TALOS_CONFIG, 'balance_region')
     stage = build_region_stage(FACTORY, {**lookup, 'mass': 90.0}.__getitem__)
     feet = (Contact('left', (0.0, 0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),
             Contact('right', (0.0, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0))
     stage.on_contacts(contacts_to_cloud(Stamp(0, 0), 'world', feet, (0, 1)))
+    return stage
+
+
+def test_markers_are_built_only_while_wanted():
+    stage = region_on_two_feet()
     wanted = [False]
     stage.wanted = lambda topic: topic == 'region/markers' and wanted[0]
     topics = []
@@ -144,11 +150,7 @@ def test_a_new_robot_description_keeps_the_contacts_from_its_first_frame():
 
 
 def test_a_commanded_com_that_stops_coming_is_no_longer_drawn():
-    lookup = read_parameter_file(TALOS_CONFIG, 'balance_region')
-    stage = build_region_stage(FACTORY, {**lookup, 'mass': 90.0}.__getitem__)
-    feet = (Contact('left', (0.0, 0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),
-            Contact('right', (0.0, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0))
-    stage.on_contacts(contacts_to_cloud(Stamp(0, 0), 'world', feet, (0, 1)))
+    stage = region_on_two_feet()
     # A controller that leaves its stamps unset: its CoM's age counts by the measured CoM's.
     stage.on_commanded(FACTORY.make('geometry_msgs/msg/PointStamped',
                                     header=header(FACTORY, Stamp(0, 0), 'world'),
