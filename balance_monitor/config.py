@@ -91,6 +91,9 @@ ESTIMATOR_PARAMETERS = COMMON_PARAMETERS + (
           read_only=True),
     _spec('fixed_base', False, 'bool', 'the root link is the world frame (no base_pose)',
           read_only=True),
+    _spec('ignore_unknown_joints', False, 'bool',
+          'joint_states names the URDF lacks are skipped; false: such a message is rejected',
+          read_only=True),
     _spec('contacts.names', [], 'string_array', 'candidate contacts', read_only=True),
 )
 

@@ -74,9 +74,12 @@ class RobotModel:
 
     :param urdf_xml: the URDF document.
     :param fixed_base: True when the root link is the world frame (no floating base).
+    :param ignore_unknown_joints: joint names the model lacks are skipped (a robot that
+        publishes joints its URDF leaves out); False: they make a joint state an error.
     """
 
-    def __init__(self, urdf_xml: str, fixed_base: bool = False):
+    def __init__(self, urdf_xml: str, fixed_base: bool = False,
+                 ignore_unknown_joints: bool = False):
         """Parse the URDF; raise :class:`RobotModelError` with pinocchio's reason if it fails."""
         if not isinstance(urdf_xml, str) or not urdf_xml.strip():
             raise RobotModelError('the URDF is empty')
@@ -89,6 +92,7 @@ class RobotModel:
             first_line = str(error).strip().splitlines()[0] if str(error).strip() else 'error'
             raise RobotModelError(f'the URDF does not parse: {first_line}') from None
         self.fixed_base = fixed_base
+        self.ignore_unknown_joints = ignore_unknown_joints
         self._data = self._model.createData()
         self._q = pin.neutral(self._model)
         # Joints with one degree of freedom, by name: where their coordinate lies in q. A
@@ -132,8 +136,8 @@ class RobotModel:
 
         :param names: joint names (continuous joints included: their angle, unwrapped or not).
         :param positions_rad: positions [rad or m], same length as ``names``.
-        :raises RobotModelError: unequal lengths, NaN/Inf, an unknown or a repeated joint name;
-            nothing is changed then.
+        :raises RobotModelError: unequal lengths, NaN/Inf, a repeated joint name or (unless
+            ``ignore_unknown_joints``) an unknown one; nothing is changed then.
         """
         positions = np.asarray(positions_rad, dtype=float)
         if len(names) != len(positions):
@@ -154,7 +158,7 @@ class RobotModel:
     def _index_joints(self, names: tuple) -> None:
         unknown = [name for name in names
                    if name not in self._joint_index and name not in self._continuous_index]
-        if unknown:
+        if unknown and not self.ignore_unknown_joints:
             raise RobotModelError(f'unknown joint names: {", ".join(unknown)}')
         if len(set(names)) != len(names):
             repeated = sorted({name for name in names if names.count(name) > 1})
@@ -163,7 +167,7 @@ class RobotModel:
         continuous = [row for row, name in enumerate(names) if name in self._continuous_index]
         self._indexed_names = names
         self._q_indices = np.array([self._joint_index[names[row]] for row in rows], dtype=int)
-        self._rows = np.array(rows, dtype=int) if continuous else slice(None)
+        self._rows = np.array(rows, dtype=int) if continuous or unknown else slice(None)
         self._continuous_rows = np.array(continuous, dtype=int)
         self._continuous_q_indices = np.array(
             [self._continuous_index[names[row]] for row in continuous], dtype=int)

@@ -144,15 +144,17 @@ class EstimatorStage(Stage):
     :param candidates: candidate contacts.
     :param fixed_base: the model has no floating base.
     :param input_timeout_s: sensor readings older than this are reported stale [s].
+    :param ignore_unknown_joints: joint names the URDF lacks are skipped, not rejected.
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str,
                  candidates: Sequence[ContactCandidate], fixed_base: bool,
-                 input_timeout_s: float):
+                 input_timeout_s: float, ignore_unknown_joints: bool = False):
         """Start without a model."""
         super().__init__(factory, world_frame)
         self.candidates = tuple(candidates)
         self.fixed_base = fixed_base
+        self.ignore_unknown_joints = ignore_unknown_joints
         self.input_timeout_s = input_timeout_s
         self.estimator: Optional[ContactEstimator] = None
         self._urdf: Optional[str] = None
@@ -167,7 +169,8 @@ class EstimatorStage(Stage):
 
         :raises RobotModelError: the URDF does not parse, or lacks a contact frame.
         """
-        model = RobotModel(urdf, fixed_base=self.fixed_base)
+        model = RobotModel(urdf, fixed_base=self.fixed_base,
+                           ignore_unknown_joints=self.ignore_unknown_joints)
         self.estimator = ContactEstimator(model, self.candidates, self.input_timeout_s)
         self._urdf = urdf
         # A new model starts as the first did: readings wait for its first joint state.
@@ -437,7 +440,8 @@ def build_estimator_stage(factory: MessageFactory, lookup) -> EstimatorStage:
     """
     values = stage_values(ESTIMATOR_PARAMETERS, lookup)
     return EstimatorStage(factory, values['world_frame'], contact_candidates(lookup),
-                          values['fixed_base'], values['input_timeout_s'])
+                          values['fixed_base'], values['input_timeout_s'],
+                          values['ignore_unknown_joints'])
 
 
 def build_solver_stage(factory: MessageFactory, lookup) -> SolverStage:

@@ -275,6 +275,22 @@ def test_lifted_off_the_ground_the_region_is_empty_and_the_margin_stops(harness)
     assert len(harness.last('region/polygon').polygon.points) >= 3
 
 
+def test_a_joint_the_urdf_lacks_is_skipped_when_asked():
+    overrides = talos_parameters(ignore_unknown_joints=True)
+    live = Harness([lambda context: NODE_CLASSES[0](context=context,
+                                                    parameter_overrides=overrides)])
+    try:
+        live.publish_description()
+        assert live.spin_until(lambda: live.nodes[0].stage.estimator is not None)
+        names = list(live.joint_names) + ['gripper_finger_joint']
+        positions = [0.0] * len(names)
+        assert publish_until(live, lambda: live.publish_state(
+            live.configuration(), STANDING_LOAD_N, joint_names=names, positions=positions),
+            lambda: live.last('contacts') is not None and live.last('contacts').width == 2)
+    finally:
+        live.close()
+
+
 def test_a_namespaced_node_names_its_namespace_in_diagnostics():
     # Two robots' nodes publish on the same /diagnostics.
     live = Harness([lambda context: NODE_CLASSES[1](

@@ -127,3 +127,16 @@ def test_a_continuous_joint_is_set_by_its_angle():
     np.testing.assert_allclose(model.frame_placement('wheel_left_link').rotation,
                                data.oMf[reference.getFrameId('wheel_left_link')].rotation,
                                atol=1e-12)   # the rejected state changed nothing
+
+
+def test_unknown_joints_are_skipped_only_when_asked():
+    # A robot that publishes joints its URDF leaves out (a reduced model, a gripper).
+    names, positions = ['leg_left_4_joint', 'finger_joint'], [0.3, 1.0]
+    strict = RobotModel(talos_urdf())
+    with pytest.raises(RobotModelError, match='unknown joint names: finger_joint'):
+        strict.set_joint_positions(names, positions)
+    lenient = RobotModel(talos_urdf(), ignore_unknown_joints=True)
+    lenient.set_joint_positions(names, positions)
+    strict.set_joint_positions(names[:1], positions[:1])
+    np.testing.assert_allclose(lenient.com_m(), strict.com_m(), atol=0.0)
+    assert not np.allclose(lenient.com_m(), RobotModel(talos_urdf()).com_m())
