@@ -34,11 +34,6 @@ class Analysis:
     margin: Margin
 
 
-def contact_centroid_xy(scenario: Scenario) -> np.ndarray:
-    """Return the mean horizontal position of the contacts [m]."""
-    return centroid_m(scenario.contacts)[:2]
-
-
 def analyze(scenario: Scenario, com_xy=None, precision_m: float = DEFAULT_PRECISION_M,
             solver: str = DEFAULT_SOLVER) -> Analysis:
     """
@@ -50,7 +45,8 @@ def analyze(scenario: Scenario, com_xy=None, precision_m: float = DEFAULT_PRECIS
     :param precision_m: polygon precision [m].
     :param solver: QP backend for both computations.
     """
-    reference = contact_centroid_xy(scenario) if com_xy is None else np.asarray(com_xy, float)
+    reference = centroid_m(scenario.contacts)[:2] if com_xy is None else \
+        np.asarray(com_xy, float)
     chebyshev = ChebyshevSolver(solver).solve(scenario.contacts, scenario.mass_kg,
                                               scenario.gravity_mps2, reference,
                                               scenario.com_height_m)
