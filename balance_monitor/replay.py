@@ -29,7 +29,7 @@ from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR
 from balance_monitor.topic_names import namespace_name, resolve_topic
 from msg_conversions.common import Stamp
 from msg_conversions.contacts import contact_name, read_contacts
-from msg_conversions.diagnostics import diagnostic_array
+from msg_conversions.diagnostics import diagnostic_array, DroppedInputs
 from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import read_float64
 import numpy as np
@@ -238,6 +238,8 @@ class Replay:
         self.lowest_margin_m = float('inf')
         self.rejected_inputs = 0
         self.first_rejection: Optional[Rejection] = None
+        # What each stage dropped, for its /diagnostics as the node reports it.
+        self._dropped = {name: DroppedInputs() for name in STAGE_NAMES}
 
     def _needed(self) -> Dict[str, str]:
         needed = {'joint_states': INPUT_TYPES['joint_states']}
@@ -359,13 +361,16 @@ class Replay:
         if rejections and self.first_rejection is None:
             self.first_rejection = rejections[0]
         self.rejected_inputs += len(rejections)
+        for rejection in rejections:
+            self._dropped[rejection.stage].reject(rejection.reason)
 
     def _write_diagnostics(self, writer, connection, time_ns: int) -> None:
         stamp = Stamp(time_ns // 10**9, time_ns % 10**9)
         for name, stage in self.pipeline.stages.items():
             # Named as the node names it in its namespace (see BalanceNode.publish_health).
             node = f'{self.namespace}/{name}'.lstrip('/')
-            message = diagnostic_array(self.factory, stamp, node, 'replay', stage.health)
+            message = diagnostic_array(self.factory, stamp, node, 'replay',
+                                       self._dropped[name].report(stage.health))
             writer.write(connection, time_ns,
                          self.typestore.serialize_cdr(message, OUTPUT_TYPES['/diagnostics']))
             self.counts['/diagnostics'] = self.counts.get('/diagnostics', 0) + 1

@@ -16,6 +16,7 @@ from geometry_msgs.msg import PoseArray
 from msg_conversions.common import MessageError, Stamp
 from msg_conversions.contacts import (contact_frames, contacts_from_cloud, contacts_to_cloud,
                                       FLOAT_FIELDS, INDEX_FIELD, read_contacts)
+from msg_conversions.diagnostics import DroppedInputs, ERROR, Health, OK, STALE, WARN
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np
 import pytest
@@ -256,3 +257,25 @@ def test_parameter_file_errors_are_clear(tmp_path):
         read_parameter_file(broken, 'x')
     with pytest.raises(ConfigError, match='cannot read parameter file'):
         read_parameter_file(tmp_path / 'missing.yaml', 'x')
+
+
+def test_dropped_inputs_are_reported_once_and_never_hide_a_worse_state():
+    dropped = DroppedInputs()
+    dropped.reject('joint_states: bad')
+    dropped.reject('base_pose: worse')
+    # An OK stage becomes WARN with the count and the last reason, once.
+    report = dropped.report(Health(OK, '2 active contacts', {'com_m': '0 0 1'}))
+    assert (report.level, report.message) == (
+        WARN, '2 input(s) rejected since the last report; the last: base_pose: worse')
+    assert report.values == {'com_m': '0 0 1', 'rejected_inputs': '2', 'internal_errors': '0'}
+    assert dropped.report(Health(OK, 'fine')).message == 'fine'
+    # A stage that says something more pressing keeps its words.
+    dropped.reject('joint_states: bad')
+    stale = dropped.report(Health(STALE, 'waiting for robot_description'))
+    assert (stale.level, stale.message) == (STALE, 'waiting for robot_description')
+    assert stale.values['rejected_inputs'] == '3'
+    # A failure is an ERROR, whatever the stage says.
+    dropped.fail('com: ZeroDivisionError: x')
+    failed = dropped.report(Health(WARN, 'old base_pose'))
+    assert failed.level == ERROR and failed.message.endswith('com: ZeroDivisionError: x')
+    assert failed.values['internal_errors'] == '1'

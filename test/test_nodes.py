@@ -10,6 +10,7 @@ from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.monitor import NODE_CLASSES
 from balance_monitor.polygon import PolygonComputer
 from msg_conversions.contacts import contacts_from_cloud
+from msg_conversions.sensor_inputs import JointStateReader
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -217,6 +218,63 @@ def test_bad_input_is_dropped_with_a_diagnostic(harness, bad_input, expected):
         for array in harness.received['/diagnostics'] for status in array.status))
     stand(harness, q)   # the node still works
     assert expected not in estimator.health.message
+
+
+def estimator_reports(live: Harness) -> list:
+    """Return the estimator's statuses received on /diagnostics, after one more report."""
+    live.nodes[0].publish_health()
+    count = len(live.received['/diagnostics'])
+    assert live.spin_until(lambda: len(live.received['/diagnostics']) > count)
+    return [status for array in live.received['/diagnostics'] for status in array.status
+            if status.name == 'contact_estimator']
+
+
+def test_a_rejection_between_good_inputs_is_reported_on_diagnostics(harness):
+    # The good joint state after a bad one makes the stage OK again within milliseconds; the
+    # report of that second (from the timer or the one asked for here) says what was dropped.
+    q = harness.configuration()
+    stand(harness, q)
+    estimator = harness.nodes[0]
+    harness.received['/diagnostics'].clear()
+    harness.publish_state(q, STANDING_LOAD_N, positions=[math.nan] * len(harness.joint_names))
+    assert harness.spin_until(lambda: estimator.dropped.rejected_total == 1)
+    stand(harness, q)
+    assert estimator.health.level == 0
+    reports = [status for status in estimator_reports(harness) if status.level == b'\x01']
+    assert len(reports) == 1
+    assert reports[0].message.startswith('1 input(s) rejected since the last report; the '
+                                         'last: joint_states: joint positions contain NaN')
+    assert {value.key: value.value for value in reports[0].values}['rejected_inputs'] == '1'
+
+
+def test_an_internal_error_drops_the_input_and_the_node_goes_on(harness, monkeypatch):
+    q = harness.configuration()
+    stand(harness, q)
+    read = JointStateReader.read
+    failures = []
+
+    def fail_once(reader, data):
+        if not failures:
+            failures.append(data)
+            raise ZeroDivisionError('a defect')
+        return read(reader, data)
+
+    monkeypatch.setattr(JointStateReader, 'read', fail_once)
+    estimator = harness.nodes[0]
+    harness.received['/diagnostics'].clear()
+    harness.publish_state(q, STANDING_LOAD_N)
+    assert harness.spin_until(lambda: estimator.dropped.failed_total == 1)
+    stand(harness, q)   # the node still works
+    reports = estimator_reports(harness)
+    errors = [index for index, status in enumerate(reports) if status.level == b'\x02']
+    assert len(errors) == 1
+    failed = reports[errors[0]]
+    assert 'internal error' in failed.message
+    assert failed.message.endswith('the last: joint_states: ZeroDivisionError: a defect')
+    assert {value.key: value.value for value in failed.values}['internal_errors'] == '1'
+    # The next period, without a failure, is the stage's own health again.
+    later = reports[errors[0] + 1:] or estimator_reports(harness)[errors[0] + 1:]
+    assert later and later[-1].level == b'\x00'
 
 
 def test_a_urdf_that_does_not_parse_is_an_error_and_the_model_stays(harness):

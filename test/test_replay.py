@@ -249,6 +249,14 @@ def test_a_cut_sensor_message_is_dropped_and_reported(single_support, tmp_path, 
     assert report['topics']['region/margin'] == joint_states - 1
     assert 'rejected inputs: 1 (the first by contact_estimator, on joint_states: ' \
         'joint_states: truncated message (40 bytes))' in output
+    # /diagnostics says so too, as the node does, although the next joint state was good.
+    statuses = [status for _, message in read_outputs(tmp_path / 'out', '/diagnostics')
+                for status in message.status if status.name == 'contact_estimator']
+    warned = [status for status in statuses if status.level == 1]
+    assert [status.message for status in warned] == [
+        '1 input(s) rejected since the last report; the last: joint_states: truncated message '
+        '(40 bytes)']
+    assert {value.key: value.value for value in statuses[-1].values}['rejected_inputs'] == '1'
 
 
 def write_bag(path, topics):

@@ -7,13 +7,16 @@ Parameters are declared from :mod:`balance_monitor.config` specs, with descripto
 the unit and the range. An update is checked by the same functions that check start-up values,
 plus the node's own :meth:`BalanceNode.check_parameters`; an invalid update is rejected with
 its reason and changes nothing. Health is published at 1 Hz; an input older than
-``input_timeout_s`` makes the node STALE.
+``input_timeout_s`` makes the node STALE. An input that cannot be used is dropped and counted;
+one whose handling raises an unexpected error (a defect) is dropped too, logged with its
+traceback and reported as an ERROR, and the node goes on with the next.
 """
 
 import contextlib
 import faulthandler
 import sys
 import time
+import traceback
 from typing import Any, Callable, Dict, Iterable, Optional, Sequence
 
 from balance_monitor.config import check_value, ConfigError, ParameterSpec
@@ -22,7 +25,8 @@ from balance_monitor.nodes.local_bus import LocalBus
 from balance_monitor.stages import Stage
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
-from msg_conversions.diagnostics import diagnostic_array, ERROR, Health, STALE
+from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR, Health,
+                                         STALE)
 from msg_conversions.factory import RclpyFactory
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
@@ -89,6 +93,7 @@ class BalanceNode(Node):
         self._specs: Dict[str, tuple] = {}
         self._outputs: Dict[str, Any] = {}
         self._last_input_s: Optional[float] = None
+        self.dropped = DroppedInputs()
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_health)
 
@@ -160,19 +165,21 @@ class BalanceNode(Node):
             per-frame topic of the stages: taken from DDS without building a Python message).
         """
         def deliver(message):
-            self.feed(handler, *args, message)
+            self.feed(handler, *args, message, topic=topic)
         resolved = self.resolve_topic_name(topic)
         if self.bus is not None and self.bus.carries(resolved):
             self.bus.subscribe(resolved, deliver)
         else:
             self.create_subscription(message_type, topic, deliver, qos, raw=serialized)
 
-    def feed(self, handler, *args) -> None:
+    def feed(self, handler, *args, topic: str = '') -> None:
         """
         Run a stage handler: publish its outputs, or drop the input and report why.
 
         An output is a message object or, for the per-frame topics, its CDR bytes: rclpy
         publishes either, and the local bus hands it on as it is.
+
+        :param topic: the input's topic, named when its handling fails.
         """
         try:
             outputs = handler(*args)
@@ -180,6 +187,13 @@ class BalanceNode(Node):
             self.get_logger().warning(f'rejected input: {error}',
                                       throttle_duration_sec=WARNING_THROTTLE_S)
             self.stage.reject(error)
+            self.dropped.reject(str(error))
+            return
+        except Exception as error:   # a defect: this input is lost, not the node
+            self.get_logger().error(f'internal error on {topic or "an input"}, input dropped:\n'
+                                    f'{traceback.format_exc()}',
+                                    throttle_duration_sec=WARNING_THROTTLE_S)
+            self.dropped.fail(f'{topic or "an input"}: {type(error).__name__}: {error}')
             return
         self._last_input_s = time.monotonic()
         for topic, message in outputs:
@@ -230,7 +244,7 @@ class BalanceNode(Node):
 
     def publish_health(self) -> None:
         """
-        Publish the node's DiagnosticArray (STALE when inputs stopped).
+        Publish the node's DiagnosticArray (STALE when inputs stopped), with what it dropped.
 
         The status is named by the node's name with its namespace (``robot1/balance_region``;
         ``balance_region`` at the root), so that two robots' nodes can be told apart.
@@ -243,7 +257,7 @@ class BalanceNode(Node):
         now = self.get_clock().now().seconds_nanoseconds()
         self._diagnostics.publish(diagnostic_array(
             self.factory, Stamp(*now), self.get_fully_qualified_name().lstrip('/'),
-            self.get_namespace(), health))
+            self.get_namespace(), self.dropped.report(health)))
 
 
 @contextlib.contextmanager
