@@ -8,11 +8,14 @@ base, pinocchio's kinematics run with the base at the origin, when the joint pos
 world placements and the CoM are those composed with the base pose (world from base). A new
 base pose then costs no kinematics, and a rotation between two frames of the robot (a force
 sensor's and a contact's) is read in the base frame, where it does not depend on the base.
+A URDF mimic joint (a gripper's or a hand's fingers) follows the joint it mimics, as
+robot_state_publisher moves it, unless a joint state names it.
 """
 
 from dataclasses import dataclass
 import math
 from typing import Dict, Sequence, Tuple
+from xml.etree import ElementTree
 
 from balance_monitor.contact import rotation_from_quaternion
 import numpy as np
@@ -68,6 +71,33 @@ class FramePlacement:
     rotation: np.ndarray
 
 
+def mimic_joints(urdf_xml: str) -> Dict[str, Tuple[str, float, float]]:
+    """
+    Return a URDF's mimic joints: name -> (the joint it follows, multiplier, offset).
+
+    Its position is ``multiplier * position of the followed joint + offset`` [rad or m].
+
+    :raises RobotModelError: the URDF is not XML, or a multiplier or offset not a number.
+    """
+    try:
+        root = ElementTree.fromstring(urdf_xml)
+    except ElementTree.ParseError as error:
+        raise RobotModelError(f'the URDF does not parse: {error}') from None
+    mimics = {}
+    for joint in root.iter('joint'):
+        mimic = joint.find('mimic')
+        if mimic is None or not mimic.get('joint'):
+            continue
+        try:
+            mimics[joint.get('name')] = (mimic.get('joint'),
+                                         float(mimic.get('multiplier', 1.0)),
+                                         float(mimic.get('offset', 0.0)))
+        except ValueError:
+            raise RobotModelError(f"the URDF's mimic of joint {joint.get('name')!r} has a "
+                                  'multiplier or offset that is not a number') from None
+    return mimics
+
+
 class RobotModel:
     """
     A URDF model with its current configuration.
@@ -107,11 +137,17 @@ class RobotModel:
                 index[self._model.names[joint_id]] = joint.idx_q
         self._joint_names = [name for name in self._model.names
                              if name in self._joint_index or name in self._continuous_index]
+        # Mimic joints between one-coordinate joints (a fixed "mimic" joint moves nothing).
+        self._mimics = {name: rule for name, rule in mimic_joints(urdf_xml).items()
+                        if name in self._joint_index and rule[0] in self._joint_index}
         # For the joint names of the last joint state: which of its positions go where in q.
         self._indexed_names: tuple = ()
         self._q_indices = np.zeros(0, dtype=int)
         self._rows: object = slice(None)
         self._continuous_rows = self._continuous_q_indices = np.zeros(0, dtype=int)
+        # The mimic joints the last joint state left to their rule: q[mimic] = m q[followed] + c.
+        self._mimic_q = self._followed_q = np.zeros(0, dtype=int)
+        self._mimic_multipliers = self._mimic_offsets = np.zeros(0)
         self.mass_kg = float(sum(inertia.mass for inertia in self._model.inertias))
         # World from base; the kinematics run with the base at the origin (see the module).
         self._base_position_m = np.zeros(3)
@@ -123,7 +159,11 @@ class RobotModel:
 
     @property
     def joint_names(self) -> Sequence[str]:
-        """Return the names of the one-degree-of-freedom joints (continuous too), model order."""
+        """
+        Return the names of the one-degree-of-freedom joints (continuous too), model order.
+
+        Mimic joints are among them: a joint state may name them, or leave them to follow.
+        """
         return list(self._joint_names)
 
     def has_frame(self, frame: str) -> bool:
@@ -133,6 +173,8 @@ class RobotModel:
     def set_joint_positions(self, names: Sequence[str], positions_rad) -> None:
         """
         Set joint positions by name; joints not named keep their value.
+
+        A mimic joint not named follows the joint it mimics.
 
         :param names: joint names (continuous joints included: their angle, unwrapped or not).
         :param positions_rad: positions [rad or m], same length as ``names``.
@@ -153,6 +195,9 @@ class RobotModel:
             angles = positions[self._continuous_rows]
             self._q[self._continuous_q_indices] = np.cos(angles)
             self._q[self._continuous_q_indices + 1] = np.sin(angles)
+        if len(self._mimic_q):
+            self._q[self._mimic_q] = self._mimic_multipliers * self._q[self._followed_q] + \
+                self._mimic_offsets
         self._kinematics_stale = True
 
     def _index_joints(self, names: tuple) -> None:
@@ -171,6 +216,12 @@ class RobotModel:
         self._continuous_rows = np.array(continuous, dtype=int)
         self._continuous_q_indices = np.array(
             [self._continuous_index[names[row]] for row in continuous], dtype=int)
+        following = [name for name in self._mimics if name not in names]
+        self._mimic_q = np.array([self._joint_index[name] for name in following], dtype=int)
+        self._followed_q = np.array([self._joint_index[self._mimics[name][0]]
+                                     for name in following], dtype=int)
+        self._mimic_multipliers = np.array([self._mimics[name][1] for name in following])
+        self._mimic_offsets = np.array([self._mimics[name][2] for name in following])
 
     def set_base_pose(self, position_m, orientation_xyzw) -> None:
         """

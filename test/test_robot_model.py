@@ -3,6 +3,7 @@
 """Contact frames and CoM from the robot model, against pinocchio's own placements."""
 
 import math
+from xml.etree import ElementTree
 
 from balance_monitor.config import ALWAYS, ContactCandidate, FORCE
 from balance_monitor.contact_estimator import ContactEstimator, EstimatorInputError
@@ -127,6 +128,48 @@ def test_a_continuous_joint_is_set_by_its_angle():
     np.testing.assert_allclose(model.frame_placement('wheel_left_link').rotation,
                                data.oMf[reference.getFrameId('wheel_left_link')].rotation,
                                atol=1e-12)   # the rejected state changed nothing
+
+
+def test_mimic_joints_follow_the_joint_they_mimic_unless_named():
+    # Romeo's fingers mimic LHand (URDF <mimic>): a joint state that names LHand only moves
+    # them as robot_state_publisher would; one that names a finger sets it.
+    urdf = (robots_directory() / 'romeo_description/urdf/romeo.urdf').read_text()
+    model = RobotModel(urdf)
+    reference = pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
+    data = reference.createData()
+
+    def placement(q, frame):
+        pin.framesForwardKinematics(reference, data, q)
+        return data.oMf[reference.getFrameId(frame)].copy()
+
+    def index(joint):
+        return reference.joints[reference.getJointId(joint)].idx_q
+
+    fingers = ('LFinger12', 'LFinger23', 'LThumb1')
+    assert set(fingers) <= set(model.joint_names)
+    hand_rad = 0.6
+    model.set_joint_positions(['LHand', 'LElbowRoll'], [hand_rad, -0.5])
+    q = pin.neutral(reference)
+    q[index('LElbowRoll')] = -0.5
+    q[index('LHand')] = hand_rad
+    unmoved_fingers = q.copy()
+    for joint in ElementTree.fromstring(urdf).iter('joint'):
+        mimic = joint.find('mimic')
+        if mimic is not None and mimic.get('joint') == 'LHand':
+            q[index(joint.get('name'))] = float(mimic.get('multiplier', 1.0)) * hand_rad + \
+                float(mimic.get('offset', 0.0))
+    for frame in ('LFinger12Link', 'LFinger23Link', 'LThumb1Link'):
+        expected = placement(q, frame)
+        np.testing.assert_allclose(model.frame_placement(frame).position_m, expected.translation,
+                                   atol=1e-12)
+    assert np.linalg.norm(placement(q, 'LFinger23Link').translation - placement(
+        unmoved_fingers, 'LFinger23Link').translation) > 0.005   # the fingers did move
+    np.testing.assert_allclose(model.com_m(), pin.centerOfMass(reference, data, q), atol=1e-12)
+    # Named, a mimic joint takes the value given.
+    model.set_joint_positions(['LHand', 'LFinger23'], [hand_rad, 0.1])
+    q[index('LFinger23')] = 0.1
+    np.testing.assert_allclose(model.frame_placement('LFinger23Link').position_m,
+                               placement(q, 'LFinger23Link').translation, atol=1e-12)
 
 
 def test_unknown_joints_are_skipped_only_when_asked():
