@@ -96,7 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     make_parser.add_argument('--timeline', choices=('lean_on_wall', 'single_support'),
                              default='lean_on_wall')
     make_parser.add_argument('--seed', type=int, default=1, help='noise seed (default 1)')
-    make_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    make_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                             help='storage of the bag written (default: mcap)')
     make_parser.add_argument('--config', default=None, metavar='YAML',
                              help='parameter file (default: the bundled talos.yaml)')
     make_parser.add_argument('--truth', default=None, metavar='FILE.json',
@@ -106,7 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
     replay_parser.add_argument('-o', '--out', required=True, help='output bag folder (new)')
     replay_parser.add_argument('--config', default=None, metavar='YAML',
                                help='parameter file (default: the bundled talos.yaml)')
-    replay_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    replay_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                               help='storage of the output bag (default: mcap)')
     replay_parser.add_argument('--namespace', default='/', metavar='NS',
                                help="the nodes' namespace on the robot (default /): topics "
                                     'are read and written under it')
