@@ -9,6 +9,7 @@ from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.monitor import NODE_CLASSES
 from balance_monitor.polygon import PolygonComputer
+from geometry_msgs.msg import PoseArray
 from msg_conversions.contacts import contacts_from_cloud
 from msg_conversions.sensor_inputs import JointStateReader
 import numpy as np
@@ -275,6 +276,21 @@ def test_an_internal_error_drops_the_input_and_the_node_goes_on(harness, monkeyp
     # The next period, without a failure, is the stage's own health again.
     later = reports[errors[0] + 1:] or estimator_reports(harness)[errors[0] + 1:]
     assert later and later[-1].level == b'\x00'
+
+
+def test_a_display_output_is_built_only_while_someone_subscribes(harness):
+    estimator = harness.nodes[0]
+    stand(harness)
+    assert harness.received['contacts/frames']
+    frames, = [subscription for subscription in harness.node.subscriptions
+               if subscription.topic_name == '/contacts/frames']
+    harness.node.destroy_subscription(frames)
+    assert harness.spin_until(lambda: not estimator.stage.wanted('contacts/frames'))
+    received = []
+    harness.node.create_subscription(PoseArray, 'contacts/frames', received.append, 10)
+    assert harness.spin_until(lambda: estimator.stage.wanted('contacts/frames'))
+    stand(harness)
+    assert received and len(received[-1].poses) == 2
 
 
 def test_a_urdf_that_does_not_parse_is_an_error_and_the_model_stays(harness):

@@ -14,6 +14,7 @@ traceback and reported as an ERROR, and the node goes on with the next.
 
 import contextlib
 import faulthandler
+import functools
 import sys
 import time
 import traceback
@@ -31,6 +32,7 @@ from msg_conversions.factory import RclpyFactory
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks, QoSPublisherMatchedInfo
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
@@ -92,6 +94,9 @@ class BalanceNode(Node):
         self.stage: Optional[Stage] = None
         self._specs: Dict[str, tuple] = {}
         self._outputs: Dict[str, Any] = {}
+        # Subscriptions matched to each output, kept by the publishers' matched events: asking
+        # rmw (get_subscription_count) cost ~5 µs a call, nine calls a frame.
+        self._matched: Dict[str, int] = {}
         self._last_input_s: Optional[float] = None
         self.dropped = DroppedInputs()
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -141,7 +146,10 @@ class BalanceNode(Node):
         The stage then asks them whether a display-only output is subscribed before building it.
         """
         for topic, (message_type, qos) in outputs.items():
-            publisher = self.create_publisher(message_type, topic, qos)
+            publisher = self.create_publisher(
+                message_type, topic, qos, event_callbacks=PublisherEventCallbacks(
+                    matched=functools.partial(self._on_matched, topic)))
+            self._matched[topic] = publisher.get_subscription_count()
             # Volatile topics are published only while someone subscribes (a late subscriber
             # would miss those messages anyway); latched ones always, for late joiners.
             lazy = publisher.qos_profile.durability == DurabilityPolicy.VOLATILE
@@ -150,11 +158,13 @@ class BalanceNode(Node):
                 self.bus.produces(publisher.topic_name)
         self.stage.wanted = self._subscribed
 
+    def _on_matched(self, topic: str, info: QoSPublisherMatchedInfo) -> None:
+        self._matched[topic] = info.current_count
+
     def _subscribed(self, topic: str) -> bool:
         """Whether anything, here or over DDS, subscribes to one of the stage's outputs."""
-        publisher, resolved, _ = self._outputs[topic]
-        return publisher.get_subscription_count() > 0 or (
-            self.bus is not None and self.bus.has_subscribers(resolved))
+        return self._matched[topic] > 0 or (
+            self.bus is not None and self.bus.has_subscribers(self._outputs[topic][1]))
 
     def subscribe(self, message_type, topic: str, handler, qos, *args,
                   serialized: bool = False) -> None:
@@ -198,7 +208,7 @@ class BalanceNode(Node):
         self._last_input_s = time.monotonic()
         for topic, message in outputs:
             publisher, resolved, lazy = self._outputs[topic]
-            if not lazy or publisher.get_subscription_count() > 0:
+            if not lazy or self._matched[topic] > 0:
                 publisher.publish(message)
             if self.bus is not None:
                 self.bus.publish(resolved, message)
