@@ -105,6 +105,10 @@ CONTACT_PARAMETERS = (
     _spec('contacts.{name}.offset_rpy', [0.0, 0.0, 0.0], 'double_array',
           'contact orientation in that frame (roll pitch yaw, URDF convention)', 'rad',
           read_only=True),
+    _spec('contacts.{name}.surface_normal', [0.0, 0.0, 0.0], 'double_array',
+          'normal of a fixed surface in world_frame, into the robot (level ground: 0 0 1): '
+          "the contact's z axis, its x the frame's x projected on the surface; 0 0 0: the "
+          "frame's own axes (a point foot's frame turns with its leg)"),
     _spec('contacts.{name}.friction', 0.7, 'double',
           'friction coefficient of the 4-sided pyramid (Coulomb mu / sqrt(2): inside the cone)',
           '', 0.0, 10.0),
@@ -158,6 +162,9 @@ class ContactCandidate:
         robot.
     :ivar offset_xyz_m: contact origin in ``frame`` [m].
     :ivar offset_rpy_rad: contact orientation in ``frame`` [rad], roll pitch yaw.
+    :ivar surface_normal: unit normal of a fixed surface in the world frame, into the robot:
+        the contact's z axis instead of the frame's (its x the frame's x projected on the
+        surface); None: the frame's orientation.
     :ivar friction: friction coefficient.
     :ivar half_length_m: rectangle half size along the contact x axis [m].
     :ivar half_width_m: rectangle half size along the contact y axis [m].
@@ -185,6 +192,7 @@ class ContactCandidate:
     force_off_n: float
     min_hold_s: float
     wrench_on_robot: bool = True
+    surface_normal: Optional[Tuple[float, float, float]] = None
 
 
 Lookup = Callable[[str], Any]
@@ -291,6 +299,11 @@ def _candidate(lookup: Lookup, name: str) -> ContactCandidate:
             raise ConfigError(prefix + 'force_off_n',
                               f"{values['force_off_n']} N must be below force_on_n "
                               f"({values['force_on_n']} N)")
+    normal = values['surface_normal']
+    norm = math.sqrt(sum(value * value for value in normal))
+    if 0.0 < norm < 1e-6:
+        raise ConfigError(prefix + 'surface_normal',
+                          f'{list(normal)} is too short to give a direction (0 0 0: none)')
     return ContactCandidate(
         name=name, frame=values['frame'], offset_xyz_m=values['offset_xyz'],
         offset_rpy_rad=values['offset_rpy'], friction=values['friction'],
@@ -298,7 +311,8 @@ def _candidate(lookup: Lookup, name: str) -> ContactCandidate:
         max_normal_force_n=values['max_normal_force'], activation=values['activation'],
         wrench_topic=values['wrench_topic'], force_on_n=values['force_on_n'],
         force_off_n=values['force_off_n'], min_hold_s=values['min_hold_s'],
-        wrench_on_robot=values['wrench_on_robot'])
+        wrench_on_robot=values['wrench_on_robot'],
+        surface_normal=tuple(value / norm for value in normal) if norm else None)
 
 
 def stage_values(specs: Sequence[ParameterSpec], lookup: Lookup) -> Dict[str, Any]:

@@ -4,10 +4,12 @@
 Contact estimation: which candidate contacts are active, and where they are.
 
 Positions and orientations come from the robot model (frame placements for the current joint
-positions and base pose). A contact whose activation is ``force`` switches with hysteresis on
-the normal force its sensor reads: on above ``force_on_n``, off below ``force_off_n``, and never
-twice within ``min_hold_s``, so a noisy reading at a threshold does not flicker the set. When
-time goes back (a replay that loops), the hold ends.
+positions and base pose). A contact on a fixed surface of known normal (a point foot, whose
+frame turns with its leg, on level ground) takes that normal as its z axis instead. A contact
+whose activation is ``force`` switches with hysteresis on the normal force its sensor reads:
+on above ``force_on_n``, off below ``force_off_n``, and never twice within ``min_hold_s``, so
+a noisy reading at a threshold does not flicker the set. When time goes back (a replay that
+loops), the hold ends.
 """
 
 from dataclasses import dataclass
@@ -31,6 +33,23 @@ def rotation_from_rpy(roll_pitch_yaw_rad) -> np.ndarray:
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
         [-sp, cp * sr, cp * cr],
     ])
+
+
+def surface_aligned(rotation: np.ndarray, normal) -> np.ndarray:
+    """
+    Return a contact frame whose z axis is a surface's normal and x the frame's x projected.
+
+    :param rotation: the frame's orientation (3x3, world from frame).
+    :param normal: unit surface normal, same frame as ``rotation``'s columns.
+    :return: 3x3 rotation; x is the projection of the frame's x axis on the surface (of its y
+        axis, turned a quarter, when x is along the normal).
+    """
+    normal = np.asarray(normal, dtype=float)
+    x_axis = rotation[:, 0] - (rotation[:, 0] @ normal) * normal
+    if x_axis @ x_axis < 1e-12:
+        x_axis = np.cross(rotation[:, 1], normal)
+    x_axis = x_axis / math.sqrt(x_axis @ x_axis)
+    return np.column_stack([x_axis, np.cross(normal, x_axis), normal])
 
 
 def _fixed_offsets(candidates: Sequence[ContactCandidate]) -> List[tuple]:
@@ -196,10 +215,15 @@ class ContactEstimator:
             raise EstimatorInputError(f'wrench of {contact}: no joint state yet')
         if contact not in self._switches:
             raise EstimatorInputError(f'wrench of {contact}: not a force-activated contact')
-        # In the base frame: the same product, without kinematics after a new base pose.
         index = self._index[contact]
-        sensor = self.model.placement_in_base(frame_id)
-        normal = self._contact_pose(index, self.model.placement_in_base)[1][:, 2]
+        normal = self.candidates[index].surface_normal
+        if normal is None:
+            # In the base frame: the same product, without kinematics after a new base pose.
+            sensor = self.model.placement_in_base(frame_id)
+            normal = self._contact_pose(index, self.model.placement_in_base)[1][:, 2]
+        else:   # a fixed surface, given in the world frame
+            sensor = self.model.frame_placement(frame_id)
+            normal = np.asarray(normal)
         normal_force_n = float(normal @ (sensor.rotation @ force))
         if not self.candidates[index].wrench_on_robot:
             normal_force_n = -normal_force_n
@@ -246,6 +270,8 @@ class ContactEstimator:
             if not self.is_active(candidate.name):
                 continue
             position, rotation = self._contact_pose(index, self.model.frame_placement)
+            if candidate.surface_normal is not None:
+                rotation = surface_aligned(rotation, candidate.surface_normal)
             contacts.append(Contact(
                 name=candidate.name, position_m=position,
                 orientation_xyzw=quaternion_xyzw(rotation),

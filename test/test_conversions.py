@@ -204,6 +204,9 @@ def test_region_is_recomputed_when_a_contact_turns_beyond_the_tolerance(angle_ra
     ({'contacts.left_foot.wrench_topic': 'region/margin'}, 'a topic of balance_monitor itself'),
     ({'contacts.left_foot.friction': math.nan}, 'must be finite'),
     ({'contacts.left_foot.friction': 'high'}, 'expected a number'),
+    ({'contacts.left_foot.surface_normal': [0.0, 1e-9, 0.0]},
+     r"'contacts.left_foot.surface_normal': \[0.0, 1e-09, 0.0\] is too short"),
+    ({'contacts.left_foot.surface_normal': [0.0, 1.0]}, 'expected 3 finite numbers'),
     ({'contacts.names': ['left_foot', 'left_foot']}, 'names repeat'),
     ({'contacts.names': ['left.foot']}, 'not a valid name'),
 ])

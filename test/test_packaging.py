@@ -72,7 +72,7 @@ def test_colcon_build_gives_the_install_tree_ros2_run_needs(tmp_path):
     assert len(scenarios) >= 6
     configs = {path.name for path in (prefix / 'share' / 'balance_monitor' / 'config').glob(
         '*.yaml')}
-    assert {'talos.yaml', 'g1.yaml'} <= configs
+    assert {'talos.yaml', 'g1.yaml', 'go2.yaml'} <= configs
     for name in EXECUTABLES:
         executable = prefix / 'lib' / 'balance_monitor' / name
         assert executable.is_file() and os.access(executable, os.X_OK), name

@@ -2,6 +2,7 @@
 # Copyright 2026 The balance_monitor authors
 """Contact frames and CoM from the robot model, against pinocchio's own placements."""
 
+import dataclasses
 import math
 from xml.etree import ElementTree
 
@@ -74,6 +75,33 @@ def test_the_normal_force_is_taken_along_the_offset_contact_normal():
     assert not estimator.add_wrench('foot', 'left_sole_link', (0.0, 0.0, 60.0), 0.0)
     assert estimator.add_wrench('foot', 'left_sole_link', (0.0, -60.0, 0.0), 0.1)
     assert estimator.is_active('foot')
+
+
+def test_a_surface_normal_replaces_the_frames_z_axis_for_pose_and_normal_force():
+    # The robot pitched by 0.5 rad with its feet (a point foot's frame turned with its leg):
+    # on level ground, the contact's z axis is the world's z and its x the sole's x made level;
+    # the normal force is the reading's world-z component, wherever the base is.
+    model = RobotModel(talos_urdf())
+    level = dataclasses.replace(candidate('foot', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), FORCE),
+                                surface_normal=(0.0, 0.0, 1.0))
+    estimator = ContactEstimator(model, [level], 1.0)
+    estimator.set_joint_state(model.joint_names, np.zeros(len(model.joint_names)))
+    pitch = pin.utils.rpyToMatrix(0.0, 0.5, 0.2)
+    estimator.set_base_pose((1.0, 2.0, 0.5), pin.Quaternion(pitch).coeffs(), 0.0)
+    sole = model.frame_placement('left_sole_link').rotation
+    sensor = model.frame_placement('leg_left_6_link').rotation
+    # 60 N straight up, in the sensor's frame: its component along the tilted sole is 53 N.
+    reading = sensor.T @ np.array([0.0, 0.0, 60.0])
+    assert (sole[:, 2] @ (sensor @ reading)) < 55.0
+    assert estimator.add_wrench('foot', 'leg_left_6_link', reading, 0.0)
+    assert estimator.normal_forces_n['foot'] == pytest.approx(60.0, abs=1e-9)
+    contact, = estimator.estimate(0.0).contacts
+    np.testing.assert_allclose(contact.rotation[:, 2], (0.0, 0.0, 1.0), atol=1e-12)
+    heading = sole[:, 0] - sole[2, 0] * np.array([0.0, 0.0, 1.0])
+    np.testing.assert_allclose(contact.rotation[:, 0], heading / np.linalg.norm(heading),
+                               atol=1e-12)
+    np.testing.assert_allclose(contact.position_m,
+                               model.frame_placement('left_sole_link').position_m, atol=1e-12)
 
 
 def test_a_fixed_base_model_is_placed_as_pinocchio_places_it_and_takes_no_base_pose():
