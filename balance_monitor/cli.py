@@ -21,6 +21,7 @@ import sys
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
 from balance_monitor.bench import format_table, MIN_SECONDS, run_benchmarks
 from balance_monitor.config import bundled_config
+from balance_monitor.margin import DEFAULT_THIN_MARGIN_M
 from balance_monitor.polygon import DEFAULT_PRECISION_M
 from balance_monitor.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
 from balance_monitor.scenario import load_scenario, ScenarioError
@@ -115,6 +116,9 @@ def build_parser() -> argparse.ArgumentParser:
     replay_parser.add_argument('--plot', default=None, metavar='DIR', help='write PNG plots')
     replay_parser.add_argument('--report', default=None, metavar='FILE.json',
                                help='write the JSON report')
+    replay_parser.add_argument('--thin-margin', type=float, default=DEFAULT_THIN_MARGIN_M,
+                               metavar='M', help='margins below M [m] are reported as thin '
+                               f'(default {DEFAULT_THIN_MARGIN_M})')
     play_parser = commands.add_parser('play', help='publish a bag into DDS at recorded timing')
     play_parser.add_argument('bag', help='rosbag2 folder or file')
     play_parser.add_argument('--rate', type=_positive, default=1.0, help='speed factor')
@@ -177,13 +181,14 @@ def run_replay(arguments) -> int:
     if arguments.plot:
         _check_writable('--plot', Path(arguments.plot).resolve(), create=True)
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
-                    arguments.storage, namespace=arguments.namespace)
+                    arguments.storage, namespace=arguments.namespace,
+                    thin_margin_m=arguments.thin_margin)
     report = replay.run(progress=sys.stderr.isatty())
     if arguments.report:
         Path(arguments.report).write_text(json.dumps(report, indent=2))
     if arguments.plot:
         from balance_monitor.replay_plots import save_replay_plots
-        save_replay_plots(Path(arguments.plot), replay.timeline)
+        save_replay_plots(Path(arguments.plot), replay.timeline, replay.thin_margin_m)
     print(replay_summary(report, Path(arguments.out)))
     return 0
 

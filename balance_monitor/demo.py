@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     replay = Replay(bag, out / 'replay', config)
     report = replay.run()
     (out / 'report.json').write_text(json.dumps(report, indent=2))
-    save_replay_plots(out / 'plots', replay.timeline)
+    save_replay_plots(out / 'plots', replay.timeline, replay.thin_margin_m)
     agreement = compare_margins(out / 'live', out / 'replay', AGREEMENT_TOLERANCE_M)
     truth = json.loads((out / 'recording_truth.json').read_text())
     margin = report['margin']

@@ -15,6 +15,8 @@ from typing import Optional
 from balance_monitor.polygon import EquilibriumPolygon, STATUS_UNBOUNDED
 import numpy as np
 
+# A margin under this is thin: a small push or model error would take the CoM out [m].
+DEFAULT_THIN_MARGIN_M = 0.02
 _AREA_EPSILON_M2 = 1e-12
 _INSIDE_TOLERANCE_M = 1e-9
 

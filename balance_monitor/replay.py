@@ -14,6 +14,7 @@ name and renamed at the end, so a failed run leaves nothing.
 
 from array import array
 from dataclasses import asdict, dataclass, field, replace
+import math
 import os
 from pathlib import Path
 import shutil
@@ -22,7 +23,7 @@ import time
 from typing import Dict, List, Optional
 
 from balance_monitor.config import bundled_config, ConfigError, read_parameter_file
-from balance_monitor.margin import Margin
+from balance_monitor.margin import DEFAULT_THIN_MARGIN_M, Margin
 from balance_monitor.pipeline import Pipeline, Rejection, STAGE_NAMES
 from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
                                            ReplayError, run_estimator)
@@ -201,15 +202,20 @@ class Replay:
     :param namespace: the nodes' namespace on the robot: the bag's topics are read, and the
         outputs written, under it (``/talos/joint_states`` for ``/talos``), as the nodes
         resolve their names.
+    :param thin_margin_m: margins below this are "thin": the report gives when [m].
     """
 
     def __init__(self, bag: Path, out: Path, config: Optional[Path] = None,
-                 storage: str = 'mcap', parallel: Optional[bool] = None, namespace: str = '/'):
+                 storage: str = 'mcap', parallel: Optional[bool] = None, namespace: str = '/',
+                 thin_margin_m: float = DEFAULT_THIN_MARGIN_M):
         """Check the arguments (nothing is read or written yet)."""
         self.bag, self.out, self.storage = Path(bag), Path(out), storage
         self.parallel = parallel
         if storage not in ('mcap', 'sqlite3'):
             raise ReplayError(f"--storage: expected 'mcap' or 'sqlite3', got {storage!r}")
+        if not 0.0 <= thin_margin_m < math.inf:
+            raise ReplayError(f'--thin-margin: expected a distance >= 0 [m], got {thin_margin_m}')
+        self.thin_margin_m = float(thin_margin_m)
         try:
             self.namespace = namespace_name(namespace)
         except ValueError as error:
@@ -433,7 +439,9 @@ class Replay:
             'margin': {
                 'min': _stat(np.min, margins), 'p01': _percentile(margins, 1),
                 'p50': _percentile(margins, 50),
-                'negative_intervals': negative_intervals(times, margins),
+                'negative_intervals': intervals_below(times, margins, 0.0),
+                'thin_m': self.thin_margin_m,
+                'thin_intervals': intervals_below(times, margins, self.thin_margin_m),
             },
             'conservativeness': {'p50': _percentile(conservativeness, 50),
                                  'max': _stat(np.max, conservativeness)},
@@ -455,10 +463,11 @@ def _percentile(values: np.ndarray, percent: float) -> Optional[float]:
     return float(np.percentile(values, percent)) if len(values) else None
 
 
-def negative_intervals(times_s: np.ndarray, margins_m: np.ndarray) -> List[List[float]]:
-    """Return the [first, last] times [s] of each run of negative margins."""
-    negative = np.asarray(margins_m) < 0.0
-    edges = np.flatnonzero(np.diff(np.concatenate([[False], negative, [False]]).astype(int)))
+def intervals_below(times_s: np.ndarray, margins_m: np.ndarray,
+                    threshold_m: float) -> List[List[float]]:
+    """Return the [first, last] times [s] of each run of margins below a threshold [m]."""
+    below = np.asarray(margins_m) < threshold_m
+    edges = np.flatnonzero(np.diff(np.concatenate([[False], below, [False]]).astype(int)))
     return [[round(float(times_s[first]), 4), round(float(times_s[last - 1]), 4)]
             for first, last in zip(edges[::2], edges[1::2])]
 
@@ -472,6 +481,7 @@ def replay_summary(report: dict, out: Path) -> str:
              if margin['min'] is not None else 'margin: none (no region)',
              f'margin below zero from t = {crossing:.3f} s' if crossing is not None
              else 'margin never below zero',
+             _thin_line(margin),
              f'speed: {report["speed_x_realtime"]:.2f}x real time'
              if report['speed_x_realtime'] else 'speed: n/a']
     if report['rejected_inputs']:
@@ -479,3 +489,12 @@ def replay_summary(report: dict, out: Path) -> str:
         lines.append(f'rejected inputs: {report["rejected_inputs"]} (the first by '
                      f'{first["stage"]}, on {first["topic"]}: {first["reason"]})')
     return '\n'.join(lines)
+
+
+def _thin_line(margin: dict) -> str:
+    thin = margin['thin_intervals']
+    if not thin:
+        return f'margin never below {margin["thin_m"]:.3f} m'
+    seconds = sum(last - first for first, last in thin)
+    return (f'margin below {margin["thin_m"]:.3f} m in {len(thin)} interval(s), '
+            f'{seconds:.2f} s in all, the first from t = {thin[0][0]:.3f} s')

@@ -5,25 +5,28 @@ Plots of a replay: top views at chosen instants and the time series.
 
 ``top_view_<label>.png``: the seed paper's Fig. 2 at the start, at the first hand contact and
 at the lowest margin. ``time_series.png``: margin, target margin and r_com against time over
-coloured bands of the active contact set (the margins break where there is no region), and
-the Chebyshev solve time (log scale).
+coloured bands of the active contact set (the margins break where there is no region), with
+the thin-margin threshold dotted, and the Chebyshev solve time (log scale).
 """
 
 from pathlib import Path
 from typing import List
 
+from balance_monitor.margin import DEFAULT_THIN_MARGIN_M
 from balance_monitor.plotting import draw_top_view, MEASURED_COLOUR, plt, TARGET_COLOUR
 
 _BAND_COLOURS = ('tab:gray', 'tab:orange', 'tab:purple', 'tab:cyan', 'tab:olive',
                  'tab:pink', 'tab:brown')
 
 
-def save_replay_plots(directory: Path, timeline) -> List[Path]:
+def save_replay_plots(directory: Path, timeline,
+                      thin_margin_m: float = DEFAULT_THIN_MARGIN_M) -> List[Path]:
     """
     Write the replay's plots into ``directory`` (created); return the files.
 
     :param directory: output folder.
     :param timeline: the replay's :class:`~balance_monitor.replay.Timeline`.
+    :param thin_margin_m: the replay's thin-margin threshold, drawn on the margins [m].
     """
     directory.mkdir(parents=True, exist_ok=True)
     written = []
@@ -40,12 +43,12 @@ def save_replay_plots(directory: Path, timeline) -> List[Path]:
             plt.close(figure)
         written.append(path)
     path = directory / 'time_series.png'
-    _time_series(path, timeline)
+    _time_series(path, timeline, thin_margin_m)
     written.append(path)
     return written
 
 
-def _time_series(path: Path, timeline) -> None:
+def _time_series(path: Path, timeline, thin_margin_m: float) -> None:
     figure, (margins, solve) = plt.subplots(2, 1, figsize=(10.0, 6.5), dpi=110, sharex=True,
                                             gridspec_kw={'height_ratios': [3, 1]})
     try:
@@ -68,6 +71,8 @@ def _time_series(path: Path, timeline) -> None:
         margins.plot(frames_s, timeline.com_radius.values, color=TARGET_COLOUR, linestyle='--',
                      label='r_com (guaranteed radius)')
         margins.axhline(0.0, color='black', linewidth=0.8)
+        margins.axhline(thin_margin_m, color='tab:red', linewidth=0.8, linestyle=':',
+                        label=f'thin margin ({thin_margin_m:g} m)')
         margins.set_ylabel('distance [m]')
         margins.grid(True, alpha=0.3)
         margins.legend(fontsize=7, loc='lower left')

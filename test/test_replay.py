@@ -14,7 +14,7 @@ import time
 
 from balance_monitor.cli import main
 from balance_monitor.recording import make_recording, TalosScene
-from balance_monitor.replay import negative_intervals, Replay, ReplayError, Series
+from balance_monitor.replay import intervals_below, Replay, ReplayError, Series
 from balance_monitor.stages import EstimatorStage
 from conftest import REPOSITORY
 import numpy as np
@@ -65,10 +65,18 @@ def test_single_support_margin_crosses_zero_where_the_foot_edge_is(single_suppor
                 for x, y in zip(truth['com_x_m'], truth['com_y_m'])]
     crossing = next(t for t, value in zip(truth['time_s'], analytic) if value < 0.0)
     assert truth['first_negative_s'] == pytest.approx(crossing, abs=2.0 / RATE_HZ)
-    report = Replay(bag, tmp_path / 'out').run()
+    thin_m = 0.03
+    thin = next(t for t, value in zip(truth['time_s'], analytic) if value < thin_m)
+    report = Replay(bag, tmp_path / 'out', thin_margin_m=thin_m).run()
     replayed = report['margin']['negative_intervals']
     assert len(replayed) == 1
     assert replayed[0][0] == pytest.approx(crossing, abs=3.0 / RATE_HZ)   # sensor noise
+    # Thin from where the analytic margin falls under 3 cm, to the end, as one interval.
+    assert report['margin']['thin_m'] == thin_m
+    thin_intervals = report['margin']['thin_intervals']
+    assert len(thin_intervals) == 1 and thin < crossing - 0.1
+    assert thin_intervals[0][0] == pytest.approx(thin, abs=3.0 / RATE_HZ)
+    assert thin_intervals[0][1] == replayed[0][1]
     assert report['contact_switches'][-1][1:] == ['left_foot']
 
 
@@ -135,11 +143,13 @@ def test_the_estimator_in_a_second_process_writes_the_same_bag(single_support, t
     assert without_timings(tmp_path / 'two') == written
 
 
-def test_negative_intervals():
+def test_intervals_below_a_threshold():
     times = np.arange(6) * 0.5
-    runs = negative_intervals(times, np.array([1, -1, -1, 1, -1, -1]))
-    assert runs == [[0.5, 1.0], [2.0, 2.5]]
-    assert negative_intervals(times, np.ones(6)) == []
+    margins = np.array([1, -1, -1, 1, -1, -1])
+    assert intervals_below(times, margins, 0.0) == [[0.5, 1.0], [2.0, 2.5]]
+    assert intervals_below(times, np.ones(6), 0.0) == []
+    assert intervals_below(times, margins, 1.5) == [[0.0, 2.5]]
+    assert intervals_below(times, margins, -1.0) == []   # strictly below
 
 
 def run_cli(capsys, *arguments):
@@ -341,11 +351,24 @@ def test_replay_command_writes_report_and_plots(single_support, tmp_path, capsys
     assert status == 0
     assert 'margin below zero from t =' in output
     report = json.loads(report_path.read_text())
+    first, last = report['margin']['thin_intervals'][0]
+    assert f'margin below 0.020 m in 1 interval(s), {last - first:.2f} s in all, the first ' \
+        f'from t = {first:.3f} s' in output
     assert set(report) >= {'topics', 'margin', 'conservativeness', 'contact_switches',
                            'solve_us', 'speed_x_realtime'}
     assert math.isfinite(report['margin']['min'])
     names = sorted(path.name for path in (tmp_path / 'plots').iterdir())
     assert names == ['time_series.png', 'top_view_lowest_margin.png', 'top_view_start.png']
+
+
+@pytest.mark.parametrize('value', ['-0.01', 'nan', 'inf'])
+def test_a_thin_margin_that_is_not_a_distance_is_refused(single_support, tmp_path, capsys,
+                                                         value):
+    status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                               str(tmp_path / 'out'), '--thin-margin', value)
+    assert status == 2
+    assert f'--thin-margin: expected a distance >= 0 [m], got {float(value)}' in error
+    assert not (tmp_path / 'out').exists()
 
 
 def test_config_errors_are_one_line(single_support, tmp_path, capsys):
