@@ -23,6 +23,10 @@ from balance_monitor.robot_model import quaternion_xyzw, RobotModel, RobotModelE
 import numpy as np
 
 
+# A URDF whose links carry no <inertial> (a kinematics-only description) has no CoM.
+MASSLESS_URDF = 'the URDF has no mass (no link has an <inertial>): the CoM is undefined'
+
+
 def rotation_from_rpy(roll_pitch_yaw_rad) -> np.ndarray:
     """Return the rotation of URDF roll-pitch-yaw angles (R = Rz(yaw) Ry(pitch) Rx(roll))."""
     roll, pitch, yaw = roll_pitch_yaw_rad
@@ -125,12 +129,15 @@ class ContactEstimator:
     :param candidates: candidate contacts (validated by :func:`config.contact_candidates`).
     :param input_timeout_s: wrench and base-pose readings older than this (relative to the
         joint state) are reported stale [s].
-    :raises RobotModelError: a candidate's frame is not in the model.
+    :raises RobotModelError: the model has no mass (no CoM), or a candidate's frame is not in
+        it.
     """
 
     def __init__(self, model: RobotModel, candidates: Sequence[ContactCandidate],
                  input_timeout_s: float):
-        """Check the frames and precompute the fixed offsets."""
+        """Check the model's mass and frames, and precompute the fixed offsets."""
+        if not model.mass_kg > 0.0:
+            raise RobotModelError(MASSLESS_URDF)
         missing = [f'{candidate.name}: {candidate.frame}' for candidate in candidates
                    if not model.has_frame(candidate.frame)]
         if missing:

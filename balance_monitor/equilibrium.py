@@ -15,6 +15,7 @@ scene far from the origin is as well conditioned as one at it. Equilibrium reads
 
 from dataclasses import dataclass
 import functools
+import math
 from typing import Optional, Sequence
 
 from balance_monitor.contact import Contact
@@ -255,11 +256,15 @@ def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2:
     :param gravity_mps2: gravity g along -z [m/s^2].
     :param reference_m: reference point [m], 3 components (its z is irrelevant).
     :raises EmptyContactSetError: without contacts.
+    :raises ValueError: a mass or gravity that is not positive and finite.
     """
     contacts = tuple(contacts)
     if not contacts:
         raise EmptyContactSetError(EMPTY_CONTACT_SET)
     weight_n = float(mass_kg) * float(gravity_mps2)
+    if not (mass_kg > 0.0 and gravity_mps2 > 0.0 and math.isfinite(weight_n)):
+        raise ValueError(f'mass and gravity must be positive and finite, got {mass_kg} kg and '
+                         f'{gravity_mps2} m/s^2')
     reference = np.asarray(reference_m, dtype=float)
     cone_matrix, cone_bound, layout = _stacked_cones(tuple(
         (contact.friction, contact.half_length_m, contact.half_width_m,

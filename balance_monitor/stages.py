@@ -101,7 +101,11 @@ class WeightedStage(Stage):
         self.mass_kg = mass_kg or self._description_mass_kg
 
     def on_robot_description(self, message) -> List[Output]:
-        """Keep the URDF's mass, used while the mass parameter is 0; a bad URDF is an ERROR."""
+        """
+        Keep the URDF's mass, used while the mass parameter is 0; a bad URDF is an ERROR.
+
+        A URDF without mass (no link has an ``<inertial>``) leaves the mass to the parameter.
+        """
         if message.data == self._urdf:   # published again (a looping play): nothing new
             return []
         try:
@@ -110,16 +114,21 @@ class WeightedStage(Stage):
             self.health.update(ERROR, f'robot_description rejected: {error}')
             return []
         self._urdf = message.data
-        self._description_mass_kg = mass
+        self._description_mass_kg = mass if mass > 0.0 else None
         if not self.mass_parameter_kg:
-            self.mass_kg = mass
-            self.events.append(f'mass from robot_description: {mass:.3f} kg')
+            self.mass_kg = self._description_mass_kg
+            if self.mass_kg is not None:
+                self.events.append(f'mass from robot_description: {mass:.3f} kg')
         return []
 
     def weight(self) -> Optional[Tuple[float, float]]:
-        """Return (mass [kg], gravity [m/s^2]), or None (and STALE) while the mass is unknown."""
+        """Return (mass [kg], gravity [m/s^2]), or None (STALE or ERROR) while it is unknown."""
         if self.mass_kg is None:
-            self.health.update(STALE, 'waiting for robot_description (or set the mass)')
+            if self._urdf is None:
+                self.health.update(STALE, 'waiting for robot_description (or set the mass)')
+            else:
+                self.health.update(ERROR, 'robot_description has no mass (no link has an '
+                                          '<inertial>): set the mass parameter')
             return None
         return self.mass_kg, self.gravity_mps2
 

@@ -3,6 +3,7 @@
 """The Chebyshev centre: certified radius, proven r_com, unique target, conditioning."""
 
 import math
+import re
 
 from balance_monitor.bench import scene
 from balance_monitor.chebyshev import ChebyshevSolver
@@ -251,6 +252,18 @@ def test_no_contact_is_infeasible_too():
     assert result.status == 'infeasible' and not result.ok
     assert result.radius_n == 0.0 and result.r_com_m == 0.0 and result.com_target_m is None
     assert result.message == 'the contact set is empty: no wrench can balance gravity'
+
+
+@pytest.mark.parametrize('mass_kg, gravity_mps2', [(0.0, 9.81), (-90.0, 9.81), (90.0, 0.0),
+                                                   (math.nan, 9.81), (90.0, math.inf)])
+def test_a_weight_that_is_not_positive_and_finite_is_refused(mass_kg, gravity_mps2):
+    foot = Contact('foot', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)
+    expected = f'mass and gravity must be positive and finite, got {mass_kg} kg and ' \
+        f'{gravity_mps2} m/s'
+    with pytest.raises(ValueError, match=re.escape(expected)):
+        ChebyshevSolver().solve([foot], mass_kg, gravity_mps2, (0.0, 0.0))
+    with pytest.raises(ValueError, match=re.escape(expected)):
+        PolygonComputer().compute([foot], mass_kg, gravity_mps2)
 
 
 def test_result_reports_wrenches_that_balance_gravity():

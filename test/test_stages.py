@@ -8,6 +8,7 @@ Unitree G1 standing on the soles its configuration describes.
 """
 
 import math
+import re
 from xml.etree import ElementTree
 
 from balance_monitor.config import bundled_config, read_parameter_file
@@ -18,7 +19,7 @@ from balance_monitor.robots import robots_directory, talos_urdf
 from balance_monitor.stages import build_estimator_stage, build_region_stage, build_solver_stage
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
-from msg_conversions.diagnostics import STALE, WARN
+from msg_conversions.diagnostics import ERROR, STALE, WARN
 from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import point_stamped_cdr, read_float64
 import numpy as np
@@ -191,6 +192,29 @@ def test_mass_set_back_to_zero_is_the_urdfs_again():
     assert solver.weight()[0] == pytest.approx(estimator().estimator.model.mass_kg)
     solver.set_weight(75.0, 9.81)
     assert solver.weight() == (75.0, 9.81)
+
+
+def test_a_urdf_without_mass_is_refused_by_the_estimator_and_asks_the_others_for_a_mass():
+    # A kinematics-only description: no link has an <inertial>, so there is no CoM.
+    massless = re.sub(r'<inertial>.*?</inertial>', '', talos_urdf(), flags=re.DOTALL)
+    description = FACTORY.make('std_msgs/msg/String', data=massless)
+    stage = estimator()
+    stage.on_robot_description(description)
+    assert stage.health.level == ERROR
+    assert stage.health.message == 'robot_description rejected: the URDF has no mass (no ' \
+        'link has an <inertial>): the CoM is undefined'
+    assert stage.estimator.model.mass_kg > 80.0   # the previous model stays
+    lookup = read_parameter_file(TALOS_CONFIG, 'x')
+    solver = build_solver_stage(FACTORY, {**lookup, 'mass': 0.0}.__getitem__)
+    solver.on_robot_description(description)
+    feet = contacts_to_cloud(Stamp(0, 0), 'world', (
+        Contact('left', (0.0, 0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),), (0,))
+    assert solver.on_contacts(feet) == []
+    assert (solver.health.level, solver.health.message) == (
+        ERROR, 'robot_description has no mass (no link has an <inertial>): set the mass '
+        'parameter')
+    solver.set_weight(90.0, 9.81)
+    assert 'chebyshev/com_radius' in dict(solver.on_contacts(feet))
 
 
 G1_URDF = 'g1_description/urdf/g1_29dof_rev_1_0.urdf'
