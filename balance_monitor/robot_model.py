@@ -106,6 +106,8 @@ class RobotModel:
     :param fixed_base: True when the root link is the world frame (no floating base).
     :param ignore_unknown_joints: joint names the model lacks are skipped (a robot that
         publishes joints its URDF leaves out); False: they make a joint state an error.
+    :ivar never_set_joints: the joints no joint state has named yet (mimic joints aside), in
+        model order: they sit at their zero position, which is not where the robot has them.
     """
 
     def __init__(self, urdf_xml: str, fixed_base: bool = False,
@@ -140,6 +142,8 @@ class RobotModel:
         # Mimic joints between one-coordinate joints (a fixed "mimic" joint moves nothing).
         self._mimics = {name: rule for name, rule in mimic_joints(urdf_xml).items()
                         if name in self._joint_index and rule[0] in self._joint_index}
+        self.never_set_joints: Tuple[str, ...] = tuple(
+            name for name in self._joint_names if name not in self._mimics)
         # For the joint names of the last joint state: which of its positions go where in q.
         self._indexed_names: tuple = ()
         self._q_indices = np.zeros(0, dtype=int)
@@ -178,9 +182,11 @@ class RobotModel:
 
         :param names: joint names (continuous joints included: their angle, unwrapped or not).
         :param positions_rad: positions [rad or m], same length as ``names``.
-        :raises RobotModelError: unequal lengths, NaN/Inf, a repeated joint name or (unless
-            ``ignore_unknown_joints``) an unknown one; nothing is changed then.
+        :raises RobotModelError: no name, unequal lengths, NaN/Inf, a repeated joint name or
+            (unless ``ignore_unknown_joints``) an unknown one; nothing is changed then.
         """
+        if not len(names):
+            raise RobotModelError('the message names no joint')
         positions = np.asarray(positions_rad, dtype=float)
         if len(names) != len(positions):
             raise RobotModelError(f'{len(names)} joint names but {len(positions)} positions')
@@ -222,6 +228,10 @@ class RobotModel:
                                      for name in following], dtype=int)
         self._mimic_multipliers = np.array([self._mimics[name][1] for name in following])
         self._mimic_offsets = np.array([self._mimics[name][2] for name in following])
+        if self.never_set_joints:
+            named = set(names)
+            self.never_set_joints = tuple(name for name in self.never_set_joints
+                                          if name not in named)
 
     def set_base_pose(self, position_m, orientation_xyzw) -> None:
         """

@@ -266,6 +266,9 @@ class EstimatorStage(Stage):
         # What each sensor reads along its contact's normal: a sign or frame mistake shows.
         for contact, force_n in self.estimator.normal_forces_n.items():
             self.health.values[f'{contact}_normal_force_n'] = f'{force_n:.1f}'
+        never_set = self.estimator.model.never_set_joints
+        if never_set:   # at their zero position: the CoM is off if the robot has them elsewhere
+            self.health.values['joints_never_received'] = ', '.join(never_set)
         warnings = list(estimate.warnings)
         if not estimate.contacts:   # nothing can balance the robot: say why first
             warnings.insert(0, 'no active contact: every sensor reads below its force_on_n'

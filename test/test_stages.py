@@ -13,6 +13,7 @@ from xml.etree import ElementTree
 
 from balance_monitor.config import bundled_config, read_parameter_file
 from balance_monitor.contact import Contact
+from balance_monitor.input_error import InputError
 from balance_monitor.pipeline import Pipeline
 from balance_monitor.replay import read_config
 from balance_monitor.robots import robots_directory, talos_urdf
@@ -43,9 +44,9 @@ def estimator(**changes):
     return stage
 
 
-def joint_state(stage, seconds: float) -> bytes:
-    """Return a neutral joint state at a time, serialized."""
-    names = list(stage.estimator.model.joint_names)
+def joint_state(stage, seconds: float, names=None) -> bytes:
+    """Return a neutral joint state at a time (every joint unless named), serialized."""
+    names = list(stage.estimator.model.joint_names if names is None else names)
     message = FACTORY.make('sensor_msgs/msg/JointState',
                            header=header(FACTORY, Stamp.from_seconds(seconds), ''), name=names,
                            position=np.zeros(len(names)))
@@ -125,6 +126,22 @@ def test_the_diagnostics_show_each_sensors_normal_force():
     stand(stage, 1.0)
     assert stage.health.values['left_foot_normal_force_n'] == '400.0'
     assert stage.health.values['left_hand_normal_force_n'] == '0.0'
+
+
+def test_joints_no_joint_state_named_are_listed_and_an_empty_state_is_rejected():
+    # A driver that leaves the head out: it sits at zero, which moves the CoM if it is not.
+    stage = estimator()
+    names = list(stage.estimator.model.joint_names)
+    head = [name for name in names if name.startswith('head_')]
+    assert len(head) == 2
+    for contact in SENSORS:
+        stage.on_wrench(contact, wrench(contact, 1.0, 400.0 if 'foot' in contact else 0.0))
+    stage.on_joint_state(joint_state(stage, 1.0, [name for name in names if name not in head]))
+    assert stage.health.values['joints_never_received'] == ', '.join(head)
+    stage.on_joint_state(joint_state(stage, 1.01, head))
+    assert 'joints_never_received' not in stage.health.values
+    with pytest.raises(InputError, match='^joint_states: the message names no joint$'):
+        stage.on_joint_state(joint_state(stage, 1.02, []))
 
 
 def test_a_sensor_that_gives_the_robots_wrench_on_the_environment_is_negated():
