@@ -290,16 +290,22 @@ class ContactEstimator:
                                tuple(self._stale_inputs(stamp_s)))
 
     def _stale_inputs(self, stamp_s: float) -> List[str]:
-        warnings = []
+        # An unset stamp (0, a driver that leaves it) defeats staleness and the hold time
+        # (readings all at t = 0 never leave min_hold_s): said instead of an age.
+        warnings = [] if stamp_s else ['joint_states are not stamped (0)']
         if not self.model.fixed_base:
             if self._base_stamp_s is None:
                 warnings.append('no base_pose yet (base at the origin)')
+            elif not self._base_stamp_s:
+                warnings.append('base_pose is not stamped (0)')
             elif stamp_s - self._base_stamp_s > self.input_timeout_s:
                 warnings.append(f'base_pose is {stamp_s - self._base_stamp_s:.3g} s old')
         for contact in self._switches:
             stamp = self._wrench_stamps_s.get(contact)
             if stamp is None:
                 warnings.append(f'no wrench for {contact} yet')
+            elif not stamp:
+                warnings.append(f'the wrench of {contact} is not stamped (0)')
             elif stamp_s - stamp > self.input_timeout_s:
                 warnings.append(f'wrench of {contact} is {stamp_s - stamp:.3g} s old')
         return warnings

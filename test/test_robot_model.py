@@ -111,7 +111,7 @@ def test_a_fixed_base_model_is_placed_as_pinocchio_places_it_and_takes_no_base_p
     names = model.joint_names
     positions = np.random.default_rng(5).uniform(-0.3, 0.3, size=len(names))
     estimator.set_joint_state(names, positions)
-    estimate = estimator.estimate(0.0)
+    estimate = estimator.estimate(1.0)
     assert estimate.warnings == ()   # no base pose is waited for
 
     reference = pin.buildModelFromXML(talos_urdf())

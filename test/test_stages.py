@@ -144,6 +144,20 @@ def test_joints_no_joint_state_named_are_listed_and_an_empty_state_is_rejected()
         stage.on_joint_state(joint_state(stage, 1.02, []))
 
 
+def test_unstamped_inputs_are_a_warning():
+    # A driver that leaves its stamps at 0: ages and the hold time mean nothing then.
+    stage = estimator()
+    for contact in SENSORS:
+        stage.on_wrench(contact, wrench(contact, 0.0 if contact == 'left_hand' else 2.0,
+                                        400.0 if 'foot' in contact else 0.0))
+    stage.on_joint_state(joint_state(stage, 2.0))
+    assert stage.health.level == WARN
+    assert 'the wrench of left_hand is not stamped (0)' in stage.health.message
+    assert 'left_hand is 2 s old' not in stage.health.message
+    stage.on_joint_state(joint_state(stage, 0.0))
+    assert stage.health.message.startswith('joint_states are not stamped (0); ')
+
+
 def test_a_sensor_that_gives_the_robots_wrench_on_the_environment_is_negated():
     stage = estimator(**{'contacts.left_foot.wrench_on_robot': False})
     for contact in SENSORS:
