@@ -43,6 +43,10 @@ TARGET_REGULARISATION = 1e-4
 
 # Normalised radius cap (in units of m g) and CoM box [m]: reaching either means unbounded.
 RADIUS_CAP = 10.0
+# A normalised radius above -this is zero to rounding: a cone without interior (friction 0)
+# leaves no ball at all, and the solvers' r* and the certified r come out at -1e-17 to -1e-14.
+# 1e-9 m g is a micronewton for a 100 kg robot; a set that cannot balance is off by far more.
+ZERO_RADIUS_TOLERANCE = 1e-9
 COM_BOX_HALF_SIZE_M = 10.0
 
 # Unknowns of both stages: (delta_x, delta_y, stacked wrenches, r). With r last, the first
@@ -185,9 +189,10 @@ class ChebyshevSolver:
             return self._failure(SOLVER_FAILURE,
                                  f'radius stage did not converge ({first.detail})', iterations)
         optimal_radius = float(first.x[_RADIUS])
-        if optimal_radius < 0.0:
+        if optimal_radius < -ZERO_RADIUS_TOLERANCE:
             return self._failure(STATUS_INFEASIBLE, 'no contact wrenches balance gravity',
                                  iterations, optimal_radius * model.weight_n)
+        optimal_radius = max(optimal_radius, 0.0)
         # Stage 2: closest CoM to the reference among near-optimal ones.
         problems.target.variable_lower[_RADIUS] = (1.0 - self.radius_tolerance) * optimal_radius
         problems.target.cost[_RADIUS] = -TARGET_REGULARISATION * optimal_radius
@@ -197,12 +202,12 @@ class ChebyshevSolver:
         solution = second.x if target_is_closest else first.x
         delta, stacked, radius = certify(model, solution[:_RADIUS])
         delta_x, delta_y = delta.tolist()
-        if radius < 0.0:
+        if radius < -ZERO_RADIUS_TOLERANCE:
             return self._failure(SOLVER_FAILURE,
                                  f'solution violates the cones by {-radius * model.weight_n:.3g}'
                                  f' N after correction ({second.detail})', iterations,
                                  optimal_radius * model.weight_n)
-        radius = min(radius, RADIUS_CAP)
+        radius = min(max(radius, 0.0), RADIUS_CAP)
         unbounded = max(optimal_radius, radius) >= RADIUS_CAP * (1.0 - 1e-6) or \
             max(abs(delta_x), abs(delta_y)) >= COM_BOX_HALF_SIZE_M * (1.0 - 1e-6)
         reference_x, reference_y = model.reference_m[:2].tolist()

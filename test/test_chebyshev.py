@@ -266,6 +266,28 @@ def test_a_weight_that_is_not_positive_and_finite_is_refused(mass_kg, gravity_mp
         PolygonComputer().compute([foot], mass_kg, gravity_mps2)
 
 
+@pytest.mark.parametrize('solver', ['daqp', 'highs'])
+def test_a_frictionless_contact_leaves_no_ball_but_a_balanced_target(solver):
+    # Friction 0: the hand's cone has no interior, so no ball fits (r = 0) and there is no
+    # guarantee, but the set balances and the target is the balanced CoM nearest the
+    # reference. The solvers' r* and the certified r come out at -1e-14 there: not a failure.
+    feet = [Contact(name, (0.0, y_m, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)
+            for name, y_m in (('left', 0.1), ('right', -0.1))]
+    wall = Contact('hand', (0.5, 0.2, 1.2), quaternion([0, 1, 0], -math.pi / 2), 0.0, 0.03,
+                   0.03, 150.0)
+    reference = (0.3, 0.4)
+    result = ChebyshevSolver(solver).solve(feet + [wall], MASS_KG, GRAVITY, reference)
+    assert result.status == 'feasible' and result.ok and result.message == ''
+    assert result.radius_n == 0.0 and result.r_com_m == 0.0
+    assert result.com_radius.bound == NO_BOUND
+    target = result.com_target_m[:2]
+    assert is_balanced(feet + [wall], MASS_KG, GRAVITY, target)
+    polygon = PolygonComputer(solver).compute(feet + [wall], MASS_KG, GRAVITY)
+    assert signed_distance_m(polygon, reference) < 0.0   # outside: the target is on the edge
+    assert np.linalg.norm(target - reference) == pytest.approx(
+        -signed_distance_m(polygon, reference), abs=polygon.precision_m + 1e-4)
+
+
 def test_result_reports_wrenches_that_balance_gravity():
     contacts = [flat_foot('left', 0.0, 0.1), flat_foot('right', 0.0, -0.1)]
     result = ChebyshevSolver().solve(contacts, MASS_KG, GRAVITY, (0.0, 0.03))
