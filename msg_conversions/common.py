@@ -78,7 +78,16 @@ def read_point(message, what: str = 'point') -> np.ndarray:
     return finite_array([float(point_field.x), float(point_field.y), float(point_field.z)], what)
 
 
+def frame_name(frame_id: str) -> str:
+    """Return a frame_id without the leading slash of ROS 1 days (``/world``: ``world``)."""
+    return frame_id[1:] if frame_id.startswith('/') else frame_id
+
+
 def require_frame(frame_id: str, expected: str, topic: str) -> None:
-    """Raise :class:`MessageError` unless a message's ``frame_id`` is ``expected``."""
-    if frame_id != expected:
+    """
+    Raise :class:`MessageError` unless a message's ``frame_id`` is ``expected``.
+
+    A leading slash is no difference (tf2 drops it too).
+    """
+    if frame_id != expected and frame_name(frame_id) != frame_name(expected):
         raise MessageError(f'{topic}: frame_id {frame_id!r}, expected {expected!r}')

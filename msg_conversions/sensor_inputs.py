@@ -16,7 +16,7 @@ import math
 from typing import Tuple
 
 from msg_conversions.cdr import CdrReader, read_stamped_floats, StringSequenceCache
-from msg_conversions.common import finite_array, MessageError, Stamp
+from msg_conversions.common import finite_array, frame_name, MessageError, Stamp
 import numpy as np
 
 
@@ -106,10 +106,10 @@ def read_pose_stamped(data: bytes, topic: str) -> PoseReading:
 
 def read_wrench_stamped(data: bytes, topic: str) -> ForceReading:
     """
-    Return the force of a serialized WrenchStamped.
+    Return the force of a serialized WrenchStamped, its frame_id without a leading slash.
 
     :raises MessageError: not a WrenchStamped, or NaN/Inf (torque included).
     """
     stamp, frame_id, values = read_stamped_floats(data, topic, 6)
     values = finite_array(values, f'{topic}: wrench')
-    return ForceReading(stamp, frame_id, values[:3])
+    return ForceReading(stamp, frame_name(frame_id), values[:3])

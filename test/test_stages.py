@@ -53,11 +53,12 @@ def joint_state(stage, seconds: float, names=None) -> bytes:
     return bytes(TYPESTORE.serialize_cdr(message, 'sensor_msgs/msg/JointState'))
 
 
-def wrench(contact: str, seconds: float, force_z_n: float) -> bytes:
-    """Return a sensor reading along the sensor's z axis, serialized."""
+def wrench(contact: str, seconds: float, force_z_n: float, frame_id: str = '') -> bytes:
+    """Return a sensor reading along the sensor's z axis, serialized (in its sensor's frame)."""
     vector = FACTORY.make('geometry_msgs/msg/Vector3', x=0.0, y=0.0, z=force_z_n)
     message = FACTORY.make('geometry_msgs/msg/WrenchStamped',
-                           header=header(FACTORY, Stamp.from_seconds(seconds), SENSORS[contact]),
+                           header=header(FACTORY, Stamp.from_seconds(seconds),
+                                         frame_id or SENSORS[contact]),
                            wrench=FACTORY.make('geometry_msgs/msg/Wrench', force=vector))
     return bytes(TYPESTORE.serialize_cdr(message, 'geometry_msgs/msg/WrenchStamped'))
 
@@ -156,6 +157,26 @@ def test_unstamped_inputs_are_a_warning():
     assert 'left_hand is 2 s old' not in stage.health.message
     stage.on_joint_state(joint_state(stage, 0.0))
     assert stage.health.message.startswith('joint_states are not stamped (0); ')
+
+
+def test_frame_ids_with_a_leading_slash_are_the_same_frames():
+    # ROS 1 habits (and some drivers) write '/leg_left_6_link', '/world': tf2 drops the slash.
+    stage = estimator()
+    for contact in SENSORS:
+        stage.on_wrench(contact, wrench(contact, 1.0, 400.0 if 'foot' in contact else 0.0,
+                                        '/' + SENSORS[contact]))
+    pose = FACTORY.make('geometry_msgs/msg/PoseStamped',
+                        header=header(FACTORY, Stamp(1, 0), '/world'),
+                        pose=FACTORY.make('geometry_msgs/msg/Pose',
+                                          position=FACTORY.make('geometry_msgs/msg/Point',
+                                                                x=0.0, y=0.0, z=1.0),
+                                          orientation=FACTORY.make(
+                                              'geometry_msgs/msg/Quaternion', x=0.0, y=0.0,
+                                              z=0.0, w=1.0)))
+    stage.on_base_pose(bytes(TYPESTORE.serialize_cdr(pose, 'geometry_msgs/msg/PoseStamped')))
+    outputs = dict(stage.on_joint_state(joint_state(stage, 1.0)))
+    assert read_contacts(outputs['contacts']).indices == (0, 1)
+    assert stage.health.values['left_foot_normal_force_n'] == '400.0'
 
 
 def test_a_sensor_that_gives_the_robots_wrench_on_the_environment_is_negated():
