@@ -285,8 +285,10 @@ class Replay:
         if missing:
             listing = ', '.join(f'{topic} ({connection.msgtype})' for topic, connection in
                                 sorted(available.items())) or 'nothing'
-            raise ReplayError(f'{self.bag}: missing topics {", ".join(missing)}; the bag has '
-                              f'{listing}')
+            hints = {self._full_name('robot_description'): ' (or set urdf_path in --config)',
+                     self._full_name('base_pose'): ' (or, for a fixed base, fixed_base)'}
+            named = ', '.join(topic + hints.get(topic, '') for topic in missing)
+            raise ReplayError(f'{self.bag}: missing topics {named}; the bag has {listing}')
         found = {topic: available[self._full_name(topic)] for topic in needed}
         for topic, msgtype in needed.items():
             if found[topic].msgtype != msgtype:

@@ -283,7 +283,8 @@ def test_a_bag_without_the_needed_topics_lists_what_it_has(tmp_path, capsys):
     status, _, error = run_cli(capsys, 'replay', str(tmp_path / 'bag'), '-o',
                                str(tmp_path / 'out'))
     assert status == 2
-    assert 'missing topics /joint_states, /robot_description, /base_pose' in error
+    assert 'missing topics /joint_states, /robot_description (or set urdf_path in --config), ' \
+        '/base_pose (or, for a fixed base, fixed_base), /left_ankle_ft' in error
     assert 'the bag has /chatter (std_msgs/msg/String)' in error
 
 
