@@ -69,6 +69,33 @@ def test_a_signal_ends_a_waiting_node_with_status_0(signal_number):
     assert code == 0, process.stderr.read()
 
 
+def test_ctrl_c_ends_a_busy_node_between_callbacks():
+    # SIGINT while the node works: rclpy's own handler raised KeyboardInterrupt inside a
+    # callback, which the executor reported as FATAL with a traceback (3 runs in 3).
+    process = subprocess.Popen([str(BIN / 'monitor'), '--ros-args', '--params-file',
+                                str(TALOS_CONFIG)], stderr=subprocess.PIPE, text=True)
+    live = Harness([])
+    try:
+        live.publish_description()
+        stand(live, topic='region/margin')
+        q = live.configuration()
+        for step in range(300):   # 500 Hz for 0.6 s, the signal halfway
+            live.publish_state(q, STANDING_LOAD_N)
+            if step == 150:
+                process.send_signal(signal.SIGINT)
+            live.spin_for(0.002)
+    finally:
+        live.close()
+        try:
+            code = process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            raise
+    errors = process.stderr.read()
+    assert code == 0, errors
+    assert 'FATAL' not in errors and 'Traceback' not in errors, errors
+
+
 def estimator_with(*parameters: str) -> subprocess.CompletedProcess:
     """Run contact_estimator on talos.yaml with ``-p`` overrides, until it exits."""
     arguments = [str(BIN / 'contact_estimator'), '--ros-args', '--params-file',

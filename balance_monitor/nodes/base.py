@@ -15,6 +15,7 @@ traceback and reported as an ERROR, and the node goes on with the next.
 import contextlib
 import faulthandler
 import functools
+import signal
 import sys
 import time
 import traceback
@@ -40,6 +41,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import String
 
 SENSOR_QOS = qos_profile_sensor_data
@@ -289,33 +291,58 @@ def shutdown_watchdog(timeout_s: float = SHUTDOWN_TIMEOUT_S):
         faulthandler.cancel_dump_traceback_later()
 
 
+@contextlib.contextmanager
+def stop_requests():
+    """
+    Turn SIGINT and SIGTERM into a request to stop, read between callbacks.
+
+    rclpy's own handlers shut the context down at once and raise KeyboardInterrupt wherever
+    the main thread is: in a busy node, inside a callback, which the executor then reports as
+    a FATAL exception with its traceback. A request lets the callback finish first.
+
+    :return: (as the context) a callable telling whether a stop was requested.
+    """
+    requested = []
+    previous = {number: signal.signal(number, lambda signum, frame: requested.append(signum))
+                for number in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield lambda: bool(requested)
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
 def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
     """
     Spin nodes on one EventsExecutor until Ctrl-C or shutdown (the Jazzy entry-point pattern).
+
+    SIGINT and SIGTERM end the spin between callbacks (see :func:`stop_requests`), within
+    ``SPIN_TIMEOUT_S``.
 
     :param make_nodes: yields the nodes, built after ``rclpy.init``.
     :param name: the executable's name, for the start-up error.
     :param args: command-line arguments for rclpy (``--ros-args ...``).
     :return: 0, or 2 after a one-line message when a node cannot start.
     """
-    rclpy.init(args=args)
-    nodes = []
-    executor = EventsExecutor()
-    try:
-        for node in make_nodes():
-            nodes.append(node)
-            executor.add_node(node)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-    except STARTUP_ERRORS as error:
-        print(f'{name}: cannot start: {error}', file=sys.stderr)
-        return 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        with shutdown_watchdog():
-            executor.shutdown()
-            for node in nodes:
-                node.destroy_node()
-            rclpy.try_shutdown()
+    with stop_requests() as stop_requested:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        nodes = []
+        executor = EventsExecutor()
+        try:
+            for node in make_nodes():
+                nodes.append(node)
+                executor.add_node(node)
+            while rclpy.ok() and not stop_requested():
+                executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        except STARTUP_ERRORS as error:
+            print(f'{name}: cannot start: {error}', file=sys.stderr)
+            return 2
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            with shutdown_watchdog():
+                executor.shutdown()
+                for node in nodes:
+                    node.destroy_node()
+                rclpy.try_shutdown()
     return 0
