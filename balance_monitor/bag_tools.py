@@ -9,11 +9,12 @@ topics and writes what it hears, serialized as received, to MCAP with rosbags, s
 the receive time (as ``ros2 bag record`` does).
 """
 
+import contextlib
 from pathlib import Path
-import signal
 import time
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, Optional, Sequence
 
+from balance_monitor.stop_signals import stop_requests
 from msg_conversions.factory import RclpyFactory
 import rclpy
 from rclpy.context import Context
@@ -157,49 +158,47 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     executor.add_node(node)
     names = ['/' + topic.lstrip('/') for topic in topics]
     counts = dict.fromkeys(names, 0)
-    stop: List[bool] = [False]
-    previous = {number: signal.signal(number, lambda *_: stop.__setitem__(0, True))
-                for number in (signal.SIGINT, signal.SIGTERM)} if own_context else {}
-    try:
-        types = _discover(node, executor, names)
-        factory = RclpyFactory()
-        for name in names:   # before anything is written
-            try:
-                factory.message_class(types[name])
-            except (ImportError, AttributeError, ValueError):
-                raise BagToolError(f'cannot record {name}: its type {types[name]} is not '
-                                   'installed here') from None
-            if types[name] not in typestore.types:
-                raise BagToolError(f'cannot record {name}: rosbags does not know its type '
-                                   f'{types[name]}')
-        writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
-        with writer:
-            connections = {name: writer.add_connection(name, types[name], typestore=typestore)
-                           for name in names}
-            for name in names:
-                latched = name.lstrip('/') in LATCHED_TOPICS
-                qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL) if latched \
-                    else qos_profile_sensor_data
+    # Ctrl-C stops a recording of its own context between callbacks; a caller's, the caller.
+    stopping = stop_requests() if own_context else contextlib.nullcontext(lambda: False)
+    with stopping as stop_requested:
+        try:
+            types = _discover(node, executor, names)
+            factory = RclpyFactory()
+            for name in names:   # before anything is written
+                try:
+                    factory.message_class(types[name])
+                except (ImportError, AttributeError, ValueError):
+                    raise BagToolError(f'cannot record {name}: its type {types[name]} is not '
+                                       'installed here') from None
+                if types[name] not in typestore.types:
+                    raise BagToolError(f'cannot record {name}: rosbags does not know its type '
+                                       f'{types[name]}')
+            writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
+            with writer:
+                connections = {name: writer.add_connection(name, types[name], typestore=typestore)
+                               for name in names}
+                for name in names:
+                    latched = name.lstrip('/') in LATCHED_TOPICS
+                    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                     durability=DurabilityPolicy.TRANSIENT_LOCAL) if latched \
+                        else qos_profile_sensor_data
 
-                def write(raw, name=name):
-                    writer.write(connections[name], time.time_ns(), raw)
-                    counts[name] += 1
-                node.create_subscription(factory.message_class(types[name]), name, write, qos,
-                                         raw=True)
-            deadline = None if duration_s is None else time.monotonic() + duration_s
-            while not stop[0] and rclpy.ok(context=context) and (
-                    deadline is None or time.monotonic() < deadline):
-                executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
-        executor.shutdown()
-        node.destroy_node()
-        if own_context:
-            rclpy.try_shutdown(context=context)
+                    def write(raw, name=name):
+                        writer.write(connections[name], time.time_ns(), raw)
+                        counts[name] += 1
+                    node.create_subscription(factory.message_class(types[name]), name, write, qos,
+                                             raw=True)
+                deadline = None if duration_s is None else time.monotonic() + duration_s
+                while not stop_requested() and rclpy.ok(context=context) and (
+                        deadline is None or time.monotonic() < deadline):
+                    executor.spin_once(timeout_sec=0.1)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            executor.shutdown()
+            node.destroy_node()
+            if own_context:
+                rclpy.try_shutdown(context=context)
     return counts
 
 

@@ -15,7 +15,6 @@ traceback and reported as an ERROR, and the node goes on with the next.
 import contextlib
 import faulthandler
 import functools
-import signal
 import sys
 import time
 import traceback
@@ -25,6 +24,7 @@ from balance_monitor.config import check_value, ConfigError, ParameterSpec
 from balance_monitor.input_error import InputError
 from balance_monitor.nodes.local_bus import LocalBus
 from balance_monitor.stages import Stage
+from balance_monitor.stop_signals import stop_requests
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
 from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR, Health,
@@ -291,33 +291,12 @@ def shutdown_watchdog(timeout_s: float = SHUTDOWN_TIMEOUT_S):
         faulthandler.cancel_dump_traceback_later()
 
 
-@contextlib.contextmanager
-def stop_requests():
-    """
-    Turn SIGINT and SIGTERM into a request to stop, read between callbacks.
-
-    rclpy's own handlers shut the context down at once and raise KeyboardInterrupt wherever
-    the main thread is: in a busy node, inside a callback, which the executor then reports as
-    a FATAL exception with its traceback. A request lets the callback finish first.
-
-    :return: (as the context) a callable telling whether a stop was requested.
-    """
-    requested = []
-    previous = {number: signal.signal(number, lambda signum, frame: requested.append(signum))
-                for number in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield lambda: bool(requested)
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
-
-
 def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
     """
     Spin nodes on one EventsExecutor until Ctrl-C or shutdown (the Jazzy entry-point pattern).
 
-    SIGINT and SIGTERM end the spin between callbacks (see :func:`stop_requests`), within
-    ``SPIN_TIMEOUT_S``.
+    SIGINT and SIGTERM end the spin between callbacks (see
+    :func:`~balance_monitor.stop_signals.stop_requests`), within ``SPIN_TIMEOUT_S``.
 
     :param make_nodes: yields the nodes, built after ``rclpy.init``.
     :param name: the executable's name, for the start-up error.
