@@ -94,6 +94,9 @@ ESTIMATOR_PARAMETERS = COMMON_PARAMETERS + (
     _spec('ignore_unknown_joints', False, 'bool',
           'joint_states names the URDF lacks are skipped; false: such a message is rejected',
           read_only=True),
+    _spec('max_rate', 0.0, 'double',
+          'largest output rate, by joint-state stamps: a joint state sooner after the last '
+          'output only moves the model (0: every joint state)', 'Hz', 0.0, 1e4),
     _spec('contacts.names', [], 'string_array', 'candidate contacts', read_only=True),
 )
 

@@ -154,17 +154,22 @@ class EstimatorStage(Stage):
     :param fixed_base: the model has no floating base.
     :param input_timeout_s: sensor readings older than this are reported stale [s].
     :param ignore_unknown_joints: joint names the URDF lacks are skipped, not rejected.
+    :param max_rate_hz: largest output rate, by joint-state stamps (0: every joint state) [Hz].
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str,
                  candidates: Sequence[ContactCandidate], fixed_base: bool,
-                 input_timeout_s: float, ignore_unknown_joints: bool = False):
+                 input_timeout_s: float, ignore_unknown_joints: bool = False,
+                 max_rate_hz: float = 0.0):
         """Start without a model."""
         super().__init__(factory, world_frame)
         self.candidates = tuple(candidates)
         self.fixed_base = fixed_base
         self.ignore_unknown_joints = ignore_unknown_joints
         self.input_timeout_s = input_timeout_s
+        self.max_rate_hz = max_rate_hz
+        self._output_stamp_s: Optional[float] = None
+        self._joint_state_s: Optional[float] = None
         self.estimator: Optional[ContactEstimator] = None
         self._urdf: Optional[str] = None
         self._first_joint_state_s: Optional[float] = None
@@ -184,6 +189,7 @@ class EstimatorStage(Stage):
         self._urdf = urdf
         # A new model starts as the first did: readings wait for its first joint state.
         self._first_joint_state_s = None
+        self._output_stamp_s = self._joint_state_s = None
         self.events.append(f'robot model: {len(model.joint_names)} joints, '
                            f'{model.mass_kg:.2f} kg')
         self.health.update(STALE, 'waiting for joint_states')
@@ -236,6 +242,23 @@ class EstimatorStage(Stage):
             state = 'on' if self.estimator.is_active(contact) else 'off'
             self.events.append(f'contact {contact} {state}')
 
+    def _held_back(self, stamp_s: float) -> bool:
+        """
+        Whether ``max_rate`` holds this joint state's outputs back.
+
+        It is held back when it comes sooner after the last output than the period less half
+        the joint states' own interval: jittered stamps (1.9, 2.1 ms apart) then do not push
+        an output to the joint state after the one that is due.
+        """
+        previous_s, self._joint_state_s = self._joint_state_s, stamp_s
+        if self.max_rate_hz and self._output_stamp_s is not None:
+            interval_s = stamp_s - previous_s if previous_s is not None and \
+                stamp_s >= previous_s else 0.0
+            if 0.0 <= stamp_s - self._output_stamp_s < 1.0 / self.max_rate_hz - interval_s / 2:
+                return True
+        self._output_stamp_s = stamp_s
+        return False
+
     def on_joint_state(self, data: bytes) -> List[Output]:
         """Estimate contacts, frames and CoM from a serialized JointState, stamped with it."""
         if self.estimator is None:
@@ -256,6 +279,8 @@ class EstimatorStage(Stage):
             # At start-up, sensors that have not spoken yet would make a contact set that is
             # wrong (often empty): wait for them, for input_timeout_s at most.
             self.health.update(STALE, f'waiting for the wrenches of {", ".join(unread)}')
+            return []
+        if self._held_back(stamp.seconds):   # the model has the joints; no output
             return []
         estimate = self.estimator.estimate(stamp.seconds)
         frame = self.world_frame
@@ -453,7 +478,7 @@ def build_estimator_stage(factory: MessageFactory, lookup) -> EstimatorStage:
     values = stage_values(ESTIMATOR_PARAMETERS, lookup)
     return EstimatorStage(factory, values['world_frame'], contact_candidates(lookup),
                           values['fixed_base'], values['input_timeout_s'],
-                          values['ignore_unknown_joints'])
+                          values['ignore_unknown_joints'], values['max_rate'])
 
 
 def build_solver_stage(factory: MessageFactory, lookup) -> SolverStage:

@@ -179,6 +179,29 @@ def test_frame_ids_with_a_leading_slash_are_the_same_frames():
     assert stage.health.values['left_foot_normal_force_n'] == '400.0'
 
 
+def test_max_rate_publishes_at_most_that_rate_by_stamps():
+    # Joint states at 500 Hz, outputs at 100 Hz: every fifth, and again from a jump back.
+    stage = estimator(max_rate=100.0)
+    stand(stage, 1.0)
+    published = []
+    for step in range(1, 26):
+        seconds = 1.0 + 0.002 * step
+        if stage.on_joint_state(joint_state(stage, seconds)):
+            published.append(round((seconds - 1.0) * 1e3))
+    assert published == [10, 20, 30, 40, 50]
+    assert stage.on_joint_state(joint_state(stage, 0.5))   # time went back (a loop)
+    # Stamps with jitter (up to 0.2 ms) at 250 Hz: still every other one (a plain period test
+    # gave 20 of 25 here: an output due a little early went to the next joint state).
+    stage.max_rate_hz = 250.0
+    jitter_s = np.random.default_rng(1).uniform(-0.0002, 0.0002, size=50)
+    outputs = sum(bool(stage.on_joint_state(joint_state(stage, 2.0 + 0.002 * step + jitter)))
+                  for step, jitter in enumerate(jitter_s))
+    assert outputs == 25
+    stage.max_rate_hz = 0.0
+    assert stage.on_joint_state(joint_state(stage, 2.1))
+    assert stage.on_joint_state(joint_state(stage, 2.1005))
+
+
 def test_a_sensor_that_gives_the_robots_wrench_on_the_environment_is_negated():
     stage = estimator(**{'contacts.left_foot.wrench_on_robot': False})
     for contact in SENSORS:

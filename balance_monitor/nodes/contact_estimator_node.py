@@ -66,9 +66,10 @@ class ContactEstimatorNode(BalanceNode):
         contact_candidates(lookup)
 
     def apply_parameters(self) -> None:
-        """Take updated thresholds, sizes and timeout (contact states are kept)."""
+        """Take updated thresholds, sizes, timeout and rate (contact states are kept)."""
         self.stage.update_candidates(contact_candidates(self.lookup()),
                                      self.value('input_timeout_s'))
+        self.stage.max_rate_hz = self.value('max_rate')
 
 
 def main(args=None) -> int:
