@@ -30,7 +30,7 @@ from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR
 from balance_monitor.topic_names import namespace_name, resolve_topic
 from msg_conversions.common import Stamp
 from msg_conversions.contacts import contact_name, read_contacts
-from msg_conversions.diagnostics import diagnostic_array, DroppedInputs
+from msg_conversions.diagnostics import diagnostic_array, DroppedInputs, LEVEL_NAMES
 from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import read_float64
 import numpy as np
@@ -264,6 +264,13 @@ class Replay:
         partial = self.out.parent / f'.{self.out.name}.partial-{os.getpid()}'
         try:
             self._replay(partial, progress)
+            if not self.counts.get('contacts'):
+                # Nothing to study: say why, as the estimator does (a URDF that is not the
+                # configuration's robot, joint states all rejected ...).
+                health = self.pipeline.estimator.health
+                raise ReplayError(f'{self.bag}: nothing replayed: {ESTIMATOR} published no '
+                                  f'contact set ({LEVEL_NAMES[health.level]}: '
+                                  f'{health.message})')
             partial.rename(self.out)
         finally:
             if partial.exists():

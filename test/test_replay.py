@@ -288,6 +288,19 @@ def test_a_bag_without_the_needed_topics_lists_what_it_has(tmp_path, capsys):
     assert 'the bag has /chatter (std_msgs/msg/String)' in error
 
 
+def test_a_bag_that_gives_no_contact_set_says_why(single_support, tmp_path, capsys):
+    # The Talos recording with the G1's configuration: the URDF lacks the G1's frames, the
+    # estimator rejects it, and nothing would be replayed.
+    g1_config = REPOSITORY / 'config' / 'g1.yaml'
+    status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                               str(tmp_path / 'out'), '--config', str(g1_config))
+    assert status == 2
+    assert 'nothing replayed: contact_estimator published no contact set (ERROR: ' \
+        'robot_description rejected: contact frames not in the model: left_foot: ' \
+        'left_ankle_roll_link, right_foot: right_ankle_roll_link)' in error
+    assert not (tmp_path / 'out').exists()
+
+
 def test_a_topic_of_the_wrong_type_is_named(single_support, tmp_path, capsys):
     string = TYPESTORE.types['std_msgs/msg/String'](data='x')
     topics = {topic: ('std_msgs/msg/String', string) for topic in
