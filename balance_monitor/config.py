@@ -125,6 +125,9 @@ CONTACT_PARAMETERS = (
           "'always' or 'force' (active while the sensed normal force says so)", read_only=True),
     _spec('contacts.{name}.wrench_topic', '', 'string',
           'WrenchStamped topic of the force sensor (activation: force)', read_only=True),
+    _spec('contacts.{name}.sensor_frame', '', 'string',
+          "URDF frame the sensor's wrench is expressed in, whatever the message's frame_id "
+          "says (a driver's own frame name); empty: the message's frame_id", read_only=True),
     _spec('contacts.{name}.wrench_on_robot', True, 'bool',
           "the sensor's wrench is the environment's on the robot; false: the robot's on the "
           'environment (negated)'),
@@ -177,6 +180,8 @@ class ContactCandidate:
     :ivar force_on_n: switch-on normal force [N].
     :ivar force_off_n: switch-off normal force [N].
     :ivar min_hold_s: least time between two switches [s].
+    :ivar sensor_frame: the model frame the sensor's wrench is in, instead of the message's
+        frame_id ('' to take the frame_id).
     :ivar wrench_on_robot: the sensor's wrench is the one the environment exerts on the robot
         (False: the one the robot exerts on the environment, which is negated).
     """
@@ -196,6 +201,7 @@ class ContactCandidate:
     min_hold_s: float
     wrench_on_robot: bool = True
     surface_normal: Optional[Tuple[float, float, float]] = None
+    sensor_frame: str = ''
 
 
 Lookup = Callable[[str], Any]
@@ -314,7 +320,7 @@ def _candidate(lookup: Lookup, name: str) -> ContactCandidate:
         max_normal_force_n=values['max_normal_force'], activation=values['activation'],
         wrench_topic=values['wrench_topic'], force_on_n=values['force_on_n'],
         force_off_n=values['force_off_n'], min_hold_s=values['min_hold_s'],
-        wrench_on_robot=values['wrench_on_robot'],
+        wrench_on_robot=values['wrench_on_robot'], sensor_frame=values['sensor_frame'],
         surface_normal=tuple(value / norm for value in normal) if norm else None)
 
 

@@ -138,8 +138,9 @@ class ContactEstimator:
         """Check the model's mass and frames, and precompute the fixed offsets."""
         if not model.mass_kg > 0.0:
             raise RobotModelError(MASSLESS_URDF)
-        missing = [f'{candidate.name}: {candidate.frame}' for candidate in candidates
-                   if not model.has_frame(candidate.frame)]
+        missing = [f'{candidate.name}: {frame}' for candidate in candidates
+                   for frame in (candidate.frame, candidate.sensor_frame)
+                   if frame and not model.has_frame(frame)]
         if missing:
             raise RobotModelError(f'contact frames not in the model: {", ".join(missing)}')
         self.model = model
@@ -205,12 +206,18 @@ class ContactEstimator:
         Take a force sensor reading; return whether the contact switched.
 
         :param contact: the contact the sensor belongs to.
-        :param frame_id: model frame the force is expressed in.
+        :param frame_id: model frame the force is expressed in (the candidate's
+            ``sensor_frame`` instead, when it has one).
         :param force_n: force the environment exerts on the robot, in ``frame_id`` [N] (the
             robot's on the environment for a candidate whose ``wrench_on_robot`` is False).
         :param stamp_s: the reading's time [s].
-        :raises EstimatorInputError: unknown frame, NaN/Inf, or no joint state yet.
+        :raises EstimatorInputError: not a force-activated contact, unknown frame, NaN/Inf, or
+            no joint state yet.
         """
+        if contact not in self._switches:
+            raise EstimatorInputError(f'wrench of {contact}: not a force-activated contact')
+        index = self._index[contact]
+        frame_id = self.candidates[index].sensor_frame or frame_id
         force = np.asarray(force_n, dtype=float)
         if force.shape != (3,) or not all(map(math.isfinite, force.tolist())):
             raise EstimatorInputError(f'wrench of {contact}: force must be 3 finite numbers, '
@@ -220,9 +227,6 @@ class ContactEstimator:
                                       'model')
         if not self._has_joint_state:
             raise EstimatorInputError(f'wrench of {contact}: no joint state yet')
-        if contact not in self._switches:
-            raise EstimatorInputError(f'wrench of {contact}: not a force-activated contact')
-        index = self._index[contact]
         normal = self.candidates[index].surface_normal
         if normal is None:
             # In the base frame: the same product, without kinematics after a new base pose.

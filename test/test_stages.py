@@ -16,6 +16,7 @@ from balance_monitor.contact import Contact
 from balance_monitor.input_error import InputError
 from balance_monitor.pipeline import Pipeline
 from balance_monitor.replay import read_config
+from balance_monitor.robot_model import RobotModelError
 from balance_monitor.robots import robots_directory, talos_urdf
 from balance_monitor.stages import build_estimator_stage, build_region_stage, build_solver_stage
 from msg_conversions.common import header, Stamp
@@ -200,6 +201,19 @@ def test_max_rate_publishes_at_most_that_rate_by_stamps():
     stage.max_rate_hz = 0.0
     assert stage.on_joint_state(joint_state(stage, 2.1))
     assert stage.on_joint_state(joint_state(stage, 2.1005))
+
+
+def test_a_sensor_frame_replaces_a_drivers_own_frame_name():
+    # A driver that stamps its wrenches 'left_ft_link', a frame the URDF does not have.
+    stage = estimator(**{'contacts.left_foot.sensor_frame': SENSORS['left_foot']})
+    for contact in SENSORS:
+        stage.on_wrench(contact, wrench(contact, 1.0, 400.0 if 'foot' in contact else 0.0,
+                                        'left_ft_link' if contact == 'left_foot' else ''))
+    outputs = dict(stage.on_joint_state(joint_state(stage, 1.0)))
+    assert read_contacts(outputs['contacts']).indices == (0, 1)
+    assert stage.health.values['left_foot_normal_force_n'] == '400.0'
+    with pytest.raises(RobotModelError, match='not in the model: left_foot: left_ft_link'):
+        estimator(**{'contacts.left_foot.sensor_frame': 'left_ft_link'})
 
 
 def test_a_sensor_that_gives_the_robots_wrench_on_the_environment_is_negated():
