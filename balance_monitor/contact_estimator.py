@@ -309,7 +309,7 @@ class ContactEstimator:
             if stamp is None:
                 warnings.append(f'no wrench for {contact} yet')
             elif not stamp:
-                warnings.append(f'the wrench of {contact} is not stamped (0)')
+                warnings.append(f'wrench of {contact} is not stamped (0)')
             elif stamp_s - stamp > self.input_timeout_s:
                 warnings.append(f'wrench of {contact} is {stamp_s - stamp:.3g} s old')
         return warnings

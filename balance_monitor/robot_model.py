@@ -186,7 +186,7 @@ class RobotModel:
             (unless ``ignore_unknown_joints``) an unknown one; nothing is changed then.
         """
         if not len(names):
-            raise RobotModelError('the message names no joint')
+            raise RobotModelError('no joint named')
         positions = np.asarray(positions_rad, dtype=float)
         if len(names) != len(positions):
             raise RobotModelError(f'{len(names)} joint names but {len(positions)} positions')

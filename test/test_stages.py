@@ -142,7 +142,7 @@ def test_joints_no_joint_state_named_are_listed_and_an_empty_state_is_rejected()
     assert stage.health.values['joints_never_received'] == ', '.join(head)
     stage.on_joint_state(joint_state(stage, 1.01, head))
     assert 'joints_never_received' not in stage.health.values
-    with pytest.raises(InputError, match='^joint_states: the message names no joint$'):
+    with pytest.raises(InputError, match='^joint_states: no joint named$'):
         stage.on_joint_state(joint_state(stage, 1.02, []))
 
 
@@ -154,7 +154,7 @@ def test_unstamped_inputs_are_a_warning():
                                         400.0 if 'foot' in contact else 0.0))
     stage.on_joint_state(joint_state(stage, 2.0))
     assert stage.health.level == WARN
-    assert 'the wrench of left_hand is not stamped (0)' in stage.health.message
+    assert 'wrench of left_hand is not stamped (0)' in stage.health.message
     assert 'left_hand is 2 s old' not in stage.health.message
     stage.on_joint_state(joint_state(stage, 0.0))
     assert stage.health.message.startswith('joint_states are not stamped (0); ')

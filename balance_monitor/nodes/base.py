@@ -208,9 +208,9 @@ class BalanceNode(Node):
             self.dropped.fail(f'{topic or "an input"}: {type(error).__name__}: {error}')
             return
         self._last_input_s = time.monotonic()
-        for topic, message in outputs:
-            publisher, resolved, lazy = self._outputs[topic]
-            if not lazy or self._matched[topic] > 0:
+        for output_topic, message in outputs:
+            publisher, resolved, lazy = self._outputs[output_topic]
+            if not lazy or self._matched[output_topic] > 0:
                 publisher.publish(message)
             if self.bus is not None:
                 self.bus.publish(resolved, message)
