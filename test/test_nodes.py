@@ -243,8 +243,11 @@ def test_a_rejection_between_good_inputs_is_reported_on_diagnostics(harness):
     assert estimator.health.level == 0
     reports = [status for status in estimator_reports(harness) if status.level == b'\x01']
     assert len(reports) == 1
-    assert reports[0].message.startswith('1 input(s) rejected since the last report; the '
-                                         'last: joint_states: joint positions contain NaN')
+    # Said by the period's count, or (a report due in the few ms before the next good input)
+    # by the stage itself.
+    assert reports[0].message.startswith((
+        '1 input(s) rejected since the last report; the last: joint_states: joint positions '
+        'contain NaN', 'rejected input: joint_states: joint positions contain NaN'))
     assert {value.key: value.value for value in reports[0].values}['rejected_inputs'] == '1'
 
 
