@@ -133,7 +133,7 @@ def _await_subscribers(publishers, timeout_s: float = 3.0) -> None:
 
 
 def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
-           context: Optional[Context] = None) -> Dict[str, int]:
+           context: Optional[Context] = None) -> Optional[Dict[str, int]]:
     """
     Record topics to a new MCAP bag until ``duration_s`` passes or SIGINT/SIGTERM.
 
@@ -141,7 +141,8 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     :param topics: topic names (relative ones resolve in the root namespace).
     :param duration_s: stop after this long [s] (None: until interrupted).
     :param context: rclpy context (initialised here when None).
-    :return: messages written per topic.
+    :return: messages written per topic; None when stopped while the topics were still
+        being looked for (nothing is written then).
     :raises BagToolError: output exists, a topic never appeared within 10 s, or its type is
         not installed here.
     """
@@ -162,7 +163,9 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     stopping = stop_requests() if own_context else contextlib.nullcontext(lambda: False)
     with stopping as stop_requested:
         try:
-            types = _discover(node, executor, names)
+            types = _discover(node, executor, names, stop_requested)
+            if types is None:   # stopped before anything was written
+                return None
             factory = RclpyFactory()
             for name in names:   # before anything is written
                 try:
@@ -202,10 +205,14 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     return counts
 
 
-def _discover(node: Node, executor, names: Sequence[str]) -> Dict[str, str]:
+def _discover(node: Node, executor, names: Sequence[str],
+              stop_requested) -> Optional[Dict[str, str]]:
+    """Return each topic's type once every one has a publisher; None if asked to stop first."""
     deadline = time.monotonic() + DISCOVERY_TIMEOUT_S
     types: Dict[str, str] = {}
     while time.monotonic() < deadline:
+        if stop_requested():
+            return None
         types = {name: kinds[0] for name, kinds in node.get_topic_names_and_types()}
         if all(name in types for name in names):
             return {name: types[name] for name in names}

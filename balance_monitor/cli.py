@@ -149,6 +149,10 @@ def run_record(arguments) -> int:
     """Run ``record``; return the exit status."""
     from balance_monitor.bag_tools import record
     counts = record(Path(arguments.out), arguments.topics, arguments.duration)
+    if counts is None:
+        print('balance-monitor record: interrupted while looking for the topics: nothing '
+              'written', file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(f'wrote {arguments.out}: ' + ', '.join(f'{topic} {count}'
                                                  for topic, count in counts.items()))
     return 0

@@ -49,11 +49,13 @@ def test_live_nodes_and_offline_replay_agree(tmp_path):
     assert agreement.live_count >= 0.8 * agreement.offline_count, agreement
     # The same inputs give the same margins. But DDS does not order two topics: where the
     # live graph took a wrench after its frame's joint state (a contact switch one frame
-    # late), its polygon came from another frame, and margins agree to the polygon's precision
-    # only (seen once in ~15 runs: 5 frames of 400, up to 1.0 mm).
+    # late), its polygon came from another frame's noisy poses, and until the next recompute
+    # (in single support, the rest of the run) margins agree to the polygon's precision only.
+    # Seen in about 1 run in 10: 5 to 37 frames of 400, up to 1.0 mm. Every live margin must
+    # be within that of an offline one, and most within 0.2 mm.
     precision_m = read_parameter_file(CONFIG, 'balance_region')['precision']
-    assert agreement.within_tolerance >= 0.97, agreement
     assert agreement.max_difference_m <= precision_m + AGREEMENT_TOLERANCE_M, agreement
+    assert agreement.within_tolerance >= 0.5, agreement
     typestore = get_typestore(Stores.ROS2_JAZZY)
     with AnyReader([tmp_path / 'live'], default_typestore=typestore) as reader:
         topics = {connection.topic for connection in reader.connections}
@@ -90,10 +92,26 @@ def test_play_publishes_only_the_chosen_topics(tmp_path):
 def test_record_refuses_a_type_not_installed_here_and_writes_nothing(tmp_path, monkeypatch):
     # What discovery finds for a vendor's topic: a type this machine has no module for.
     monkeypatch.setattr(bag_tools, '_discover',
-                        lambda node, executor, names: dict.fromkeys(names, 'vendor_msgs/msg/X'))
+                        lambda node, executor, names, stop: dict.fromkeys(names,
+                                                                          'vendor_msgs/msg/X'))
     with pytest.raises(BagToolError, match='cannot record /thing: its type vendor_msgs/msg/X '
                                            'is not installed here'):
         bag_tools.record(tmp_path / 'out', ['thing'], duration_s=0.1)
+    assert not (tmp_path / 'out').exists()
+
+
+def test_ctrl_c_while_record_looks_for_its_topics_ends_it_with_130(tmp_path):
+    # Discovery waits up to 10 s for a publisher: Ctrl-C ends the wait, and nothing is written.
+    process = subprocess.Popen([str(BIN / 'balance-monitor'), 'record', str(tmp_path / 'out'),
+                                '--topics', 'nobody_publishes_this'], stderr=subprocess.PIPE,
+                               text=True)
+    time.sleep(2.0)
+    process.send_signal(signal.SIGINT)
+    started = time.monotonic()
+    code = process.wait(timeout=20)
+    assert time.monotonic() - started < 3.0
+    assert code == 130
+    assert 'interrupted while looking for the topics: nothing written' in process.stderr.read()
     assert not (tmp_path / 'out').exists()
 
 
