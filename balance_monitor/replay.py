@@ -242,9 +242,8 @@ class Replay:
         self.wall_s = 0.0
         self.duration_s = 0.0
         self.lowest_margin_m = float('inf')
-        self.rejected_inputs = 0
         self.first_rejection: Optional[Rejection] = None
-        # What each stage dropped, for its /diagnostics as the node reports it.
+        # What each stage dropped, for its /diagnostics as the node reports it and the report.
         self._dropped = {name: DroppedInputs() for name in STAGE_NAMES}
 
     def _needed(self) -> Dict[str, str]:
@@ -375,7 +374,6 @@ class Replay:
         """Count dropped inputs; keep the first (the report names it)."""
         if rejections and self.first_rejection is None:
             self.first_rejection = rejections[0]
-        self.rejected_inputs += len(rejections)
         for rejection in rejections:
             self._dropped[rejection.stage].reject(rejection.reason)
 
@@ -458,7 +456,7 @@ class Replay:
                                  for time_s, names in timeline.contact_sets],
             'solve_us': {'p50': _percentile(solve, 50), 'p99': _percentile(solve, 99)},
             'speed_x_realtime': self.duration_s / self.wall_s if self.wall_s else None,
-            'rejected_inputs': self.rejected_inputs,
+            'rejected_inputs': sum(dropped.rejected_total for dropped in self._dropped.values()),
             'first_rejection': asdict(self.first_rejection)
             if self.first_rejection is not None else None,
         }
