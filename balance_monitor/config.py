@@ -22,6 +22,8 @@ import yaml
 ALWAYS = 'always'
 FORCE = 'force'
 ACTIVATIONS = (ALWAYS, FORCE)
+# The nodes, whose parameters a parameter file gives section by section.
+STAGE_NAMES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 
 
 class ConfigError(ValueError):
@@ -388,3 +390,14 @@ def _flatten(mapping: dict, prefix: str, flat: Dict[str, Any]) -> None:
             _flatten(value, f'{prefix}{key}.', flat)
         else:
             flat[f'{prefix}{key}'] = value
+
+
+def read_config(path: Optional[Path]) -> Dict[str, Dict[str, Any]]:
+    """
+    Return each node's parameters, by node name, from one parameter file (default talos.yaml).
+
+    Each node gets ``/**`` and its own section, as ``--params-file`` gives them: a value set
+    for one node (its ``solver``, its ``input_timeout_s``) is not the others'.
+    """
+    path = Path(path) if path else bundled_config('talos.yaml')
+    return {node: read_parameter_file(path, node) for node in STAGE_NAMES}

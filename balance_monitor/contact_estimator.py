@@ -275,23 +275,26 @@ class ContactEstimator:
         """
         if not self._has_joint_state:
             raise EstimatorInputError('no joint state yet')
-        contacts: List[Contact] = []
-        indices: List[int] = []
-        for index, candidate in enumerate(self.candidates):
-            if not self.is_active(candidate.name):
-                continue
-            position, rotation = self._contact_pose(index, self.model.frame_placement)
-            if candidate.surface_normal is not None:
-                rotation = surface_aligned(rotation, candidate.surface_normal)
-            contacts.append(Contact(
-                name=candidate.name, position_m=position,
-                orientation_xyzw=quaternion_xyzw(rotation),
-                friction=candidate.friction, half_length_m=candidate.half_length_m,
-                half_width_m=candidate.half_width_m,
-                max_normal_force_n=candidate.max_normal_force_n))
-            indices.append(index)
-        return ContactEstimate(tuple(contacts), tuple(indices), self.model.com_m(),
-                               tuple(self._stale_inputs(stamp_s)))
+        indices = tuple(index for index, candidate in enumerate(self.candidates)
+                        if self.is_active(candidate.name))
+        return ContactEstimate(tuple(self.contact(index) for index in indices), indices,
+                               self.model.com_m(), tuple(self._stale_inputs(stamp_s)))
+
+    def contact(self, index: int) -> Contact:
+        """
+        Return a candidate as a contact at the model's configuration, active or not.
+
+        :param index: the candidate's index in ``candidates``.
+        """
+        candidate = self.candidates[index]
+        position, rotation = self._contact_pose(index, self.model.frame_placement)
+        if candidate.surface_normal is not None:
+            rotation = surface_aligned(rotation, candidate.surface_normal)
+        return Contact(name=candidate.name, position_m=position,
+                       orientation_xyzw=quaternion_xyzw(rotation), friction=candidate.friction,
+                       half_length_m=candidate.half_length_m,
+                       half_width_m=candidate.half_width_m,
+                       max_normal_force_n=candidate.max_normal_force_n)
 
     def _stale_inputs(self, stamp_s: float) -> List[str]:
         # An unset stamp (0, a driver that leaves it) defeats staleness and the hold time

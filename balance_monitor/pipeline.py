@@ -14,14 +14,12 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Any, Callable, Collection, Dict, Iterable, List, Mapping, Sequence, Tuple
 
-from balance_monitor.config import FORCE
+from balance_monitor.config import FORCE, STAGE_NAMES
 from balance_monitor.input_error import InputError
 from balance_monitor.stages import (build_estimator_stage, build_region_stage,
                                     build_solver_stage, Output, Stage)
 from balance_monitor.topic_names import INPUT_TOPICS, OUTPUT_TOPICS
 from msg_conversions.factory import MessageFactory
-
-STAGE_NAMES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,9 @@ import sys
 import time
 from typing import Dict, List, Optional
 
-from balance_monitor.config import bundled_config, ConfigError, read_parameter_file
+from balance_monitor.config import ConfigError, read_config, STAGE_NAMES
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M, Margin
-from balance_monitor.pipeline import Pipeline, Rejection, STAGE_NAMES
+from balance_monitor.pipeline import Pipeline, Rejection
 from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
                                            ReplayError, run_estimator)
 from balance_monitor.topic_names import namespace_name, resolve_topic
@@ -157,17 +157,6 @@ def _qos(latched: bool) -> Qos:
     return Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE,
                QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
                zero, zero, QosLiveliness.AUTOMATIC, zero, False)
-
-
-def read_config(path: Optional[Path]) -> Dict[str, dict]:
-    """
-    Return each node's parameters, by node name, from one parameter file (default talos.yaml).
-
-    Each node gets ``/**`` and its own section, as ``--params-file`` gives them: a value set
-    for one node (its ``solver``, its ``input_timeout_s``) is not the others'.
-    """
-    path = Path(path) if path else bundled_config('talos.yaml')
-    return {node: read_parameter_file(path, node) for node in STAGE_NAMES}
 
 
 class _Progress:
