@@ -4,10 +4,12 @@
 The ``balance-monitor`` command.
 
 ``balance-monitor analyze SCENARIO.yaml [--com X Y] [--precision M] [--solver S] [--json]
-[--plot FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
-``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML]`` (the
-live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
-OUT``, ``balance-monitor play BAG`` and ``balance-monitor record OUT --topics ...``.
+[--plot FILE.png]``, ``balance-monitor check-config CONFIG.yaml [--urdf FILE] [--joints
+NAME=VALUE ...] [--contacts NAME ...] [--json] [--plot FILE.png]``, ``balance-monitor bench
+[--json] [--runs N] [--solvers S ...]`` and ``balance-monitor latency [--layouts L ...]
+[--duration S] [--rate HZ] [--config YAML]`` (the live nodes over DDS), ``balance-monitor
+make-recording OUT``, ``balance-monitor replay BAG -o OUT``, ``balance-monitor play BAG`` and
+``balance-monitor record OUT --topics ...``.
 Bad input exits with status 2 and one line on standard error.
 """
 
@@ -26,7 +28,8 @@ from balance_monitor.polygon import DEFAULT_PRECISION_M
 from balance_monitor.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
 from balance_monitor.scenario import load_scenario, ScenarioError
 
-EXIT_NOT_BALANCED = 1   # analyze: the set balances no CoM (or the solver failed to say)
+# analyze, check-config: the set balances no CoM (or the solver failed to say)
+EXIT_NOT_BALANCED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130   # 128 + SIGINT, as shells report a Ctrl-C
 
@@ -53,6 +56,17 @@ def _positive(text: str) -> float:
     return value
 
 
+def _joint_position(text: str) -> tuple:
+    name, equals, value = text.partition('=')
+    if not name or not equals:
+        raise argparse.ArgumentTypeError(f'expected NAME=VALUE, got {text!r}')
+    try:
+        return name, _finite(value)
+    except (ValueError, argparse.ArgumentTypeError):
+        raise argparse.ArgumentTypeError(f'{name}: expected a finite number, got {value!r}'
+                                         ) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the command-line parser."""
     parser = _Parser(prog='balance-monitor',
@@ -68,6 +82,18 @@ def build_parser() -> argparse.ArgumentParser:
     analyze_parser.add_argument('--solver', choices=SOLVER_NAMES, default=DEFAULT_SOLVER)
     analyze_parser.add_argument('--json', action='store_true', help='print one JSON object')
     analyze_parser.add_argument('--plot', metavar='FILE.png', help='write a top view')
+    check_parser = commands.add_parser(
+        'check-config', help="place a parameter file's contacts on a URDF and analyse them")
+    check_parser.add_argument('config', help='parameter file (YAML, as the nodes take it)')
+    check_parser.add_argument('--urdf', metavar='FILE',
+                              help="the robot's URDF (default: the file's urdf_path)")
+    check_parser.add_argument('--joints', nargs='+', type=_joint_position, default=[],
+                              metavar='NAME=VALUE',
+                              help='joint positions [rad or m]; the others are at zero')
+    check_parser.add_argument('--contacts', nargs='+', metavar='NAME',
+                              help='the candidates to analyse together (default: all)')
+    check_parser.add_argument('--json', action='store_true', help='print one JSON object')
+    check_parser.add_argument('--plot', metavar='FILE.png', help='write a top view')
     bench_parser = commands.add_parser('bench', help='time the solvers (p50, p99)')
     bench_parser.add_argument('--json', action='store_true', help='print a JSON list')
     bench_parser.add_argument('--runs', type=int, default=1000,
@@ -247,6 +273,47 @@ def run_analyze(arguments) -> int:
     return 0
 
 
+def run_check_config(arguments) -> int:
+    """Run ``check-config``; return the exit status."""
+    from balance_monitor.config import read_config
+    from balance_monitor.config_check import (check_config, config_check_summary,
+                                              config_check_to_dict)
+    config = Path(arguments.config)
+    if not config.is_file():
+        raise ValueError(f'{config}: no such parameter file')
+    parameters = read_config(config)
+    urdf_path = arguments.urdf or parameters['contact_estimator'].get('urdf_path', '')
+    if not urdf_path:
+        raise ValueError(f'{config}: no urdf_path (the nodes take robot_description): give '
+                         '--urdf FILE')
+    try:
+        urdf = Path(urdf_path).read_text()
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f'{urdf_path}: cannot read the URDF: {error}') from None
+    joints = dict(arguments.joints)
+    if len(joints) != len(arguments.joints):
+        raise ValueError('--joints: a joint is given twice')
+    check = check_config(parameters, urdf, joints, arguments.contacts, config.name)
+    analysis = check.analysis
+    if arguments.plot:
+        from balance_monitor.plotting import save_top_view
+        target = analysis.chebyshev.com_target_m if analysis.chebyshev.ok else None
+        try:
+            save_top_view(arguments.plot, analysis.polygon, analysis.scenario.contacts, target,
+                          analysis.chebyshev.r_com_m, check.com_m,
+                          title=f'{check.name} ({analysis.status})')
+        except OSError as error:
+            raise ValueError(f'{arguments.plot}: cannot write the plot: {error.strerror}'
+                             ) from None
+    print(json.dumps(config_check_to_dict(check), indent=2) if arguments.json
+          else config_check_summary(check))
+    if analysis.polygon.is_empty:
+        print(f'balance-monitor check-config: {config}: {analysis.status}: '
+              f'{analysis.polygon.message}', file=sys.stderr)
+        return EXIT_NOT_BALANCED
+    return 0
+
+
 def run_bench(arguments) -> int:
     """Run ``bench``; return the exit status."""
     if arguments.runs < 1:
@@ -262,7 +329,8 @@ def run_bench(arguments) -> int:
 def main(argv=None) -> int:
     """Entry point of ``balance-monitor``."""
     arguments = build_parser().parse_args(argv)
-    commands = {'analyze': run_analyze, 'bench': run_bench, 'latency': run_latency,
+    commands = {'analyze': run_analyze, 'check-config': run_check_config, 'bench': run_bench,
+                'latency': run_latency,
                 'make-recording': run_make_recording, 'replay': run_replay, 'play': run_play,
                 'record': run_record}
     try:
