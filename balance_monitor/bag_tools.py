@@ -29,6 +29,8 @@ from rosbags.typesys import get_typestore, Stores
 
 LATCHED_TOPICS = ('robot_description', 'region/polygon')
 DISCOVERY_TIMEOUT_S = 10.0
+# How often a wait for the next message's time looks for a stop request [s].
+STOP_POLL_S = 0.1
 
 
 class BagToolError(ValueError):
@@ -52,6 +54,8 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
     """
     Publish a bag at its recorded timing (times ``1 / rate``); return the messages sent.
 
+    It ends at the bag's end (without ``loop``) or at SIGINT/SIGTERM, whichever comes first.
+
     :param bag: rosbag2 folder or file.
     :param rate: playback speed factor (2: twice as fast).
     :param loop: start again at the end, until interrupted.
@@ -71,42 +75,45 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
         rclpy.init(context=context)
     node = Node('balance_monitor_play', context=context)
     sent = 0
-    try:
+    # Ctrl-C stops a play of its own context between messages; a caller's, the caller.
+    stopping = stop_requests() if own_context else contextlib.nullcontext(lambda: False)
+    with stopping as stop_requested:
         try:
-            reader = AnyReader([Path(bag)], default_typestore=typestore)
-            reader.open()
-        except (ReaderError, AnyReaderError, OSError, ValueError, KeyError) as error:
-            raise BagToolError(f'{bag}: not a readable rosbag2 recording ({error})') from None
-        try:
-            connections = _chosen(bag, reader.connections, topics)
-            publishers = {}
-            for connection in connections:
-                try:
-                    message_type = factory.message_class(connection.msgtype)
-                except (ImportError, AttributeError, ValueError):
-                    raise BagToolError(f'{bag}: unknown message type {connection.msgtype} '
-                                       f'on {connection.topic} (--topics leaves it out)'
-                                       ) from None
-                publishers[connection.id] = node.create_publisher(
-                    message_type, connection.topic, _recorded_qos(connection))
-            _await_subscribers(publishers.values())
-            while rclpy.ok(context=context):
-                start_wall, start_bag = time.monotonic(), reader.start_time
-                for connection, time_ns, raw in reader.messages(connections=connections):
-                    due = start_wall + (time_ns - start_bag) * 1e-9 / rate
-                    delay = due - time.monotonic()
-                    if delay > 0.0:
-                        time.sleep(delay)
-                    publishers[connection.id].publish(bytes(raw))
-                    sent += 1
-                if not loop:
-                    break
+            try:
+                reader = AnyReader([Path(bag)], default_typestore=typestore)
+                reader.open()
+            except (ReaderError, AnyReaderError, OSError, ValueError, KeyError) as error:
+                raise BagToolError(f'{bag}: not a readable rosbag2 recording ({error})'
+                                   ) from None
+            try:
+                connections = _chosen(bag, reader.connections, topics)
+                publishers = {}
+                for connection in connections:
+                    try:
+                        message_type = factory.message_class(connection.msgtype)
+                    except (ImportError, AttributeError, ValueError):
+                        raise BagToolError(f'{bag}: unknown message type {connection.msgtype} '
+                                           f'on {connection.topic} (--topics leaves it out)'
+                                           ) from None
+                    publishers[connection.id] = node.create_publisher(
+                        message_type, connection.topic, _recorded_qos(connection))
+                _await_subscribers(publishers.values(), stop_requested)
+                while rclpy.ok(context=context) and not stop_requested():
+                    start_wall, start_bag = time.monotonic(), reader.start_time
+                    for connection, time_ns, raw in reader.messages(connections=connections):
+                        due = start_wall + (time_ns - start_bag) * 1e-9 / rate
+                        if not _sleep_until(due, stop_requested):
+                            break
+                        publishers[connection.id].publish(bytes(raw))
+                        sent += 1
+                    if not loop:
+                        break
+            finally:
+                reader.close()
         finally:
-            reader.close()
-    finally:
-        node.destroy_node()
-        if own_context:
-            rclpy.try_shutdown(context=context)
+            node.destroy_node()
+            if own_context:
+                rclpy.try_shutdown(context=context)
     return sent
 
 
@@ -124,12 +131,22 @@ def _chosen(bag: Path, connections: Sequence, topics: Optional[Sequence[str]]) -
             if '/' + connection.topic.lstrip('/') in wanted]
 
 
-def _await_subscribers(publishers, timeout_s: float = 3.0) -> None:
+def _await_subscribers(publishers, stop_requested, timeout_s: float = 3.0) -> None:
     """Wait until every publisher is matched (the first messages would be lost otherwise)."""
     deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and any(
+    while time.monotonic() < deadline and not stop_requested() and any(
             publisher.get_subscription_count() == 0 for publisher in publishers):
         time.sleep(0.05)
+
+
+def _sleep_until(deadline: float, stop_requested) -> bool:
+    """Sleep until ``deadline`` (time.monotonic); return False if a stop is requested first."""
+    while not stop_requested():
+        delay = deadline - time.monotonic()
+        if delay <= 0.0:
+            return True
+        time.sleep(min(delay, STOP_POLL_S))
+    return False
 
 
 def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,

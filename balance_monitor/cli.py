@@ -162,11 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
 def run_play(arguments) -> int:
     """Run ``play``; return the exit status."""
     from balance_monitor.bag_tools import play
-    try:
-        sent = play(Path(arguments.bag), arguments.rate, arguments.loop,
-                    topics=arguments.topics)
-    except KeyboardInterrupt:
-        return 0
+    sent = play(Path(arguments.bag), arguments.rate, arguments.loop, topics=arguments.topics)
     print(f'published {sent} messages')
     return 0
 

@@ -115,6 +115,27 @@ def test_ctrl_c_while_record_looks_for_its_topics_ends_it_with_130(tmp_path):
     assert not (tmp_path / 'out').exists()
 
 
+@pytest.mark.parametrize('signal_number', [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_or_sigterm_ends_play_at_once_with_what_it_sent(tmp_path, signal_number):
+    # Messages 10 s apart: rclpy's handler let the play sleep on to the bag's end.
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    bag = tmp_path / 'bag'
+    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        chatter = writer.add_connection('/chatter', 'std_msgs/msg/String', typestore=typestore)
+        for index in range(4):
+            message = typestore.types['std_msgs/msg/String'](data=str(index))
+            writer.write(chatter, index * 10**10,
+                         typestore.serialize_cdr(message, 'std_msgs/msg/String'))
+    process = subprocess.Popen([str(BIN / 'balance-monitor'), 'play', str(bag)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(5.0)   # past the 3 s wait for subscribers: the first message is out
+    process.send_signal(signal_number)
+    started = time.monotonic()
+    out, err = process.communicate(timeout=20)
+    assert time.monotonic() - started < 2.0
+    assert (process.returncode, out, err) == (0, 'published 1 messages\n', '')
+
+
 def test_play_and_record_errors_exit_2(tmp_path, capsys):
     (tmp_path / 'exists').mkdir()
     assert main(['record', str(tmp_path / 'exists'), '--topics', 'com']) == 2
