@@ -271,14 +271,15 @@ def run_analyze(arguments) -> int:
 
 def run_check_config(arguments) -> int:
     """Run ``check-config``; return the exit status."""
-    from balance_monitor.config import read_config
+    from balance_monitor.config import ESTIMATOR_PARAMETERS, read_config, stage_values
     from balance_monitor.config_check import (check_config, config_check_summary,
                                               config_check_to_dict)
     config = Path(arguments.config)
     if not config.is_file():
         raise ValueError(f'{config}: no such parameter file')
     parameters = read_config(config)
-    urdf_path = arguments.urdf or parameters['contact_estimator'].get('urdf_path', '')
+    urdf_path = arguments.urdf or stage_values(
+        ESTIMATOR_PARAMETERS, parameters['contact_estimator'].__getitem__)['urdf_path']
     if not urdf_path:
         raise ValueError(f'{config}: no urdf_path (the nodes take robot_description): give '
                          '--urdf FILE')
@@ -326,9 +327,8 @@ def main(argv=None) -> int:
     """Entry point of ``balance-monitor``."""
     arguments = build_parser().parse_args(argv)
     commands = {'analyze': run_analyze, 'check-config': run_check_config, 'bench': run_bench,
-                'latency': run_latency,
-                'make-recording': run_make_recording, 'replay': run_replay, 'play': run_play,
-                'record': run_record}
+                'latency': run_latency, 'make-recording': run_make_recording,
+                'replay': run_replay, 'play': run_play, 'record': run_record}
     try:
         return commands[arguments.command](arguments)
     except (ScenarioError, ValueError, OSError) as error:

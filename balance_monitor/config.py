@@ -36,9 +36,21 @@ class ConfigError(ValueError):
         :param parameter: full parameter name (``contacts.left_foot.friction``).
         :param reason: what is wrong with its value.
         """
-        super().__init__(f'parameter {parameter!r}: {reason}')
+        super().__init__(self._describe(parameter, reason))
         self.parameter = parameter
         self.reason = reason
+
+    @staticmethod
+    def _describe(parameter: str, reason: str) -> str:
+        return f'parameter {parameter!r}: {reason}'
+
+
+class ParameterFileError(ConfigError):
+    """A parameter file cannot be read or is not one; ``parameter`` is its path."""
+
+    @staticmethod
+    def _describe(parameter: str, reason: str) -> str:
+        return f'{parameter}: {reason}'
 
 
 @dataclass(frozen=True)
@@ -365,23 +377,36 @@ def read_parameter_file(path, node_name: str) -> Dict[str, Any]:
     Sections ``/**`` and ``<node_name>`` (with or without a leading slash) apply, the node's
     own last; nested keys are joined with dots, as ``--params-file`` does.
 
-    :raises ConfigError: unreadable file or not a ROS 2 parameter file.
+    :raises ParameterFileError: unreadable file, not YAML or not a ROS 2 parameter file.
     """
     try:
         document = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as error:
-        raise ConfigError(str(path), f'cannot read parameter file: {error}') from None
+    except (OSError, UnicodeDecodeError) as error:
+        reason = error.strerror if isinstance(error, OSError) else 'not UTF-8 text'
+        raise ParameterFileError(str(path), f'cannot read the parameter file: {reason}'
+                                 ) from None
+    except yaml.YAMLError as error:
+        raise ParameterFileError(str(path), f'not valid YAML: {_yaml_problem(error)}') from None
     if not isinstance(document, dict):
-        raise ConfigError(str(path), 'not a ROS 2 parameter file (expected a mapping)')
+        raise ParameterFileError(str(path), 'not a ROS 2 parameter file (expected a mapping)')
     flat: Dict[str, Any] = {}
     for section in ('/**', node_name, '/' + node_name):
         body = document.get(section)
         if body is None:
             continue
         if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
-            raise ConfigError(str(path), f'section {section!r} has no ros__parameters mapping')
+            raise ParameterFileError(str(path),
+                                     f'section {section!r} has no ros__parameters mapping')
         _flatten(body['ros__parameters'], '', flat)
     return flat
+
+
+def _yaml_problem(error: yaml.YAMLError) -> str:
+    """Return a YAML error in one line: the problem and where (PyYAML's text spans lines)."""
+    problem = getattr(error, 'problem', None) or str(error).strip().splitlines()[0]
+    mark = getattr(error, 'problem_mark', None)
+    return problem if mark is None else f'{problem} (line {mark.line + 1}, column ' \
+        f'{mark.column + 1})'
 
 
 def _flatten(mapping: dict, prefix: str, flat: Dict[str, Any]) -> None:

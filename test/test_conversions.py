@@ -4,8 +4,8 @@
 
 import math
 
-from balance_monitor.config import (ConfigError, contact_candidates, read_parameter_file,
-                                    SOLVER_PARAMETERS, stage_values)
+from balance_monitor.config import (ConfigError, contact_candidates, ParameterFileError,
+                                    read_parameter_file, SOLVER_PARAMETERS, stage_values)
 from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import ContactSwitch
 from balance_monitor.polygon import PolygonComputer
@@ -253,13 +253,26 @@ def test_world_frame_is_required():
         stage_values(SOLVER_PARAMETERS, {'world_frame': ''}.__getitem__)
 
 
-def test_parameter_file_errors_are_clear(tmp_path):
-    broken = tmp_path / 'broken.yaml'
-    broken.write_text('/**:\n  parameters: {}\n')
-    with pytest.raises(ConfigError, match='no ros__parameters mapping'):
-        read_parameter_file(broken, 'x')
-    with pytest.raises(ConfigError, match='cannot read parameter file'):
-        read_parameter_file(tmp_path / 'missing.yaml', 'x')
+@pytest.mark.parametrize('content, reason', [
+    ('/**:\n  parameters: {}\n', "section '/**' has no ros__parameters mapping"),
+    ('- a list\n', 'not a ROS 2 parameter file (expected a mapping)'),
+    # PyYAML's own text spans four lines: one line, with where.
+    ('/**:\n  ros__parameters: [\n', "not valid YAML: expected the node content, but found "
+     "'<stream end>' (line 3, column 1)"),
+    ('a: b: c\n', 'not valid YAML: mapping values are not allowed here (line 1, column 5)'),
+    (b'\xff\xfe', 'cannot read the parameter file: not UTF-8 text'),
+    (None, 'cannot read the parameter file: No such file or directory'),
+])
+def test_parameter_file_errors_are_one_line_naming_the_file(tmp_path, content, reason):
+    path = tmp_path / 'params.yaml'
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    elif content is not None:
+        path.write_text(content)
+    with pytest.raises(ParameterFileError) as error:
+        read_parameter_file(path, 'x')
+    assert str(error.value) == f'{path}: {reason}'
+    assert isinstance(error.value, ConfigError)   # what the replay and the nodes catch
 
 
 def test_dropped_inputs_are_reported_once_and_never_hide_a_worse_state():

@@ -392,6 +392,11 @@ def test_config_errors_are_one_line(single_support, tmp_path, capsys):
                                str(tmp_path / 'out'), '--config', str(config))
     assert status == 2
     assert "'contacts.left_foot.force_off_n': 90.0 N must be below force_on_n" in error
+    config.write_text(CONFIG.read_text().replace('friction: 0.7', 'friction: [0.7', 1))
+    status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                               str(tmp_path / 'out'), '--config', str(config))
+    assert (status, error.count('\n')) == (2, 1)
+    assert error.startswith(f'balance-monitor replay: {config}: not valid YAML: ')
 
 
 def test_each_stage_gets_its_own_nodes_parameters(single_support, tmp_path):
