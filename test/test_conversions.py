@@ -257,7 +257,7 @@ def test_world_frame_is_required():
     ('/**:\n  parameters: {}\n', "section '/**' has no ros__parameters mapping"),
     ('- a list\n', 'not a ROS 2 parameter file (expected a mapping)'),
     # PyYAML's own text spans four lines: one line, with where.
-    ('/**:\n  ros__parameters: [\n', "not valid YAML: expected the node content, but found "
+    ('/**:\n  ros__parameters: [\n', 'not valid YAML: expected the node content, but found '
      "'<stream end>' (line 3, column 1)"),
     ('a: b: c\n', 'not valid YAML: mapping values are not allowed here (line 1, column 5)'),
     (b'\xff\xfe', 'cannot read the parameter file: not UTF-8 text'),
