@@ -142,6 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
     replay_parser.add_argument('--plot', default=None, metavar='DIR', help='write PNG plots')
     replay_parser.add_argument('--report', default=None, metavar='FILE.json',
                                help='write the JSON report')
+    replay_parser.add_argument('--plot-at', nargs='+', type=_finite, default=None, metavar='T',
+                               help='draw the top views at these times [s from the first '
+                                    'message] (default: start, first hand contact, lowest '
+                                    'margin)')
     replay_parser.add_argument('--thin-margin', type=float, default=DEFAULT_THIN_MARGIN_M,
                                metavar='M', help='margins below M [m] are reported as thin '
                                f'(default {DEFAULT_THIN_MARGIN_M})')
@@ -206,15 +210,20 @@ def run_replay(arguments) -> int:
         _check_writable('--report', Path(arguments.report).resolve().parent)
     if arguments.plot:
         _check_writable('--plot', Path(arguments.plot).resolve(), create=True)
+    elif arguments.plot_at is not None:
+        raise ValueError('--plot-at: the top views are drawn with --plot DIR')
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
                     arguments.storage, namespace=arguments.namespace,
-                    thin_margin_m=arguments.thin_margin)
+                    thin_margin_m=arguments.thin_margin, snapshot_times_s=arguments.plot_at)
     report = replay.run(progress=sys.stderr.isatty())
     if arguments.report:
         Path(arguments.report).write_text(json.dumps(report, indent=2))
     if arguments.plot:
         from balance_monitor.replay_plots import save_replay_plots
         save_replay_plots(Path(arguments.plot), replay.timeline, replay.thin_margin_m)
+        for time_s in replay.missed_snapshot_times_s:
+            print(f'balance-monitor replay: --plot-at {time_s:g}: no frame had a margin from '
+                  'then on (no region): no top view', file=sys.stderr)
     print(replay_summary(report, Path(arguments.out)))
     return 0
 

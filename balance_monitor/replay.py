@@ -20,7 +20,7 @@ from pathlib import Path
 import shutil
 import sys
 import time
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Sequence
 
 from balance_monitor.config import ConfigError, read_config, STAGE_NAMES
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M, Margin
@@ -60,6 +60,8 @@ INPUT_TYPES = {
     'com_commanded': 'geometry_msgs/msg/PointStamped',
 }
 WRENCH_TYPE = 'geometry_msgs/msg/WrenchStamped'
+# A chosen instant of the top views matches a frame's time to within this [s].
+SNAPSHOT_TIME_TOLERANCE_S = 1e-6
 
 
 @dataclass
@@ -68,7 +70,8 @@ class Snapshot:
     The state at one instant, for the top-view plots.
 
     :ivar time_s: seconds from the bag's first message.
-    :ivar label: why this instant (start, first hand contact, lowest margin).
+    :ivar label: why this instant (start, first hand contact, lowest margin, or ``at T s``: a
+        chosen one).
     :ivar polygon: the equilibrium polygon.
     :ivar contacts: the active contacts.
     :ivar com_m: measured CoM [m].
@@ -192,11 +195,15 @@ class Replay:
         outputs written, under it (``/talos/joint_states`` for ``/talos``), as the nodes
         resolve their names.
     :param thin_margin_m: margins below this are "thin": the report gives when [m].
+    :param snapshot_times_s: the instants of the top views, in seconds from the bag's first
+        message (each drawn at the first frame with a margin from then on); None: the start,
+        the first hand contact and the lowest margin.
     """
 
     def __init__(self, bag: Path, out: Path, config: Optional[Path] = None,
                  storage: str = 'mcap', parallel: Optional[bool] = None, namespace: str = '/',
-                 thin_margin_m: float = DEFAULT_THIN_MARGIN_M):
+                 thin_margin_m: float = DEFAULT_THIN_MARGIN_M,
+                 snapshot_times_s: Optional[Sequence[float]] = None):
         """Check the arguments (nothing is read or written yet)."""
         self.bag, self.out, self.storage = Path(bag), Path(out), storage
         self.parallel = parallel
@@ -205,6 +212,13 @@ class Replay:
         if not 0.0 <= thin_margin_m < math.inf:
             raise ReplayError(f'--thin-margin: expected a distance >= 0 [m], got {thin_margin_m}')
         self.thin_margin_m = float(thin_margin_m)
+        bad_times = [time_s for time_s in snapshot_times_s or ()
+                     if not 0.0 <= time_s < math.inf]
+        if bad_times:
+            raise ReplayError(f'--plot-at: expected times >= 0 [s], got {bad_times[0]}')
+        # The chosen instants not drawn yet, earliest first.
+        self._pending_times_s = None if snapshot_times_s is None else sorted(
+            set(map(float, snapshot_times_s)))
         try:
             self.namespace = namespace_name(namespace)
         except ValueError as error:
@@ -322,6 +336,10 @@ class Replay:
         pipeline = self.pipeline
         msgtypes = {topic: connection.msgtype for topic, connection in connections.items()}
         forwarded = [topic for topic in msgtypes if pipeline.runs_on(topic)]
+        duration_s = (reader.end_time - start_ns) * 1e-9
+        late = [time_s for time_s in self._pending_times_s or () if time_s > duration_s]
+        if late:
+            raise ReplayError(f'--plot-at {late[0]:g}: the recording ends at {duration_s:.3f} s')
         started = time.perf_counter()
         items = 0
         try:
@@ -399,19 +417,31 @@ class Replay:
         if region.tracker.polygon is None:
             return
         snapshots = self.timeline.snapshots
-        labels = [] if 'start' in snapshots else ['start']
-        if 'first hand contact' not in snapshots and any(
-                'hand' in self._name(contact) for contact in region.tracker.contacts):
-            labels.append('first hand contact')
+        pending = self._pending_times_s
+        if pending is not None:
+            labels = []
+            while pending and pending[0] <= time_s + SNAPSHOT_TIME_TOLERANCE_S:
+                labels.append(f'at {pending.pop(0):g} s')
+        else:
+            labels = [] if 'start' in snapshots else ['start']
+            if 'first hand contact' not in snapshots and any(
+                    'hand' in self._name(contact) for contact in region.tracker.contacts):
+                labels.append('first hand contact')
         margin: Optional[Margin] = region.margin
         if margin is not None and margin.distance_m is not None and \
                 margin.distance_m < self.lowest_margin_m:
             self.lowest_margin_m = margin.distance_m
-            labels.append('lowest margin')
+            if pending is None:
+                labels.append('lowest margin')
         for label in labels:
             snapshots[label] = Snapshot(time_s, label, region.tracker.polygon,
                                         region.tracker.contacts, region.com_m, region.target_m,
                                         region.commanded_m, region.com_radius_m)
+
+    @property
+    def missed_snapshot_times_s(self) -> Sequence[float]:
+        """Return the chosen instants after which no frame had a margin (no top view)."""
+        return tuple(self._pending_times_s or ())
 
     def _name(self, contact) -> str:
         return contact_name(int(contact.name.rsplit('_', 1)[1]), self.names)

@@ -4,9 +4,10 @@
 Plots of a replay: top views at chosen instants and the time series.
 
 ``top_view_<label>.png``: the seed paper's Fig. 2 at the start, at the first hand contact and
-at the lowest margin. ``time_series.png``: margin, target margin and r_com against time over
-coloured bands of the active contact set (the margins break where there is no region), with
-the thin-margin threshold dotted, and the Chebyshev solve time (log scale).
+at the lowest margin, or at the instants the user chose (``top_view_at_<T>_s.png``).
+``time_series.png``: margin, target margin and r_com against time over coloured bands of the
+active contact set (the margins break where there is no region), with the thin-margin
+threshold dotted, and the Chebyshev solve time (log scale).
 """
 
 from pathlib import Path

@@ -13,6 +13,7 @@ import sys
 import time
 
 from balance_monitor.cli import main
+from balance_monitor.margin import margin
 from balance_monitor.recording import make_recording, TalosScene
 from balance_monitor.replay import intervals_below, Replay, ReplayError, Series
 from balance_monitor.stages import EstimatorStage
@@ -373,6 +374,59 @@ def test_replay_command_writes_report_and_plots(single_support, tmp_path, capsys
     assert math.isfinite(report['margin']['min'])
     names = sorted(path.name for path in (tmp_path / 'plots').iterdir())
     assert names == ['time_series.png', 'top_view_lowest_margin.png', 'top_view_start.png']
+
+
+def test_top_views_at_chosen_instants_are_the_first_frames_with_a_margin_from_then(
+        single_support, tmp_path):
+    replay = Replay(single_support[0], tmp_path / 'out', snapshot_times_s=[2.5, 0.5, 0.0])
+    replay.run()
+    snapshots = replay.timeline.snapshots
+    assert list(snapshots) == ['at 0 s', 'at 0.5 s', 'at 2.5 s']   # only those, in order
+    times_s, margins_m = replay.timeline.margin.times_s, replay.timeline.margin.values
+    for requested_s, snapshot in zip((0.0, 0.5, 2.5), snapshots.values()):
+        frame = int(np.searchsorted(times_s, requested_s - 1e-9))
+        assert snapshot.time_s == times_s[frame]
+        assert 0.0 <= snapshot.time_s - requested_s < 1.0 / RATE_HZ + 1e-9
+        # What is drawn is that frame's: its CoM has that frame's margin in that polygon.
+        assert margin(snapshot.polygon, snapshot.com_m[:2]).distance_m == \
+            pytest.approx(margins_m[frame], abs=1e-12)
+    assert replay.missed_snapshot_times_s == ()
+
+
+def test_plot_at_writes_those_views_and_says_which_had_no_region(single_support, tmp_path,
+                                                                 capsys):
+    bag = single_support[0]
+    status, _, error = run_cli(capsys, 'replay', str(bag), '-o', str(tmp_path / 'out'),
+                               '--plot', str(tmp_path / 'plots'), '--plot-at', '1', '2.25')
+    assert (status, error) == (0, '')
+    assert sorted(path.name for path in (tmp_path / 'plots').iterdir()) == [
+        'time_series.png', 'top_view_at_1_s.png', 'top_view_at_2.25_s.png']
+    # Thresholds no sensor reaches: no contact, no region, no frame to draw.
+    config = tmp_path / 'unreachable.yaml'
+    config.write_text(CONFIG.read_text().replace('force_on_n: 60.0', 'force_on_n: 5000.0')
+                      .replace('force_on_n: 20.0', 'force_on_n: 5000.0'))
+    status, _, error = run_cli(capsys, 'replay', str(bag), '-o', str(tmp_path / 'none'),
+                               '--config', str(config), '--plot', str(tmp_path / 'empty'),
+                               '--plot-at', '1')
+    assert status == 0
+    assert error == ('balance-monitor replay: --plot-at 1: no frame had a margin from then on '
+                     '(no region): no top view\n')
+    assert [path.name for path in (tmp_path / 'empty').iterdir()] == ['time_series.png']
+
+
+@pytest.mark.parametrize('arguments, message', [
+    (['--plot-at', '1'], '--plot-at: the top views are drawn with --plot DIR'),
+    (['--plot', 'PLOTS', '--plot-at', '-1'], '--plot-at: expected times >= 0 [s], got -1.0'),
+    (['--plot', 'PLOTS', '--plot-at', '60'], '--plot-at 60: the recording ends at '),
+])
+def test_plot_at_errors_exit_2_and_leave_nothing(single_support, tmp_path, capsys, arguments,
+                                                 message):
+    arguments = [str(tmp_path / 'plots') if item == 'PLOTS' else item for item in arguments]
+    status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                               str(tmp_path / 'out'), *arguments)
+    assert status == 2
+    assert error.startswith(f'balance-monitor replay: {message}')
+    assert not (tmp_path / 'out').exists()
 
 
 @pytest.mark.parametrize('value', ['-0.01', 'nan', 'inf'])
