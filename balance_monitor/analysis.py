@@ -115,8 +115,9 @@ def analysis_summary(analysis: Analysis) -> str:
     """Return a short human-readable summary of an analysis."""
     chebyshev, polygon, margins = analysis.chebyshev, analysis.polygon, analysis.margin
     scenario = analysis.scenario
+    count = len(scenario.contacts)
     lines = [f'{scenario.name}: {analysis.status}'
-             f' ({len(scenario.contacts)} contacts, m = {scenario.mass_kg:g} kg)']
+             f' ({count} contact{"" if count == 1 else "s"}, m = {scenario.mass_kg:g} kg)']
     if polygon.is_empty:
         lines.append(f'  region: empty ({polygon.message or polygon.status})')
     else:

@@ -106,6 +106,7 @@ def test_a_com_outside_one_foot_is_a_warning_with_its_distance(capsys):
     assert status == 0, err   # some CoM balances on one foot: not this one
     assert f'warning: the CoM is {outside_mm:.1f} mm outside the region of left_foot' in out
     assert 'left_foot (left_sole_link; force from left_ankle_ft)' in out
+    assert 'talos.yaml: feasible (1 contact, m = 90.2722 kg)' in out
 
 
 def test_a_sole_frame_upside_down_is_named_and_balances_nothing(tmp_path, capsys):
