@@ -408,13 +408,7 @@ class RegionStage(WeightedStage):
         self.health.values = {'status': polygon.status, 'vertices': str(len(polygon.vertices_m)),
                               'area_m2': f'{polygon.area_m2:.4f}',
                               'compute_time_ms': f'{polygon.compute_time_s * 1e3:.2f}'}
-        if polygon.status == REGION_FEASIBLE:
-            self.health.update(OK, f'region of {len(contacts)} contacts, '
-                                   f'{polygon.area_m2:.4f} m^2')
-        elif polygon.status == STATUS_UNBOUNDED:
-            self.health.update(WARN, polygon.message or 'unbounded region (clipped)')
-        else:
-            self.health.update(ERROR, f'{polygon.status}: {polygon.message}')
+        self._judge()
         if not changed:
             return []
         return [('region/polygon', polygon_stamped(self.factory, stamp, self.world_frame,
@@ -436,6 +430,7 @@ class RegionStage(WeightedStage):
         if self.margin is not None and self.margin.distance_m is not None:
             outputs.append(('region/margin', float64_cdr(self.margin.distance_m)))
             self.health.values['margin_m'] = f'{self.margin.distance_m:.4f}'
+            self._judge()
         if (self._markers_stamp_s is None or not 0.0 <= stamp.seconds - self._markers_stamp_s
                 < 1.0 / self.markers_rate_hz) and self.wanted('region/markers'):
             self._markers_stamp_s = stamp.seconds
@@ -443,6 +438,22 @@ class RegionStage(WeightedStage):
                 self.tracker.polygon, self.tracker.contacts, self.com_m, self.target_m,
                 self.commanded_m, self.com_radius_m))))
         return outputs
+
+    def _judge(self) -> None:
+        """Set the health from the region and the measured CoM's last margin."""
+        polygon = self.tracker.polygon
+        if polygon.status == REGION_FEASIBLE:
+            distance_m = None if self.margin is None else self.margin.distance_m
+            if distance_m is not None and distance_m < 0.0:
+                self.health.update(WARN, f'the measured CoM is {-distance_m * 1e3:.1f} mm '
+                                         'outside the region: statically unbalanced')
+            else:
+                self.health.update(OK, f'region of {len(self.tracker.contacts)} contacts, '
+                                       f'{polygon.area_m2:.4f} m^2')
+        elif polygon.status == STATUS_UNBOUNDED:
+            self.health.update(WARN, polygon.message or 'unbounded region (clipped)')
+        else:
+            self.health.update(ERROR, f'{polygon.status}: {polygon.message}')
 
     def on_target(self, data: bytes) -> List[Output]:
         """Publish the target's margin (the target a serialized PointStamped)."""

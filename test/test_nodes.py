@@ -125,6 +125,10 @@ def test_polygon_and_margin_equal_the_core(harness):
 def test_margin_changes_sign_when_the_base_tilts(harness):
     stand(harness)
     assert harness.last('region/margin').data > 0.05
+    region = harness.nodes[2].stage
+    area_m2 = region.tracker.polygon.area_m2
+    assert (region.health.level, region.health.message) == (
+        0, f'region of 2 contacts, {area_m2:.4f} m^2')
     # Pitching the whole robot about its base moves the soles (1.08 m below) much more than
     # the CoM (0.16 m below), so the CoM leaves the feet's region.
     tilted = harness.configuration(base_xyzw=(0.0, math.sin(0.1), 0.0, math.cos(0.1)))
@@ -135,6 +139,10 @@ def test_margin_changes_sign_when_the_base_tilts(harness):
     com = harness.last('com').point
     assert signed_distance_m(core, (com.x, com.y)) == pytest.approx(
         harness.last('region/margin').data, abs=1e-9)
+    # A balance monitor's health says so: WARN, by how much (its last margin).
+    assert region.health.level == 1
+    assert region.health.message == (f'the measured CoM is {-region.margin.distance_m * 1e3:.1f}'
+                                     ' mm outside the region: statically unbalanced')
 
 
 def test_hand_contact_switches_with_hysteresis(harness):

@@ -5,7 +5,7 @@ The stages without ROS: what each makes of its inputs, edge cases included.
 
 The estimator at start-up, on a new robot_description, and on inputs that are unstamped,
 name no joint, carry another frame name or come faster than ``max_rate``; the solver and the
-region without a mass; the region's markers.
+region without a mass; the region's health with the CoM outside; the region's markers.
 """
 
 import re
@@ -18,7 +18,7 @@ from balance_monitor.robots import talos_urdf
 from balance_monitor.stages import build_estimator_stage, build_region_stage, build_solver_stage
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
-from msg_conversions.diagnostics import ERROR, STALE, WARN
+from msg_conversions.diagnostics import ERROR, OK, STALE, WARN
 from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import point_stamped_cdr
 import numpy as np
@@ -88,6 +88,20 @@ def region_on_two_feet():
             Contact('right', (0.0, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0))
     stage.on_contacts(contacts_to_cloud(Stamp(0, 0), 'world', feet, (0, 1)))
     return stage
+
+
+def test_the_region_warns_while_the_measured_com_is_outside_and_says_by_how_much():
+    stage = region_on_two_feet()   # the hull of the feet: |x| <= 0.1 m, |y| <= 0.15 m
+
+    def health_at(x_m: float) -> tuple:
+        stage.on_com(point_stamped_cdr(Stamp(1, 0), 'world', (x_m, 0.0, 0.9)))
+        return stage.health.level, stage.health.message
+
+    inside = (OK, 'region of 2 contacts, 0.0600 m^2')
+    assert health_at(0.0) == inside
+    assert health_at(0.13) == (WARN, 'the measured CoM is 30.0 mm outside the region: '
+                                     'statically unbalanced')
+    assert health_at(0.05) == inside   # back inside: no new contact set needed
 
 
 def test_markers_are_built_only_while_wanted():
