@@ -22,7 +22,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Dict, List
+from typing import Callable, Dict, List
 
 from balance_monitor.config import ALWAYS, contact_candidates, read_parameter_file
 from balance_monitor.contact_estimator import ContactEstimator
@@ -30,6 +30,7 @@ from balance_monitor.margin import signed_distance_m
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.robot_model import RobotModel
 from balance_monitor.robots import talos_urdf
+from balance_monitor.stop_signals import stop_requests
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 import rclpy
@@ -37,6 +38,7 @@ from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
@@ -50,6 +52,8 @@ GRAVITY = 9.81
 SWING_JOINT = 'arm_left_1_joint'
 SWING_RAD = 0.6      # raised from 0 to this over the run: the margin falls by ~8 mm
 MATCH_TOLERANCE_M = 1e-10
+# The longest the feeder spins without looking for a stop request [s].
+STOP_POLL_S = 0.1
 
 
 def _cpu_seconds(pid: int) -> float:
@@ -64,9 +68,11 @@ def _percentiles_ms(latencies_s: List[float]) -> Dict[str, float]:
 
 
 class _Feeder:
-    """Publishes the robot's inputs and receives the margins."""
+    """Publishes the robot's inputs and receives the margins; stops when asked (Ctrl-C)."""
 
-    def __init__(self, context: Context, joint_names: List[str]):
+    def __init__(self, context: Context, joint_names: List[str],
+                 stop_requested: Callable[[], bool]):
+        self.stop_requested = stop_requested
         self.node = Node('latency_feeder', context=context)
         self.executor = EventsExecutor(context=context)
         self.executor.add_node(self.node)
@@ -107,12 +113,18 @@ class _Feeder:
         return sent
 
     def spin(self, seconds: float) -> None:
-        deadline = time.monotonic() + seconds
+        """Spin for ``seconds``."""
+        self.spin_until(time.monotonic_ns() + int(seconds * 1e9))
+
+    def spin_until(self, deadline_ns: int) -> None:
+        """Spin until ``deadline_ns`` (time.monotonic_ns); raise KeyboardInterrupt if stopped."""
         while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0.0:
+            if self.stop_requested():
+                raise KeyboardInterrupt
+            remaining_s = (deadline_ns - time.monotonic_ns()) * 1e-9
+            if remaining_s <= 0.0:
                 return
-            self.executor.spin_once(timeout_sec=remaining)
+            self.executor.spin_once(timeout_sec=min(remaining_s, STOP_POLL_S))
 
 
 def expected_margins_m(urdf: str, config: Path, swings_rad: np.ndarray) -> np.ndarray:
@@ -144,48 +156,48 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
     :param rate_hz: joint-state and wrench rate [Hz].
     :param config: the parameter file of the nodes.
     :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core].
+    :raises KeyboardInterrupt: at SIGINT or SIGTERM, once the nodes are stopped.
     """
     urdf = talos_urdf()
     joint_names = list(RobotModel(urdf).joint_names)
     bin_dir = Path(sys.executable).parent
-    processes = [subprocess.Popen([str(bin_dir / name), '--ros-args', '--params-file',
-                                   str(config), '--log-level', 'warn'])
-                 for name in LAYOUTS[layout]]
-    context = Context()
-    rclpy.init(context=context)
-    feeder = _Feeder(context, joint_names)
-    try:
-        feeder.description.publish(String(data=urdf))
-        warm_until = time.monotonic() + 30.0
-        while len(feeder.arrivals) < 50 and time.monotonic() < warm_until:
-            feeder.publish(0.0)
-            feeder.spin(0.02)
-        if len(feeder.arrivals) < 50:
-            raise RuntimeError('the nodes did not answer within 30 s')
-        feeder.spin(0.5)
-        feeder.arrivals.clear()
-        cpu_before = sum(_cpu_seconds(process.pid) for process in processes)
-        period_ns = int(1e9 / rate_hz)
-        count = int(duration_s * rate_hz)
-        swings = np.linspace(SWING_RAD / count, SWING_RAD, count)
-        sent_ns = []
-        start = time.monotonic_ns()
-        for index in range(count):
-            next_ns = start + index * period_ns
-            while time.monotonic_ns() < next_ns:
-                feeder.executor.spin_once(timeout_sec=max(0.0, (next_ns - time.monotonic_ns())
-                                                          * 1e-9))
-            sent_ns.append(feeder.publish(swings[index]))
-        feeder.spin(1.0)
-        wall_s = (time.monotonic_ns() - start) * 1e-9 - 1.0
-        cpu_s = sum(_cpu_seconds(process.pid) for process in processes) - cpu_before
-    finally:
-        feeder.node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        for process in processes:
-            process.send_signal(signal.SIGINT)
-        for process in processes:
-            process.wait(timeout=10)
+    # Ctrl-C (the nodes get it too) or SIGTERM: stop feeding, stop the nodes, and say so.
+    with stop_requests() as stop_requested:
+        processes = [subprocess.Popen([str(bin_dir / name), '--ros-args', '--params-file',
+                                       str(config), '--log-level', 'warn'])
+                     for name in LAYOUTS[layout]]
+        context = Context()
+        rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+        feeder = _Feeder(context, joint_names, stop_requested)
+        try:
+            feeder.description.publish(String(data=urdf))
+            warm_until = time.monotonic() + 30.0
+            while len(feeder.arrivals) < 50 and time.monotonic() < warm_until:
+                feeder.publish(0.0)
+                feeder.spin(0.02)
+            if len(feeder.arrivals) < 50:
+                raise RuntimeError('the nodes did not answer within 30 s')
+            feeder.spin(0.5)
+            feeder.arrivals.clear()
+            cpu_before = sum(_cpu_seconds(process.pid) for process in processes)
+            period_ns = int(1e9 / rate_hz)
+            count = int(duration_s * rate_hz)
+            swings = np.linspace(SWING_RAD / count, SWING_RAD, count)
+            sent_ns = []
+            start = time.monotonic_ns()
+            for index in range(count):
+                feeder.spin_until(start + index * period_ns)
+                sent_ns.append(feeder.publish(swings[index]))
+            feeder.spin(1.0)
+            wall_s = (time.monotonic_ns() - start) * 1e-9 - 1.0
+            cpu_s = sum(_cpu_seconds(process.pid) for process in processes) - cpu_before
+        finally:
+            feeder.node.destroy_node()
+            rclpy.try_shutdown(context=context)
+            for process in processes:
+                process.send_signal(signal.SIGINT)
+            for process in processes:
+                process.wait(timeout=10)
     expected = expected_margins_m(urdf, config, swings)[::-1]   # increasing
     latencies = []
     for arrival_ns, margin_m in feeder.arrivals:

@@ -2,10 +2,12 @@
 # Copyright 2026 The balance_monitor authors
 """The node executables as separate processes: same outputs, clean shutdown, clear start errors."""
 
+import os
 from pathlib import Path
 import signal
 import subprocess
 import sys
+import time
 
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.polygon import PolygonComputer
@@ -138,3 +140,20 @@ def test_a_teardown_that_hangs_is_ended_by_the_watchdog():
     completed = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                                timeout=20)
     assert completed.returncode == 1 and 'Timeout' in completed.stderr, completed.stderr
+
+
+@pytest.mark.parametrize('signal_number', [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_ends_the_latency_benchmark_and_its_nodes_with_130(signal_number):
+    # To the benchmark alone (kill, a process manager): rclpy's handler shut its context down
+    # and let it feed on to the end of the run. The nodes are stopped with it.
+    process = subprocess.Popen([str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor',
+                                '--duration', '60'], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(8.0)   # the node started, warmed up and fed
+    process.send_signal(signal_number)
+    started = time.monotonic()
+    out, err = process.communicate(timeout=90)
+    assert time.monotonic() - started < 5.0
+    assert (process.returncode, out, err) == (130, '', 'balance-monitor latency: interrupted\n')
+    with pytest.raises(ProcessLookupError):   # nothing is left of its process group
+        os.killpg(process.pid, 0)
