@@ -28,6 +28,7 @@ from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import rotation_from_rpy
 from balance_monitor.equilibrium import build_equilibrium, least_norm_solution
 from balance_monitor.margin import signed_distance_m
+from balance_monitor.output_folder import written_whole
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.qp_backends import DaqpBackend, INFINITY, OPTIMAL, QpProblem
 from balance_monitor.region_tracker import RegionTracker
@@ -500,7 +501,8 @@ def make_recording(path: Path, config: Path, timeline: str = 'lean_on_wall', see
     """
     scene = TalosScene(config)
     frames = generate_frames(scene, TIMELINES[timeline](scene), rate_hz)
-    write_recording(path, scene, frames, seed, storage)
+    with written_whole(path) as partial:   # interrupted, it leaves no bag that looks whole
+        write_recording(partial, scene, frames, seed, storage)
     negative = [frame.time_s for frame in frames if frame.margin_m < 0.0]
     return {'timeline': timeline, 'seed': seed, 'rate_hz': rate_hz,
             'time_s': [frame.time_s for frame in frames],

@@ -15,15 +15,14 @@ name and renamed at the end, so a failed run leaves nothing.
 from array import array
 from dataclasses import asdict, dataclass, field, replace
 import math
-import os
 from pathlib import Path
-import shutil
 import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
 from balance_monitor.config import ConfigError, read_config, STAGE_NAMES
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M, Margin
+from balance_monitor.output_folder import written_whole
 from balance_monitor.pipeline import Pipeline, Rejection
 from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
                                            ReplayError, run_estimator)
@@ -263,8 +262,7 @@ class Replay:
 
     def run(self, progress: bool = False) -> dict:
         """Replay the bag; return the report. Raise :class:`ReplayError` on bad input."""
-        partial = self.out.parent / f'.{self.out.name}.partial-{os.getpid()}'
-        try:
+        with written_whole(self.out) as partial:
             self._replay(partial, progress)
             if not self.counts.get('contacts'):
                 # Nothing to study: say why, as the estimator does (a URDF that is not the
@@ -273,10 +271,6 @@ class Replay:
                 raise ReplayError(f'{self.bag}: nothing replayed: {ESTIMATOR} published no '
                                   f'contact set ({LEVEL_NAMES[health.level]}: '
                                   f'{health.message})')
-            partial.rename(self.out)
-        finally:
-            if partial.exists():
-                shutil.rmtree(partial, ignore_errors=True)
         return self.report()
 
     def _full_name(self, topic: str) -> str:

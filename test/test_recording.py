@@ -2,6 +2,7 @@
 # Copyright 2026 The balance_monitor authors
 """The recording generator is physically consistent (checked by independent computations)."""
 
+from balance_monitor import recording
 from balance_monitor.recording import (default_timeline, generate_frames,
                                        interpolate_waypoints, sensor_wrench, TalosScene,
                                        write_recording)
@@ -96,3 +97,25 @@ def test_the_same_seed_writes_the_same_bag(tmp_path):
             payloads.append([(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()])
     assert payloads[0] == payloads[1]
     assert len(payloads[0]) == 1 + 6 * len(frames)
+
+
+def test_an_interrupted_recording_leaves_no_bag(tmp_path, monkeypatch):
+    # Ctrl-C once the bag was written, metadata and all: a whole-looking bag was left, which
+    # the next `make-recording` refused and a replay would have read.
+    whole = []
+
+    def write_then_fail(path, *arguments, **options):
+        write_recording(path, *arguments, **options)
+        whole.append((path / 'metadata.yaml').is_file())
+        raise RuntimeError('interrupted')
+
+    monkeypatch.setattr(recording, 'write_recording', write_then_fail)
+    monkeypatch.setitem(recording.TIMELINES, 'lean_on_wall',
+                        lambda scene: default_timeline(scene)[:2])
+    with pytest.raises(RuntimeError, match='interrupted'):
+        recording.make_recording(tmp_path / 'bag', CONFIG, rate_hz=25.0)
+    assert whole == [True]
+    assert list(tmp_path.iterdir()) == []   # neither the bag nor its temporary folder
+    monkeypatch.undo()
+    recording.make_recording(tmp_path / 'bag', CONFIG, 'single_support', rate_hz=25.0)
+    assert sorted(path.name for path in tmp_path.iterdir()) == ['bag']
