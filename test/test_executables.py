@@ -132,6 +132,24 @@ def test_a_urdf_path_that_does_not_parse_exits_2_naming_the_file(tmp_path):
         completed.stderr
 
 
+@pytest.mark.parametrize('content, reason', [
+    (None, 'Error opening YAML file'),
+    ('- a\n- b\n', 'Sequences cannot be key at line 1'),
+])
+def test_a_params_file_rcl_cannot_read_exits_2_with_one_line(tmp_path, content, reason):
+    # rclpy.init raised rcl's error with a traceback, and exit status 1.
+    params = tmp_path / 'params.yaml'
+    if content is not None:
+        params.write_text(content)
+    completed = subprocess.run([str(BIN / 'monitor'), '--ros-args', '--params-file',
+                                str(params)], capture_output=True, text=True, timeout=60)
+    assert completed.returncode == 2
+    assert completed.stderr.splitlines()[-1] == (
+        f"monitor: cannot start: Couldn't parse params file: '--params-file {params}'. "
+        f'Error: {reason}')
+    assert 'Traceback' not in completed.stderr
+
+
 def test_a_teardown_that_hangs_is_ended_by_the_watchdog():
     code = ('import time\n'
             'from balance_monitor.nodes.base import shutdown_watchdog\n'

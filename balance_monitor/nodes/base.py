@@ -15,6 +15,7 @@ traceback and reported as an ERROR, and the node goes on with the next.
 import contextlib
 import faulthandler
 import functools
+import re
 import sys
 import time
 import traceback
@@ -37,6 +38,7 @@ from rclpy.event_handler import PublisherEventCallbacks, QoSPublisherMatchedInfo
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
@@ -61,6 +63,7 @@ _TYPES = {
 _UNSET = {'string_array': Parameter.Type.STRING_ARRAY}
 # Configuration errors (bad parameters, unreadable URDF): the node cannot start.
 STARTUP_ERRORS = (ValueError, ParameterException)
+RCLError = _rclpy.RCLError   # as rclpy's own modules name it
 DIAGNOSTICS_PERIOD_S = 1.0
 SPIN_TIMEOUT_S = 0.5
 WARNING_THROTTLE_S = 2.0
@@ -291,6 +294,19 @@ def shutdown_watchdog(timeout_s: float = SHUTDOWN_TIMEOUT_S):
         faulthandler.cancel_dump_traceback_later()
 
 
+def rcl_reason(error: Exception) -> str:
+    """
+    Return an rcl error in one line, without rcl's source locations.
+
+    ``failed to initialize rcl: Couldn't parse params file: '--params-file x.yaml'. Error: Error
+    opening YAML file, at /project/src/parser.c:271, at ...`` is ``Couldn't parse params file:
+    '--params-file x.yaml'. Error: Error opening YAML file``.
+    """
+    text = ' '.join(str(error).split())
+    text = re.sub(r'(, at /\S+:\d+)+', '', text)
+    return text.removeprefix('failed to initialize rcl: ').strip()
+
+
 def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
     """
     Spin nodes on one EventsExecutor until Ctrl-C or shutdown (the Jazzy entry-point pattern).
@@ -304,7 +320,11 @@ def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
     :return: 0, or 2 after a one-line message when a node cannot start.
     """
     with stop_requests() as stop_requested:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        except RCLError as error:   # --ros-args rcl cannot take: a params file, a remapping
+            print(f'{name}: cannot start: {rcl_reason(error)}', file=sys.stderr)
+            return 2
         nodes = []
         executor = EventsExecutor()
         try:
