@@ -91,7 +91,7 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
     region_values = stage_values(REGION_PARAMETERS, parameters['balance_region'].__getitem__)
     candidates = contact_candidates(parameters['contact_estimator'].__getitem__)
     names = [candidate.name for candidate in candidates]
-    chosen = names if contacts is None else list(contacts)
+    chosen = names if contacts is None else list(dict.fromkeys(contacts))   # once each
     unknown = [contact for contact in chosen if contact not in names]
     if unknown:
         raise ValueError(f'no candidate contact named {", ".join(unknown)}; the candidates: '
