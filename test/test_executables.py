@@ -171,7 +171,8 @@ def test_a_signal_ends_the_latency_benchmark_and_its_nodes_with_130(signal_numbe
     process.send_signal(signal_number)
     started = time.monotonic()
     out, err = process.communicate(timeout=90)
-    assert time.monotonic() - started < 5.0
+    # Far from the 60 s run; room for a node's 5 s teardown watchdog (see the README).
+    assert time.monotonic() - started < 15.0
     assert (process.returncode, out, err) == (130, '', 'balance-monitor latency: interrupted\n')
     with pytest.raises(ProcessLookupError):   # nothing is left of its process group
         os.killpg(process.pid, 0)
