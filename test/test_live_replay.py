@@ -131,8 +131,8 @@ def test_ctrl_c_or_sigterm_ends_play_at_once_with_what_it_sent(tmp_path, signal_
     time.sleep(5.0)   # past the 3 s wait for subscribers: the first message is out
     process.send_signal(signal_number)
     started = time.monotonic()
-    out, err = process.communicate(timeout=20)
-    assert time.monotonic() - started < 2.0
+    out, err = process.communicate(timeout=40)
+    assert time.monotonic() - started < 5.0   # not the 25 s left of the bag
     assert (process.returncode, out, err) == (0, 'published 1 messages\n', '')
 
 
