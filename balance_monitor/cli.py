@@ -18,6 +18,7 @@ import json
 import math
 import os
 from pathlib import Path
+import signal
 import sys
 
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
@@ -32,6 +33,7 @@ from balance_monitor.scenario import load_scenario, ScenarioError
 EXIT_NOT_BALANCED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130   # 128 + SIGINT, as shells report a Ctrl-C
+EXIT_TERMINATED = 143   # 128 + SIGTERM
 
 
 class _Parser(argparse.ArgumentParser):
@@ -332,20 +334,35 @@ def run_bench(arguments) -> int:
     return 0
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, taken as Ctrl-C is: the command cleans up (a replay leaves nothing) and stops."""
+
+
+def _terminated(signum, frame):
+    raise _Terminated
+
+
 def main(argv=None) -> int:
     """Entry point of ``balance-monitor``."""
     arguments = build_parser().parse_args(argv)
     commands = {'analyze': run_analyze, 'check-config': run_check_config, 'bench': run_bench,
                 'latency': run_latency, 'make-recording': run_make_recording,
                 'replay': run_replay, 'play': run_play, 'record': run_record}
+    # Without it, SIGTERM (a batch system's timeout, kill) ends the process with no clean-up.
+    previous = signal.signal(signal.SIGTERM, _terminated)
     try:
         return commands[arguments.command](arguments)
     except (ScenarioError, ValueError, OSError) as error:
         print(f'balance-monitor {arguments.command}: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
+    except _Terminated:
+        print(f'balance-monitor {arguments.command}: terminated', file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:   # a replay leaves nothing behind then (see Replay.run)
         print(f'balance-monitor {arguments.command}: interrupted', file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == '__main__':

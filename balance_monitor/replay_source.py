@@ -118,10 +118,19 @@ def estimated_inputs(bag: Path, topics: Mapping[int, str], parameters: dict,
         reader.close()
 
 
-def _produce(connection, arguments: tuple) -> None:
-    """Send the estimated inputs in batches, then None; or (kind, text) and stop."""
-    # Ctrl-C reaches the whole process group: the replay handles it and ends this process.
+def _produce(connection, replay_end, arguments: tuple) -> None:
+    """
+    Send the estimated inputs in batches, then None; or (kind, text) and stop.
+
+    :param connection: the sending end of the pipe.
+    :param replay_end: the receiving end, inherited from the replay: closed here, so that a
+        replay that is gone (killed) breaks the pipe and this process ends.
+    """
+    replay_end.close()
+    # Ctrl-C reaches the whole process group: the replay handles it and ends this process
+    # (SIGTERM, the default action: no traceback).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
         batch = []
         for item in estimated_inputs(*arguments):
@@ -131,6 +140,8 @@ def _produce(connection, arguments: tuple) -> None:
                 batch = []
         connection.send(batch)
         connection.send(None)
+    except (BrokenPipeError, ConnectionResetError):   # the replay is gone: nobody to tell
+        pass
     except ReplayError as error:   # bad input: one line for the user
         connection.send((ReplayError, str(error)))
     except Exception:   # a defect: raised in the replay with where it happened
@@ -144,7 +155,8 @@ def _from_process(arguments: tuple) -> Iterator[EstimatedInput]:
     """Run :func:`estimated_inputs` in a forked process and yield what it sends."""
     context = multiprocessing.get_context('fork')
     receiving, sending = context.Pipe(duplex=False)
-    process = context.Process(target=_produce, args=(sending, arguments), daemon=True)
+    process = context.Process(target=_produce, args=(sending, receiving, arguments),
+                              daemon=True)
     process.start()
     sending.close()
     try:

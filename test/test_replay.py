@@ -6,6 +6,7 @@ import json
 import math
 import multiprocessing
 import os
+from pathlib import Path
 import shutil
 import signal
 import subprocess
@@ -212,28 +213,74 @@ def test_a_failing_estimator_process_is_reported(single_support, tmp_path, monke
     assert not (tmp_path / 'out').exists() and multiprocessing.active_children() == []
 
 
-def test_ctrl_c_ends_a_replay_with_130_and_leaves_nothing(single_support, tmp_path):
-    out = tmp_path / 'out'
+def replay_process(bag: Path, out: Path) -> subprocess.Popen:
+    """Start ``balance-monitor replay`` in a process group of its own (as a shell job is)."""
     # Python leaves SIGINT ignored if its parent ignored it (a background CI job): handle it.
     command = ('import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); '
                'from balance_monitor.cli import main; sys.exit(main(sys.argv[1:]))')
-    process = subprocess.Popen([sys.executable, '-c', command, 'replay', str(single_support[0]),
-                                '-o', str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               text=True, start_new_session=True)
+    return subprocess.Popen([sys.executable, '-c', command, 'replay', str(bag), '-o', str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+
+
+def group_size(group: int) -> int:
+    """Return how many live processes (zombies aside) are in a process group (Linux /proc)."""
+    count = 0
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()
+        except OSError:   # it ended meanwhile
+            continue
+        count += fields[0] != 'Z' and int(fields[2]) == group
+    return count
+
+
+def await_estimator(process: subprocess.Popen, tmp_path: Path) -> None:
+    """Wait until the replay writes its output and its estimator process runs."""
+    deadline = time.monotonic() + 60.0
+    while (not list(tmp_path.glob('.out.partial-*')) or group_size(process.pid) < 2) and \
+            time.monotonic() < deadline:
+        time.sleep(0.002)
+
+
+@pytest.mark.parametrize('to_group, signal_number, code, word', [
+    (True, signal.SIGINT, 130, 'interrupted'),     # Ctrl-C: the whole process group
+    (False, signal.SIGTERM, 143, 'terminated'),    # kill, a batch system's time limit
+])
+def test_a_stopped_replay_leaves_nothing_and_no_process(single_support, tmp_path, to_group,
+                                                        signal_number, code, word):
+    # SIGTERM killed the replay at once: its hidden output and its estimator's process (blocked
+    # on a pipe nobody read) were left behind.
+    out = tmp_path / 'out'
+    process = replay_process(single_support[0], out)
     try:
-        deadline = time.monotonic() + 60.0
-        while not list(tmp_path.glob('.out.partial-*')) and time.monotonic() < deadline:
-            time.sleep(0.005)
-        os.killpg(process.pid, signal.SIGINT)   # what Ctrl-C does: the whole process group
+        await_estimator(process, tmp_path)
+        if to_group:
+            os.killpg(process.pid, signal_number)
+        else:
+            process.send_signal(signal_number)
         _, error = process.communicate(timeout=30)
     finally:
         if process.poll() is None:
             process.kill()
-    assert process.returncode == 130, error
-    assert error.strip() == 'balance-monitor replay: interrupted'
+    assert process.returncode == code, error
+    assert error.strip() == f'balance-monitor replay: {word}'
     assert not out.exists() and not list(tmp_path.glob('.out.partial-*'))
     with pytest.raises(ProcessLookupError):   # the estimator's process went with it
         os.killpg(process.pid, 0)
+
+
+def test_the_estimator_process_ends_when_its_replay_is_killed(single_support, tmp_path):
+    # SIGKILL leaves no time to clean up; the estimator's process, though, finds the pipe
+    # broken and ends (it held the pipe's other end, and waited forever to send).
+    process = replay_process(single_support[0], tmp_path / 'out')
+    await_estimator(process, tmp_path)
+    process.kill()
+    process.communicate(timeout=30)
+    deadline = time.monotonic() + 20.0
+    while group_size(process.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert group_size(process.pid) == 0
 
 
 def test_a_cut_sensor_message_is_dropped_and_reported(single_support, tmp_path, capsys):
