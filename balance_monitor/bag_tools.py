@@ -33,6 +33,21 @@ DISCOVERY_TIMEOUT_S = 10.0
 STOP_POLL_S = 0.1
 
 
+class PlayStopped(KeyboardInterrupt):
+    """
+    A play stopped by SIGINT or SIGTERM before the bag's end.
+
+    A KeyboardInterrupt, so that a caller that does not handle it stops as at Ctrl-C.
+
+    :ivar sent: the messages published until then.
+    """
+
+    def __init__(self, sent: int):
+        """Keep the count."""
+        super().__init__(f'stopped after {sent} messages')
+        self.sent = sent
+
+
 class BagToolError(ValueError):
     """play or record cannot run; the message is one line."""
 
@@ -54,7 +69,7 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
     """
     Publish a bag at its recorded timing (times ``1 / rate``); return the messages sent.
 
-    It ends at the bag's end (without ``loop``) or at SIGINT/SIGTERM, whichever comes first.
+    SIGINT or SIGTERM stops it between messages (with its own rclpy context).
 
     :param bag: rosbag2 folder or file.
     :param rate: playback speed factor (2: twice as fast).
@@ -64,6 +79,7 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
         machine lacks); None: all.
     :raises BagToolError: unreadable bag, a topic it lacks, or a message type rclpy does
         not know.
+    :raises PlayStopped: SIGINT or SIGTERM before the end.
     """
     if not rate > 0.0:
         raise BagToolError(f'--rate must be positive, got {rate}')
@@ -114,6 +130,8 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
             node.destroy_node()
             if own_context:
                 rclpy.try_shutdown(context=context)
+        if stop_requested():
+            raise PlayStopped(sent)
     return sent
 
 

@@ -18,7 +18,6 @@ import json
 import math
 import os
 from pathlib import Path
-import signal
 import sys
 
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
@@ -28,6 +27,7 @@ from balance_monitor.margin import DEFAULT_THIN_MARGIN_M
 from balance_monitor.polygon import DEFAULT_PRECISION_M
 from balance_monitor.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
 from balance_monitor.scenario import load_scenario, ScenarioError
+from balance_monitor.stop_signals import sigterm_as_interrupt, Terminated
 
 # analyze, check-config: the set balances no CoM (or the solver failed to say)
 EXIT_NOT_BALANCED = 1
@@ -167,8 +167,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def run_play(arguments) -> int:
     """Run ``play``; return the exit status."""
-    from balance_monitor.bag_tools import play
-    sent = play(Path(arguments.bag), arguments.rate, arguments.loop, topics=arguments.topics)
+    from balance_monitor.bag_tools import play, PlayStopped
+    try:
+        sent = play(Path(arguments.bag), arguments.rate, arguments.loop, topics=arguments.topics)
+    except PlayStopped as stopped:   # Ctrl-C or SIGTERM: how a play is often ended
+        sent = stopped.sent
     print(f'published {sent} messages')
     return 0
 
@@ -334,35 +337,24 @@ def run_bench(arguments) -> int:
     return 0
 
 
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, taken as Ctrl-C is: the command cleans up (a replay leaves nothing) and stops."""
-
-
-def _terminated(signum, frame):
-    raise _Terminated
-
-
 def main(argv=None) -> int:
     """Entry point of ``balance-monitor``."""
     arguments = build_parser().parse_args(argv)
     commands = {'analyze': run_analyze, 'check-config': run_check_config, 'bench': run_bench,
                 'latency': run_latency, 'make-recording': run_make_recording,
                 'replay': run_replay, 'play': run_play, 'record': run_record}
-    # Without it, SIGTERM (a batch system's timeout, kill) ends the process with no clean-up.
-    previous = signal.signal(signal.SIGTERM, _terminated)
     try:
-        return commands[arguments.command](arguments)
+        with sigterm_as_interrupt():   # SIGTERM cleans up as Ctrl-C does
+            return commands[arguments.command](arguments)
     except (ScenarioError, ValueError, OSError) as error:
         print(f'balance-monitor {arguments.command}: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
-    except _Terminated:
+    except Terminated:
         print(f'balance-monitor {arguments.command}: terminated', file=sys.stderr)
         return EXIT_TERMINATED
     except KeyboardInterrupt:   # a replay leaves nothing behind then (see Replay.run)
         print(f'balance-monitor {arguments.command}: interrupted', file=sys.stderr)
         return EXIT_INTERRUPTED
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == '__main__':

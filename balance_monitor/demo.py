@@ -22,11 +22,13 @@ import sys
 import time
 
 from balance_monitor.bag_tools import play
+from balance_monitor.cli import EXIT_INTERRUPTED
 from balance_monitor.compare import compare_margins
 from balance_monitor.config import bundled_config
 from balance_monitor.recording import make_recording
 from balance_monitor.replay import Replay
 from balance_monitor.replay_plots import save_replay_plots
+from balance_monitor.stop_signals import sigterm_as_interrupt
 
 NODES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 RECORDED = ('com', 'contacts', 'com_target', 'chebyshev/com_radius', 'region/margin',
@@ -70,11 +72,19 @@ def _live(bag: Path, live: Path, config: Path) -> None:
 
 
 def main(argv=None) -> int:
-    """Run the demo; return the exit status."""
+    """Run the demo; return the exit status (130 when stopped by Ctrl-C or SIGTERM)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--out', type=Path, default=Path('out'))
     arguments = parser.parse_args(argv)
-    out = arguments.out
+    try:
+        with sigterm_as_interrupt():   # the nodes it started are stopped either way
+            return _demo(arguments.out)
+    except KeyboardInterrupt:
+        print('demo: interrupted', file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _demo(out: Path) -> int:
     out.mkdir(parents=True, exist_ok=True)
     config = bundled_config('talos.yaml')
     bag = _recording(out, config)

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
-"""SIGINT and SIGTERM as a request to stop, read between callbacks (nodes, ``record``)."""
+"""SIGINT and SIGTERM as a request to stop, read between callbacks, or as an interrupt."""
 
 import contextlib
 import signal
@@ -26,3 +26,26 @@ def stop_requests():
     finally:
         for number, handler in previous.items():
             signal.signal(number, handler)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the main thread is, as Python raises KeyboardInterrupt at SIGINT."""
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """
+    Raise :class:`Terminated` at SIGTERM (a batch system's time limit, ``kill``).
+
+    Python's default ends the process at once, with no clean-up: a command's temporary
+    output and the processes it started stay behind. The previous handler is restored on
+    leaving.
+    """
+    def raise_terminated(signum, frame):
+        raise Terminated
+
+    previous = signal.signal(signal.SIGTERM, raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

@@ -2,14 +2,17 @@
 # Copyright 2026 The balance_monitor authors
 """play -> live nodes -> record, against the offline replay of the same recording."""
 
+import json
+import os
 from pathlib import Path
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 from balance_monitor import bag_tools
-from balance_monitor.bag_tools import BagToolError, play
+from balance_monitor.bag_tools import BagToolError, play, PlayStopped
 from balance_monitor.cli import main
 from balance_monitor.compare import compare_margins
 from balance_monitor.config import read_parameter_file
@@ -115,18 +118,23 @@ def test_ctrl_c_while_record_looks_for_its_topics_ends_it_with_130(tmp_path):
     assert not (tmp_path / 'out').exists()
 
 
-@pytest.mark.parametrize('signal_number', [signal.SIGINT, signal.SIGTERM])
-def test_ctrl_c_or_sigterm_ends_play_at_once_with_what_it_sent(tmp_path, signal_number):
-    # Messages 10 s apart: rclpy's handler let the play sleep on to the bag's end.
+def slow_bag(path: Path) -> Path:
+    """Write a bag of four messages 10 s apart; return it."""
     typestore = get_typestore(Stores.ROS2_JAZZY)
-    bag = tmp_path / 'bag'
-    with Writer(bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
         chatter = writer.add_connection('/chatter', 'std_msgs/msg/String', typestore=typestore)
         for index in range(4):
             message = typestore.types['std_msgs/msg/String'](data=str(index))
             writer.write(chatter, index * 10**10,
                          typestore.serialize_cdr(message, 'std_msgs/msg/String'))
-    process = subprocess.Popen([str(BIN / 'balance-monitor'), 'play', str(bag)],
+    return path
+
+
+@pytest.mark.parametrize('signal_number', [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_or_sigterm_ends_play_at_once_with_what_it_sent(tmp_path, signal_number):
+    # rclpy's handler let the play sleep on to the bag's end.
+    process = subprocess.Popen([str(BIN / 'balance-monitor'), 'play',
+                                str(slow_bag(tmp_path / 'bag'))],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(5.0)   # past the 3 s wait for subscribers: the first message is out
     process.send_signal(signal_number)
@@ -134,6 +142,36 @@ def test_ctrl_c_or_sigterm_ends_play_at_once_with_what_it_sent(tmp_path, signal_
     out, err = process.communicate(timeout=40)
     assert time.monotonic() - started < 5.0   # not the 25 s left of the bag
     assert (process.returncode, out, err) == (0, 'published 1 messages\n', '')
+
+
+def test_a_stopped_play_raises_play_stopped_with_the_count(tmp_path):
+    # A KeyboardInterrupt: a caller that does not handle it (the demo) stops, as at Ctrl-C,
+    # instead of going on as if the bag had been played.
+    bag = slow_bag(tmp_path / 'bag')
+    timer = threading.Timer(4.0, os.kill, (os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(PlayStopped) as stopped:
+            play(bag)
+    finally:
+        timer.cancel()
+    assert isinstance(stopped.value, KeyboardInterrupt) and stopped.value.sent == 1
+
+
+def test_a_stopped_demo_stops_its_nodes_with_130(tmp_path):
+    out = tmp_path / 'out'
+    truth = make_recording(out / 'recording', CONFIG, 'single_support', rate_hz=100.0)
+    (out / 'recording_truth.json').write_text(json.dumps(truth))
+    process = subprocess.Popen([sys.executable, '-m', 'balance_monitor.demo', '--out', str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    time.sleep(8.0)   # the nodes and the recorder started; play is publishing
+    process.send_signal(signal.SIGTERM)
+    out_text, err = process.communicate(timeout=60)
+    assert (process.returncode, err.splitlines()[-1]) == (130, 'demo: interrupted'), err
+    assert 'live: played' not in out_text   # it did not go on to the offline replay
+    with pytest.raises(ProcessLookupError):   # nodes and recorder stopped with it
+        os.killpg(process.pid, 0)
 
 
 def test_play_and_record_errors_exit_2(tmp_path, capsys):
