@@ -34,6 +34,7 @@ CORRUPT = (ReaderError, AnyReaderError, struct.error, EOFError, KeyError, IndexE
 ESTIMATOR = 'contact_estimator'
 # Messages sent to the replay together: fewer, larger sends cost the two processes less.
 BATCH_SIZE = 128
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
 class ReplayError(ValueError):
@@ -128,9 +129,10 @@ def _produce(connection, replay_end, arguments: tuple) -> None:
     """
     replay_end.close()
     # Ctrl-C reaches the whole process group: the replay handles it and ends this process
-    # (SIGTERM, the default action: no traceback).
+    # (SIGTERM, the default action: no traceback). Both were blocked until now.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
     try:
         batch = []
         for item in estimated_inputs(*arguments):
@@ -157,7 +159,13 @@ def _from_process(arguments: tuple) -> Iterator[EstimatedInput]:
     receiving, sending = context.Pipe(duplex=False)
     process = context.Process(target=_produce, args=(sending, receiving, arguments),
                               daemon=True)
-    process.start()
+    # The process starts with the signals blocked and takes them once its handlers are set:
+    # a Ctrl-C in between raised KeyboardInterrupt in it, with a traceback. Here they wait.
+    unblocked = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+    try:
+        process.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
     sending.close()
     try:
         while True:
