@@ -56,6 +56,10 @@ MATCH_TOLERANCE_M = 1e-10
 STOP_POLL_S = 0.1
 
 
+class LatencyBenchError(ValueError):
+    """The benchmark cannot run: a node ended, or the nodes never answered."""
+
+
 def _cpu_seconds(pid: int) -> float:
     fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
@@ -156,6 +160,8 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
     :param rate_hz: joint-state and wrench rate [Hz].
     :param config: the parameter file of the nodes.
     :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core].
+    :raises LatencyBenchError: a node ended (its reason on its standard error), or none
+        answered within 30 s.
     :raises KeyboardInterrupt: at SIGINT or SIGTERM, once the nodes are stopped.
     """
     urdf = talos_urdf()
@@ -173,10 +179,14 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
             feeder.description.publish(String(data=urdf))
             warm_until = time.monotonic() + 30.0
             while len(feeder.arrivals) < 50 and time.monotonic() < warm_until:
+                ended = [f'{name} (status {process.returncode})' for name, process
+                         in zip(LAYOUTS[layout], processes) if process.poll() is not None]
+                if ended:   # a bad configuration: the node said why, above
+                    raise LatencyBenchError(f'{", ".join(ended)} ended before answering')
                 feeder.publish(0.0)
                 feeder.spin(0.02)
             if len(feeder.arrivals) < 50:
-                raise RuntimeError('the nodes did not answer within 30 s')
+                raise LatencyBenchError('the nodes did not answer within 30 s')
             feeder.spin(0.5)
             feeder.arrivals.clear()
             cpu_before = sum(_cpu_seconds(process.pid) for process in processes)

@@ -176,3 +176,20 @@ def test_a_signal_ends_the_latency_benchmark_and_its_nodes_with_130(signal_numbe
     assert (process.returncode, out, err) == (130, '', 'balance-monitor latency: interrupted\n')
     with pytest.raises(ProcessLookupError):   # nothing is left of its process group
         os.killpg(process.pid, 0)
+
+
+def test_a_node_that_cannot_start_ends_the_latency_benchmark_at_once(tmp_path):
+    # It waited 30 s for answers from a node that had exited, then raised a traceback.
+    config = tmp_path / 'bad.yaml'
+    config.write_text(TALOS_CONFIG.read_text().replace('force_off_n: 30.0', 'force_off_n: 90.0',
+                                                       1))
+    started = time.monotonic()
+    completed = subprocess.run([str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor',
+                                '--config', str(config)], capture_output=True, text=True,
+                               timeout=120)
+    assert time.monotonic() - started < 20.0
+    assert completed.returncode == 2
+    assert completed.stderr.splitlines()[-2:] == [
+        "monitor: cannot start: parameter 'contacts.left_foot.force_off_n': 90.0 N must be "
+        'below force_on_n (60.0 N)',
+        'balance-monitor latency: monitor (status 2) ended before answering']
