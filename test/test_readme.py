@@ -5,6 +5,9 @@
 from pathlib import Path
 import re
 
+from balance_monitor.cli import main
+from balance_monitor.robots import robots_directory, TALOS_URDF
+
 README = Path(__file__).resolve().parents[1] / 'README.md'
 
 
@@ -22,3 +25,23 @@ def test_the_python_example_prints_what_the_readme_shows(capsys):
     shown = re.search(r'```text\n(.*?)```', text, re.DOTALL).group(1)
     exec(compile(code, str(README), 'exec'), {})
     assert capsys.readouterr().out == shown
+
+
+def test_the_check_config_example_prints_what_the_readme_shows(capsys):
+    text = section('`balance-monitor check-config`: a parameter file on your robot, '
+                   'before it runs')
+    lines = re.search(r'```\n\$ (balance-monitor check-config .*?)```', text,
+                      re.DOTALL).group(1).splitlines()
+    end = next(index for index, line in enumerate(lines) if not line.endswith('\\'))
+    words = ' '.join(line.rstrip('\\') for line in lines[:end + 1]).split()[1:]
+    urdf = str(robots_directory() / TALOS_URDF)
+    arguments = [urdf if word.startswith('$ROBOTS/') else
+                 str(README.parent / word) if word.startswith('config/') else word
+                 for word in words]
+    assert main(arguments) == 0
+    printed = capsys.readouterr().out.splitlines()
+    # Every line shown is printed, in order ('...' stands for lines left out; times vary).
+    kept = [line for line in lines[end + 1:] if line.strip() != '...'
+            and not line.strip().startswith('time:')]
+    remaining = iter(printed)
+    assert len(kept) > 10 and all(line in remaining for line in kept), printed
