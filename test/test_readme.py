@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
-"""The README's examples run and print what the README shows."""
+"""The README's examples (the core from Python, check-config) print what the README shows."""
 
 from pathlib import Path
 import re
