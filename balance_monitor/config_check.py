@@ -102,6 +102,10 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
                        ignore_unknown_joints=estimator_values['ignore_unknown_joints'])
     estimator = ContactEstimator(model, candidates, estimator_values['input_timeout_s'])
     given = {joint: float(value) for joint, value in (joint_positions or {}).items()}
+    # Named by the user, so never skipped, whatever ignore_unknown_joints says of joint states.
+    unknown = [joint for joint in given if joint not in model.joint_names]
+    if unknown:
+        raise RobotModelError(f'joints: unknown joint names: {", ".join(unknown)}')
     # Every joint a joint state would set (mimic joints follow): at zero unless given.
     state = dict.fromkeys(model.never_set_joints, 0.0)
     state.update(given)

@@ -155,6 +155,17 @@ def test_bad_input_exits_2_with_one_line_naming_it(capsys, arguments, message):
     assert err == f'balance-monitor check-config: {message}\n'
 
 
+def test_an_unknown_joint_given_is_an_error_even_where_joint_states_may_name_them(tmp_path,
+                                                                                  capsys):
+    document = yaml.safe_load(TALOS.read_text())
+    document['/**']['ros__parameters']['ignore_unknown_joints'] = True
+    config = tmp_path / 'lenient.yaml'
+    config.write_text(yaml.safe_dump(document))
+    status, out, err = check(capsys, config, '--urdf', URDF, '--joints', 'knee=0.2')
+    assert (status, out) == (2, '')
+    assert err == 'balance-monitor check-config: joints: unknown joint names: knee\n'
+
+
 def test_another_robots_file_names_the_frames_the_urdf_lacks(capsys):
     status, out, err = check(capsys, bundled_config('g1.yaml'), '--urdf', URDF)
     assert (status, out) == (2, '')
