@@ -14,6 +14,7 @@ Bad input exits with status 2 and one line on standard error.
 """
 
 import argparse
+from importlib import metadata
 import json
 import math
 import os
@@ -69,11 +70,19 @@ def _joint_position(text: str) -> tuple:
                                          ) from None
 
 
+def _version() -> str:
+    try:
+        return metadata.version('balance_monitor')
+    except metadata.PackageNotFoundError:   # run from a source tree that is not installed
+        return 'unknown (not installed)'
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the command-line parser."""
     parser = _Parser(prog='balance-monitor',
                      description='Static balance of a multi-contact robot: contact wrench '
                                  'cones, Chebyshev centre, equilibrium polygon and margins.')
+    parser.add_argument('--version', action='version', version=f'%(prog)s {_version()}')
     commands = parser.add_subparsers(dest='command', required=True, parser_class=_Parser)
     analyze_parser = commands.add_parser('analyze', help='analyse one contact set from a file')
     analyze_parser.add_argument('scenario', help='scenario YAML file')

@@ -5,11 +5,12 @@
 import json
 import os
 from pathlib import Path
+import re
 import subprocess
 import sys
 
 from balance_monitor.cli import main
-from conftest import SCENARIO_DIR
+from conftest import REPOSITORY, SCENARIO_DIR
 import pytest
 import yaml
 
@@ -149,3 +150,11 @@ def test_bench_times_fast_figures_for_at_least_min_seconds(capsys):
 def test_bench_rejects_a_negative_min_seconds():
     result = run_cli('bench', '--min-seconds', '-1')
     assert result.returncode == 2 and '--min-seconds' in result.stderr
+
+
+def test_version_is_the_package_version(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(['--version'])
+    version = re.search(r'<version>(.*)</version>', (REPOSITORY / 'package.xml').read_text())
+    assert exit_info.value.code == 0
+    assert capsys.readouterr().out == f'balance-monitor {version.group(1)}\n'
