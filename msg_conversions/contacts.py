@@ -37,6 +37,8 @@ _FLOAT64 = 8
 _UINT32 = 6
 POINT_DTYPE = np.dtype([(name, '<f8') for name in FLOAT_FIELDS] + [(INDEX_FIELD, '<u4')])
 _POINT = struct.Struct(f'<{len(FLOAT_FIELDS)}dI')   # one point, packed as POINT_DTYPE
+# The largest point numpy can lay out (a C int) [bytes].
+MAX_POINT_STEP = 2**31 - 1
 
 
 def contact_name(index: int, names: Optional[Sequence[str]] = None) -> str:
@@ -173,9 +175,14 @@ def _cloud_layout(fields: tuple, bigendian: bool, step: int) -> Tuple[np.dtype, 
         raise MessageError(f'contacts: fields {", ".join(wrong)} have the wrong datatype')
     if bigendian:
         raise MessageError('contacts: big-endian clouds are not supported')
-    if step < POINT_DTYPE.itemsize:
-        raise MessageError(f'contacts: point_step {step} is less than the '
-                           f'{POINT_DTYPE.itemsize} bytes of the fields')
+    if not POINT_DTYPE.itemsize <= step <= MAX_POINT_STEP:
+        raise MessageError(f'contacts: point_step {step} is not between the '
+                           f'{POINT_DTYPE.itemsize} bytes of the fields and {MAX_POINT_STEP}')
+    # numpy does not check this: a field past the point (a wild offset) read outside the data.
+    outside = [name for name in POINT_DTYPE.names
+               if layout[name][0] + POINT_DTYPE.fields[name][0].itemsize > step]
+    if outside:
+        raise MessageError(f'contacts: fields {", ".join(outside)} end past point_step {step}')
     dtype = np.dtype({'names': list(POINT_DTYPE.names),
                       'formats': [POINT_DTYPE.fields[name][0] for name in POINT_DTYPE.names],
                       'offsets': [layout[name][0] for name in POINT_DTYPE.names],

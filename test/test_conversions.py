@@ -3,6 +3,7 @@
 """msg_conversions against rclpy and rosbags messages, and the parameter checks they rely on."""
 
 import math
+import re
 
 from balance_monitor.config import (ConfigError, contact_candidates, ParameterFileError,
                                     read_parameter_file, SOLVER_PARAMETERS, stage_values)
@@ -118,6 +119,21 @@ def test_a_cloud_without_a_field_with_nan_or_too_short_is_rejected():
     for size in (3, 20, len(data) - 1):
         with pytest.raises(MessageError, match=rf'contacts: truncated message \({size} bytes'):
             read_contacts(data[:size])
+
+
+@pytest.mark.parametrize('offset, step', [(2**31 - 1, 112), (2**31, 112), (2**32 - 8, 112),
+                                           (108, 112), (0, 2**31), (0, 2**32 - 1)])
+def test_a_field_past_the_point_or_a_wild_point_step_is_rejected_not_read(offset, step):
+    # A field offset past the point made numpy read outside the data: the process crashed
+    # (a segmentation fault, found by fuzzing the bytes); a wild point_step raised ValueError.
+    message = other_writers_cloud()
+    friction = next(field for field in message.fields if field.name == 'friction')
+    friction.offset = offset
+    message.point_step = step
+    reason = (f'contacts: fields friction end past point_step {step}' if step == 112 else
+              f'contacts: point_step {step} is not between the 92 bytes of the fields and '
+              f'{2**31 - 1}')
+    rejected(message, re.escape(reason))
 
 
 def test_markers_are_what_rosbags_writes_and_carry_no_nan():
