@@ -121,8 +121,8 @@ def test_a_cloud_without_a_field_with_nan_or_too_short_is_rejected():
             read_contacts(data[:size])
 
 
-@pytest.mark.parametrize('offset, step', [(2**31 - 1, 112), (2**31, 112), (2**32 - 8, 112),
-                                           (108, 112), (0, 2**31), (0, 2**32 - 1)])
+@pytest.mark.parametrize('offset, step', [
+    (2**31 - 1, 112), (2**31, 112), (2**32 - 8, 112), (108, 112), (0, 2**31), (0, 2**32 - 1)])
 def test_a_field_past_the_point_or_a_wild_point_step_is_rejected_not_read(offset, step):
     # A field offset past the point made numpy read outside the data: the process crashed
     # (a segmentation fault, found by fuzzing the bytes); a wild point_step raised ValueError.
