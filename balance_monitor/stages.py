@@ -388,6 +388,8 @@ class RegionStage(WeightedStage):
         self._com_stamp_s: Optional[float] = None
         self.com_radius_m = 0.0
         self.margin: Optional[Margin] = None
+        # The polygon last judged, and what it alone says (see _judge).
+        self._region_health: tuple = (None, STALE, '')
         self._markers_stamp_s: Optional[float] = None
 
     def on_contacts(self, data: bytes) -> List[Output]:
@@ -442,18 +444,23 @@ class RegionStage(WeightedStage):
     def _judge(self) -> None:
         """Set the health from the region and the measured CoM's last margin."""
         polygon = self.tracker.polygon
+        if self._region_health[0] is not polygon:   # worded once per polygon, not per frame
+            self._region_health = (polygon, *self._region_verdict(polygon))
+        _, level, message = self._region_health
+        distance_m = None if self.margin is None else self.margin.distance_m
+        if level == OK and distance_m is not None and distance_m < 0.0:
+            level, message = WARN, (f'the measured CoM is {-distance_m * 1e3:.1f} mm outside '
+                                    'the region: statically unbalanced')
+        self.health.update(level, message)
+
+    def _region_verdict(self, polygon) -> Tuple[int, str]:
+        """Return the level and reason a polygon alone gives."""
         if polygon.status == REGION_FEASIBLE:
-            distance_m = None if self.margin is None else self.margin.distance_m
-            if distance_m is not None and distance_m < 0.0:
-                self.health.update(WARN, f'the measured CoM is {-distance_m * 1e3:.1f} mm '
-                                         'outside the region: statically unbalanced')
-            else:
-                self.health.update(OK, f'region of {len(self.tracker.contacts)} contacts, '
-                                       f'{polygon.area_m2:.4f} m^2')
-        elif polygon.status == STATUS_UNBOUNDED:
-            self.health.update(WARN, polygon.message or 'unbounded region (clipped)')
-        else:
-            self.health.update(ERROR, f'{polygon.status}: {polygon.message}')
+            return OK, (f'region of {len(self.tracker.contacts)} contacts, '
+                        f'{polygon.area_m2:.4f} m^2')
+        if polygon.status == STATUS_UNBOUNDED:
+            return WARN, polygon.message or 'unbounded region (clipped)'
+        return ERROR, f'{polygon.status}: {polygon.message}'
 
     def on_target(self, data: bytes) -> List[Output]:
         """Publish the target's margin (the target a serialized PointStamped)."""
