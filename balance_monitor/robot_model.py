@@ -115,6 +115,8 @@ class RobotModel:
         """Parse the URDF; raise :class:`RobotModelError` with pinocchio's reason if it fails."""
         if not isinstance(urdf_xml, str) or not urdf_xml.strip():
             raise RobotModelError('the URDF is empty')
+        # XML first: its error says where (line, column), where urdfdom's goes to stderr.
+        mimics = mimic_joints(urdf_xml)
         try:
             if fixed_base:
                 self._model = pin.buildModelFromXML(urdf_xml)
@@ -140,7 +142,7 @@ class RobotModel:
         self._joint_names = [name for name in self._model.names
                              if name in self._joint_index or name in self._continuous_index]
         # Mimic joints between one-coordinate joints (a fixed "mimic" joint moves nothing).
-        self._mimics = {name: rule for name, rule in mimic_joints(urdf_xml).items()
+        self._mimics = {name: rule for name, rule in mimics.items()
                         if name in self._joint_index and rule[0] in self._joint_index}
         self.never_set_joints: Tuple[str, ...] = tuple(
             name for name in self._joint_names if name not in self._mimics)

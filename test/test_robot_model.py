@@ -4,6 +4,7 @@
 
 import dataclasses
 import math
+import re
 from xml.etree import ElementTree
 
 from balance_monitor.config import ALWAYS, ContactCandidate, FORCE
@@ -211,3 +212,14 @@ def test_unknown_joints_are_skipped_only_when_asked():
     strict.set_joint_positions(names[:1], positions[:1])
     np.testing.assert_allclose(lenient.com_m(), strict.com_m(), atol=0.0)
     assert not np.allclose(lenient.com_m(), RobotModel(talos_urdf()).com_m())
+
+
+def test_a_urdf_that_is_not_xml_is_refused_saying_where_and_nothing_else(capfd):
+    # pinocchio took it first: urdfdom printed its own lines on stderr, and the error said
+    # only "The XML stream does not contain a valid URDF model."
+    lines = talos_urdf().splitlines()
+    lines[1171] = lines[1171].replace('>', '', 1)   # a tag left open on line 1172
+    with pytest.raises(RobotModelError) as error:
+        RobotModel('\n'.join(lines))
+    assert re.fullmatch(r'the URDF does not parse: .*: line 1172, column \d+', str(error.value))
+    assert capfd.readouterr().err == ''
