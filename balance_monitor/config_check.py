@@ -170,8 +170,12 @@ def config_check_summary(check: ConfigCheck) -> str:
                   f'    {size}, friction {contact.friction:g}, normal force <= '
                   f'{contact.max_normal_force_n:g} N']
     x, y, z = check.com_m
-    lines.append(f'CoM ({x:.4f}, {y:.4f}, {z:.4f}) m; analysed together: '
-                 + ', '.join(contact.name for contact in check.analysis.scenario.contacts))
+    analysed = [contact.name for contact in check.analysis.scenario.contacts]
+    sensed = [item.candidate.name for item in check.placed
+              if item.candidate.wrench_topic and item.candidate.name in analysed]
+    lines.append(f'CoM ({x:.4f}, {y:.4f}, {z:.4f}) m; analysed together: ' + ', '.join(analysed)
+                 + (' (the force-activated ones as if touching; --contacts picks some)'
+                    if sensed and len(analysed) == len(check.placed) else ''))
     lines.append(analysis_summary(check.analysis))
     lines.extend(f'warning: {warning}' for warning in check.warnings)
     return '\n'.join(lines)

@@ -92,6 +92,9 @@ def test_given_joints_move_the_contacts_and_the_com_as_pinocchio_does(capsys):
     result = json.loads(out)
     soles, com = pinocchio_talos(joints)
     assert result['joint_positions'] == joints
+    status, out, _ = check(capsys, TALOS, '--urdf', URDF)
+    assert 'analysed together: left_foot, right_foot, left_hand, right_hand (the ' \
+        'force-activated ones as if touching; --contacts picks some)\n' in out
     np.testing.assert_allclose(result['com'], com, atol=1e-12)
     left = next(item for item in result['candidates'] if item['name'] == 'left_foot')
     np.testing.assert_allclose(left['position'], soles['left_foot'].translation, atol=1e-12)
