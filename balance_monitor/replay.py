@@ -472,6 +472,10 @@ class Replay:
             'rejected_inputs': sum(dropped.rejected_total for dropped in self._dropped.values()),
             'first_rejection': asdict(self.first_rejection)
             if self.first_rejection is not None else None,
+            # As the last /diagnostics said it (the estimator's: its last report, each second).
+            'final_health': {name: {'level': LEVEL_NAMES[stage.health.level],
+                                    'message': stage.health.message}
+                             for name, stage in self.pipeline.stages.items()},
         }
 
 
@@ -496,14 +500,19 @@ def replay_summary(report: dict, out: Path) -> str:
     """Return the few lines printed after a replay."""
     margin = report['margin']
     crossing = margin['negative_intervals'][0][0] if margin['negative_intervals'] else None
-    lines = [f'replayed into {out}: {sum(report["topics"].values())} messages',
-             f'margin: min {margin["min"]:.4f} m, p50 {margin["p50"]:.4f} m'
-             if margin['min'] is not None else 'margin: none (no region)',
-             f'margin below zero from t = {crossing:.3f} s' if crossing is not None
-             else 'margin never below zero',
-             _thin_line(margin),
-             f'speed: {report["speed_x_realtime"]:.2f}x real time'
-             if report['speed_x_realtime'] else 'speed: n/a']
+    lines = [f'replayed into {out}: {sum(report["topics"].values())} messages']
+    if margin['min'] is None:   # say why, as the stages said it
+        lines.append('margin: none: no frame had a region; at the end:')
+        lines.extend(f'  {name}: {health["level"]}: {health["message"]}'
+                     for name, health in report['final_health'].items()
+                     if health['level'] != 'OK')
+    else:
+        lines += [f'margin: min {margin["min"]:.4f} m, p50 {margin["p50"]:.4f} m',
+                  f'margin below zero from t = {crossing:.3f} s' if crossing is not None
+                  else 'margin never below zero',
+                  _thin_line(margin)]
+    lines.append(f'speed: {report["speed_x_realtime"]:.2f}x real time'
+                 if report['speed_x_realtime'] else 'speed: n/a')
     if report['rejected_inputs']:
         first = report['first_rejection']
         lines.append(f'rejected inputs: {report["rejected_inputs"]} (the first by '

@@ -294,7 +294,7 @@ class EstimatorStage(Stage):
         never_set = self.estimator.model.never_set_joints
         if never_set:   # at their zero position: the CoM is off if the robot has them elsewhere
             self.health.values['joints_never_received'] = ', '.join(never_set)
-        warnings = list(estimate.warnings)
+        warnings = self._reversed_wrenches() + list(estimate.warnings)
         if not estimate.contacts:   # nothing can balance the robot: say why first
             warnings.insert(0, 'no active contact: every sensor reads below its force_on_n'
                             if self.candidates else
@@ -309,6 +309,16 @@ class EstimatorStage(Stage):
             outputs.append(('contacts/frames', contact_frames(stamp, frame, estimate.contacts)))
         outputs.append(('com', point_stamped_cdr(stamp, frame, estimate.com_m)))
         return outputs
+
+    def _reversed_wrenches(self) -> List[str]:
+        """Say which sensors read a pull beyond their threshold: a wrench the other way round."""
+        forces_n = self.estimator.normal_forces_n
+        return [f'{candidate.name} reads {forces_n[candidate.name]:.1f} N along its normal: '
+                'is its wrench the other way round? (contacts.'
+                f'{candidate.name}.wrench_on_robot: {str(not candidate.wrench_on_robot).lower()})'
+                for candidate in self.candidates
+                if candidate.name in forces_n and candidate.force_on_n > 0.0
+                and forces_n[candidate.name] <= -candidate.force_on_n]
 
 
 class SolverStage(WeightedStage):

@@ -476,6 +476,32 @@ def test_plot_at_errors_exit_2_and_leave_nothing(single_support, tmp_path, capsy
     assert not (tmp_path / 'out').exists()
 
 
+def test_a_replay_without_any_region_says_why(single_support, tmp_path, capsys):
+    # Every sensor taken the other way round: no contact, no region. The summary said only
+    # "margin: none (no region)" and "margin never below zero".
+    config = tmp_path / 'reversed.yaml'
+    config.write_text(CONFIG.read_text().replace('        min_hold_s: 0.05\n',
+                                                 '        min_hold_s: 0.05\n'
+                                                 '        wrench_on_robot: false\n'))
+    report_path = tmp_path / 'report.json'
+    status, output, _ = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                                str(tmp_path / 'out'), '--config', str(config), '--report',
+                                str(report_path))
+    assert status == 0
+    lines = output.splitlines()
+    assert lines[1] == 'margin: none: no frame had a region; at the end:'
+    assert lines[2].startswith('  contact_estimator: WARN: no active contact: every sensor '
+                               'reads below its force_on_n; left_foot reads -')
+    assert 'is its wrench the other way round? (contacts.left_foot.wrench_on_robot: true)' \
+        in lines[2]
+    empty = 'ERROR: infeasible: the contact set is empty: no wrench can balance gravity'
+    assert lines[3:5] == [f'  chebyshev_solver: {empty}', f'  balance_region: {empty}']
+    assert not any('never below' in line for line in lines)
+    final = json.loads(report_path.read_text())['final_health']
+    assert list(final) == ['contact_estimator', 'chebyshev_solver', 'balance_region']
+    assert final['balance_region'] == {'level': 'ERROR', 'message': lines[4].split(': ', 2)[2]}
+
+
 @pytest.mark.parametrize('value', ['-0.01', 'nan', 'inf'])
 def test_a_thin_margin_that_is_not_a_distance_is_refused(single_support, tmp_path, capsys,
                                                          value):

@@ -124,6 +124,26 @@ def stand(stage, seconds: float) -> dict:
     return dict(stage.on_joint_state(joint_state(stage, seconds)))
 
 
+def test_a_sensor_that_reads_a_pull_is_said_to_be_maybe_the_other_way_round():
+    # Feet reading the robot's wrench on the floor: no contact, and nothing said why.
+    stage = estimator()
+    for contact in SENSORS:   # the hands' -5 N: noise, within their 20 N threshold
+        stage.on_wrench(contact, wrench(contact, 1.0, -400.0 if 'foot' in contact else -5.0))
+    stage.on_joint_state(joint_state(stage, 1.0))
+    hint = ('{} reads -400.0 N along its normal: is its wrench the other way round? '
+            '(contacts.{}.wrench_on_robot: {})')
+    assert stage.health.message == '; '.join([
+        'no active contact: every sensor reads below its force_on_n',
+        hint.format('left_foot', 'left_foot', 'false'),
+        hint.format('right_foot', 'right_foot', 'false'),
+        'no base_pose yet (base at the origin)'])
+    # Told the sensor gives the robot's wrench, a reading of +400 N is that pull.
+    stage = estimator(**{'contacts.left_foot.wrench_on_robot': False})
+    stand(stage, 1.0)
+    assert hint.format('left_foot', 'left_foot', 'true') in stage.health.message
+    assert 'right_foot reads' not in stage.health.message
+
+
 def test_no_candidate_contact_is_a_warning_that_says_so():
     stage = estimator(**{'contacts.names': []})
     assert [topic for topic, _ in stage.on_joint_state(joint_state(stage, 1.0))] == \
