@@ -165,10 +165,16 @@ def test_a_stopped_demo_stops_its_nodes_with_130(tmp_path):
     process = subprocess.Popen([sys.executable, '-m', 'balance_monitor.demo', '--out', str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
-    time.sleep(8.0)   # the nodes and the recorder started; play is publishing
+    # The recorder writes once it found the nodes' topics, near when play starts (3 s after
+    # them); play then takes up to 3 s to find subscribers and 4 s for the recording.
+    deadline = time.monotonic() + 60.0
+    while not (out / 'live').exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(2.5)
     process.send_signal(signal.SIGTERM)
     out_text, err = process.communicate(timeout=60)
-    assert (process.returncode, err.splitlines()[-1]) == (130, 'demo: interrupted'), err
+    assert process.returncode == 130, (out_text, err)
+    assert err.splitlines()[-1] == 'demo: interrupted'
     assert 'live: played' not in out_text   # it did not go on to the offline replay
     with pytest.raises(ProcessLookupError):   # nodes and recorder stopped with it
         os.killpg(process.pid, 0)
