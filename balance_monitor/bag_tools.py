@@ -64,6 +64,15 @@ def _recorded_qos(connection) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def _stop_requests(own_context: bool):
+    """
+    Return SIGINT and SIGTERM as stop requests, for a tool that made its own rclpy context.
+
+    In a caller's context the signals are the caller's: nothing is ever requested here.
+    """
+    return stop_requests() if own_context else contextlib.nullcontext(lambda: False)
+
+
 def play(bag: Path, rate: float = 1.0, loop: bool = False,
          context: Optional[Context] = None, topics: Optional[Sequence[str]] = None) -> int:
     """
@@ -91,9 +100,7 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
         rclpy.init(context=context)
     node = Node('balance_monitor_play', context=context)
     sent = 0
-    # Ctrl-C stops a play of its own context between messages; a caller's, the caller.
-    stopping = stop_requests() if own_context else contextlib.nullcontext(lambda: False)
-    with stopping as stop_requested:
+    with _stop_requests(own_context) as stop_requested:
         try:
             try:
                 reader = AnyReader([Path(bag)], default_typestore=typestore)
@@ -194,9 +201,7 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     executor.add_node(node)
     names = ['/' + topic.lstrip('/') for topic in topics]
     counts = dict.fromkeys(names, 0)
-    # Ctrl-C stops a recording of its own context between callbacks; a caller's, the caller.
-    stopping = stop_requests() if own_context else contextlib.nullcontext(lambda: False)
-    with stopping as stop_requested:
+    with _stop_requests(own_context) as stop_requested:
         try:
             types = _discover(node, executor, names, stop_requested)
             if types is None:   # stopped before anything was written

@@ -272,21 +272,31 @@ def run_analyze(arguments) -> int:
     """Run ``analyze``; return the exit status."""
     scenario = load_scenario(arguments.scenario)
     analysis = analyze(scenario, arguments.com, arguments.precision, arguments.solver)
-    if arguments.plot:
+    return _finish('analyze', arguments.scenario, analysis, arguments.plot, arguments.com,
+                   json.dumps(analysis_to_dict(analysis), indent=2) if arguments.json
+                   else analysis_summary(analysis))
+
+
+def _finish(command: str, source, analysis, plot, measured_xy, text: str) -> int:
+    """
+    Write the top view if asked and print ``text``; return the exit status.
+
+    :param source: the file analysed, named when no CoM balances (status 1, one line on
+        standard error).
+    :param measured_xy: the CoM drawn as measured (blue), or None.
+    """
+    if plot:
         from balance_monitor.plotting import save_top_view
         target = analysis.chebyshev.com_target_m if analysis.chebyshev.ok else None
         try:
-            save_top_view(arguments.plot, analysis.polygon, scenario.contacts, target,
-                          analysis.chebyshev.r_com_m, arguments.com,
-                          title=f'{scenario.name} ({analysis.status})')
+            save_top_view(plot, analysis.polygon, analysis.scenario.contacts, target,
+                          analysis.chebyshev.r_com_m, measured_xy,
+                          title=f'{analysis.scenario.name} ({analysis.status})')
         except OSError as error:
-            raise ScenarioError(arguments.plot, f'cannot write the plot: {error.strerror}')
-    if arguments.json:
-        print(json.dumps(analysis_to_dict(analysis), indent=2))
-    else:
-        print(analysis_summary(analysis))
+            raise ValueError(f'{plot}: cannot write the plot: {error.strerror}') from None
+    print(text)
     if analysis.polygon.is_empty:
-        print(f'balance-monitor analyze: {arguments.scenario}: {analysis.status}: '
+        print(f'balance-monitor {command}: {source}: {analysis.status}: '
               f'{analysis.polygon.message}', file=sys.stderr)
         return EXIT_NOT_BALANCED
     return 0
@@ -314,24 +324,9 @@ def run_check_config(arguments) -> int:
     if len(joints) != len(arguments.joints):
         raise ValueError('--joints: a joint is given twice')
     check = check_config(parameters, urdf, joints, arguments.contacts, config.name)
-    analysis = check.analysis
-    if arguments.plot:
-        from balance_monitor.plotting import save_top_view
-        target = analysis.chebyshev.com_target_m if analysis.chebyshev.ok else None
-        try:
-            save_top_view(arguments.plot, analysis.polygon, analysis.scenario.contacts, target,
-                          analysis.chebyshev.r_com_m, check.com_m,
-                          title=f'{check.name} ({analysis.status})')
-        except OSError as error:
-            raise ValueError(f'{arguments.plot}: cannot write the plot: {error.strerror}'
-                             ) from None
-    print(json.dumps(config_check_to_dict(check), indent=2) if arguments.json
-          else config_check_summary(check))
-    if analysis.polygon.is_empty:
-        print(f'balance-monitor check-config: {config}: {analysis.status}: '
-              f'{analysis.polygon.message}', file=sys.stderr)
-        return EXIT_NOT_BALANCED
-    return 0
+    return _finish('check-config', config, check.analysis, arguments.plot, check.com_m,
+                   json.dumps(config_check_to_dict(check), indent=2) if arguments.json
+                   else config_check_summary(check))
 
 
 def run_bench(arguments) -> int:
