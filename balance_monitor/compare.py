@@ -3,12 +3,15 @@
 """
 Do the live nodes and the offline replay agree? Compare their ``region/margin`` streams.
 
-``region/margin`` is an unstamped Float64, and a live run over DDS may drop messages, so the
-streams are aligned in time through ``com`` (stamped with the input's stamp): the median of
-receive time minus stamp maps each live margin to the recording's clock. Each live margin is
-then matched to the offline margin nearest in value within ``window_s`` of that time. The same
-inputs through the same stages give the same margin; live and offline may differ only where
-the live graph handled two topics in another order (a polygon update one frame late).
+``region/margin`` is an unstamped Float64, and a live run over DDS may drop messages, so each
+margin is placed on the recording's clock through ``com``, stamped with its input's stamp. A
+live margin comes from the ``com`` the recorder received last before it, or from one a few
+frames older (a stage that lags), whatever the live graph's delay: a start-up stall of the
+whole graph does not move it. An offline margin has the stamp of the ``com`` written at its
+log time. Each live margin is matched to the offline margin nearest in value stamped within
+``window_s`` of its ``com``. The same inputs through the same stages give the same margin;
+live and offline may differ only where the live graph handled two topics in another order (a
+polygon update one frame late).
 """
 
 from dataclasses import dataclass
@@ -54,30 +57,40 @@ def _read(bag: Path, topic: str) -> List[Tuple[int, object]]:
                 for connection, time_ns, raw in reader.messages(connections=connections)]
 
 
+def _stamp_ns(message) -> int:
+    return message.header.stamp.sec * 10**9 + message.header.stamp.nanosec
+
+
 def compare_margins(live_bag: Path, offline_bag: Path, tolerance_m: float = 1e-6,
                     window_s: float = WINDOW_S) -> Agreement:
     """
     Compare the live and offline ``region/margin`` streams.
 
     :param live_bag: what ``record`` wrote (receive times; ``com`` and ``region/margin``).
-    :param offline_bag: what ``replay`` wrote (input log times).
+    :param offline_bag: what ``replay`` wrote (input log times; ``com`` and
+        ``region/margin``).
     :param tolerance_m: margins closer than this agree [m].
-    :param window_s: how far in time a match is looked for [s].
+    :param window_s: how far from its ``com``'s stamp a match is looked for [s].
     """
-    coms = _read(live_bag, 'com')
-    if not coms:
+    live_coms = _read(live_bag, 'com')
+    if not live_coms:
         return Agreement(0, 0, 0.0, float('inf'), tolerance_m)
-    offset_ns = float(np.median([time_ns - (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)
-                                 for time_ns, m in coms]))
-    offline = _read(offline_bag, 'region/margin')
-    offline_times = np.array([time_ns for time_ns, _ in offline], dtype=float)
-    offline_values = np.array([m.data for _, m in offline])
+    received_ns = np.array([time_ns for time_ns, _ in live_coms])
+    live_stamps_ns = np.array([_stamp_ns(message) for _, message in live_coms])
+    offline_com_stamps_ns = {time_ns: _stamp_ns(message)
+                             for time_ns, message in _read(offline_bag, 'com')}
+    offline = sorted((offline_com_stamps_ns[time_ns], message.data)
+                     for time_ns, message in _read(offline_bag, 'region/margin'))
+    offline_stamps = np.array([stamp_ns for stamp_ns, _ in offline], dtype=np.int64)
+    offline_values = np.array([value for _, value in offline])
+    window_ns = round(window_s * 1e9)
     differences = []
     for time_ns, message in _read(live_bag, 'region/margin'):
-        expected = time_ns - offset_ns
-        window = np.searchsorted(offline_times, [expected - window_s * 1e9,
-                                                 expected + window_s * 1e9])
-        candidates = offline_values[window[0]:window[1]]
+        last_com = max(int(np.searchsorted(received_ns, time_ns, side='right')) - 1, 0)
+        expected_ns = int(live_stamps_ns[last_com])
+        first = np.searchsorted(offline_stamps, expected_ns - window_ns, side='left')
+        last = np.searchsorted(offline_stamps, expected_ns + window_ns, side='right')
+        candidates = offline_values[first:last]
         if len(candidates):
             differences.append(float(np.min(np.abs(candidates - message.data))))
         else:
