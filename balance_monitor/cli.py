@@ -5,7 +5,8 @@ The ``balance-monitor`` command.
 
 ``balance-monitor analyze SCENARIO.yaml [--com X Y] [--precision M] [--solver S] [--json]
 [--plot FILE.png]``, ``balance-monitor check-config CONFIG.yaml [--urdf FILE] [--joints
-NAME=VALUE ...] [--contacts NAME ...] [--json] [--plot FILE.png]``, ``balance-monitor bench
+NAME=VALUE ...] [--contacts NAME ...] [--base-pose X Y Z ROLL PITCH YAW] [--json] [--plot
+FILE.png]``, ``balance-monitor bench
 [--json] [--runs N] [--solvers S ...]`` and ``balance-monitor latency [--layouts L ...]
 [--duration S] [--rate HZ] [--config YAML]`` (the live nodes over DDS), ``balance-monitor
 make-recording OUT``, ``balance-monitor replay BAG -o OUT``, ``balance-monitor play BAG`` and
@@ -103,6 +104,10 @@ def build_parser() -> argparse.ArgumentParser:
                               help='joint positions [rad or m]; the others are at zero')
     check_parser.add_argument('--contacts', nargs='+', metavar='NAME',
                               help='the candidates to analyse together (default: all)')
+    check_parser.add_argument('--base-pose', nargs=6, type=_finite, default=[0.0] * 6,
+                              metavar=('X', 'Y', 'Z', 'ROLL', 'PITCH', 'YAW'),
+                              help="the base's pose in the world frame [m, rad] (default: "
+                                   'at the origin, level)')
     check_parser.add_argument('--json', action='store_true', help='print one JSON object')
     check_parser.add_argument('--plot', metavar='FILE.png', help='write a top view')
     bench_parser = commands.add_parser('bench', help='time the solvers (p50, p99)')
@@ -323,7 +328,8 @@ def run_check_config(arguments) -> int:
     joints = dict(arguments.joints)
     if len(joints) != len(arguments.joints):
         raise ValueError('--joints: a joint is given twice')
-    check = check_config(parameters, urdf, joints, arguments.contacts, config.name)
+    check = check_config(parameters, urdf, joints, arguments.contacts, config.name,
+                         arguments.base_pose[:3], arguments.base_pose[3:])
     return _finish('check-config', config, check.analysis, arguments.plot, check.com_m,
                    json.dumps(config_check_to_dict(check), indent=2) if arguments.json
                    else config_check_summary(check))

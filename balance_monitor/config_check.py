@@ -3,13 +3,14 @@
 """
 A parameter file checked against a robot's URDF, offline, in one configuration of the robot.
 
-The robot's base (the URDF's root link) is at the world origin, level, and its joints at zero
-unless given; a mimic joint follows the joint it mimics. Every candidate contact is placed as
-the estimator places it (frame, offset, surface normal), whatever its activation, and the
-chosen ones (all by default) are analysed as ``balance-monitor analyze`` analyses a scenario:
-the model's CoM is the CoM evaluated and the target's reference. What is found before a robot
-runs: frames the URDF lacks, a contact whose normal points down (a frame whose z axis is not
-the surface normal into the robot), a region that is empty or leaves the CoM outside.
+The robot's base (the URDF's root link) is at the world origin, level, unless a base pose is
+given, and its joints at zero unless given; a mimic joint follows the joint it mimics. Every
+candidate contact is placed as the estimator places it (frame, offset, surface normal),
+whatever its activation, and the chosen ones (all by default) are analysed as
+``balance-monitor analyze`` analyses a scenario: the model's CoM is the CoM evaluated and the
+target's reference. What is found before a robot runs: frames the URDF lacks, a contact whose
+normal points down (a frame whose z axis is not the surface normal into the robot), a region
+that is empty or leaves the CoM outside.
 """
 
 from dataclasses import dataclass
@@ -20,8 +21,8 @@ from balance_monitor.analysis import Analysis, analysis_summary, analysis_to_dic
 from balance_monitor.config import (contact_candidates, ContactCandidate, ESTIMATOR_PARAMETERS,
                                     REGION_PARAMETERS, SOLVER_PARAMETERS, stage_values)
 from balance_monitor.contact import Contact
-from balance_monitor.contact_estimator import ContactEstimator
-from balance_monitor.robot_model import RobotModel, RobotModelError
+from balance_monitor.contact_estimator import ContactEstimator, rotation_from_rpy
+from balance_monitor.robot_model import quaternion_xyzw, RobotModel, RobotModelError
 from balance_monitor.scenario import Scenario
 import numpy as np
 
@@ -51,6 +52,8 @@ class ConfigCheck:
     :ivar mass_kg: the mass the solver and the region use: the URDF's unless ``mass`` is set.
     :ivar mass_from_urdf: whether it is the URDF's.
     :ivar joint_positions: the joints given, by name [rad or m]; the others are at zero.
+    :ivar base_xyz_m: the base's origin in the world frame [m].
+    :ivar base_rpy_rad: the base's orientation in the world frame: roll, pitch, yaw [rad].
     :ivar com_m: the model's CoM, world frame [m].
     :ivar placed: every candidate, in ``contacts.names`` order.
     :ivar analysis: the chosen candidates' analysis, the model's CoM evaluated.
@@ -61,6 +64,8 @@ class ConfigCheck:
     mass_kg: float
     mass_from_urdf: bool
     joint_positions: Dict[str, float]
+    base_xyz_m: Tuple[float, float, float]
+    base_rpy_rad: Tuple[float, float, float]
     com_m: np.ndarray
     placed: Tuple[PlacedCandidate, ...]
     analysis: Analysis
@@ -69,7 +74,9 @@ class ConfigCheck:
 
 def check_config(parameters: Mapping[str, Mapping], urdf: str,
                  joint_positions: Optional[Mapping[str, float]] = None,
-                 contacts: Optional[Sequence[str]] = None, name: str = '') -> ConfigCheck:
+                 contacts: Optional[Sequence[str]] = None, name: str = '',
+                 base_xyz_m: Sequence[float] = (0.0, 0.0, 0.0),
+                 base_rpy_rad: Sequence[float] = (0.0, 0.0, 0.0)) -> ConfigCheck:
     """
     Place a parameter file's candidate contacts on a robot and analyse the chosen ones.
 
@@ -80,9 +87,13 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
     :param joint_positions: joint positions by name [rad or m]; the others are at zero.
     :param contacts: the candidates to analyse together; None: all of them.
     :param name: what is checked, for the report.
+    :param base_xyz_m: the base's origin in the world frame [m].
+    :param base_rpy_rad: the base's orientation in the world frame, URDF roll, pitch, yaw
+        [rad] (R = Rz(yaw) Ry(pitch) Rx(roll)).
     :raises ConfigError: an invalid parameter.
     :raises RobotModelError: the URDF does not parse or has no mass, a contact frame it lacks,
-        or an unknown joint or NaN among ``joint_positions``.
+        an unknown joint or NaN among ``joint_positions``, or a base pose for a model with a
+        fixed base.
     :raises ValueError: a name in ``contacts`` that is not a candidate's, or no candidate.
     """
     estimator_values = stage_values(ESTIMATOR_PARAMETERS,
@@ -114,6 +125,12 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
             model.set_joint_positions(list(state), list(state.values()))
         except RobotModelError as error:
             raise RobotModelError(f'joints: {error}') from None
+    base_xyz_m, base_rpy_rad = tuple(map(float, base_xyz_m)), tuple(map(float, base_rpy_rad))
+    if any(base_xyz_m + base_rpy_rad):
+        try:
+            model.set_base_pose(base_xyz_m, quaternion_xyzw(rotation_from_rpy(base_rpy_rad)))
+        except RobotModelError as error:
+            raise RobotModelError(f'base pose: {error}') from None
     placed = tuple(_placed(candidate, estimator.contact(index))
                    for index, candidate in enumerate(candidates))
     com_m = model.com_m()
@@ -121,8 +138,9 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
     scenario = Scenario(name, mass_kg, solver_values['gravity'], float(com_m[2]),
                         tuple(item.contact for item in placed if item.contact.name in chosen))
     analysis = analyze(scenario, com_m[:2], region_values['precision'], solver_values['solver'])
-    return ConfigCheck(name, mass_kg, not solver_values['mass'], given, com_m, placed,
-                       analysis, tuple(_warnings(placed, chosen, analysis)))
+    return ConfigCheck(name, mass_kg, not solver_values['mass'], given, base_xyz_m,
+                       base_rpy_rad, com_m, placed, analysis,
+                       tuple(_warnings(placed, chosen, analysis)))
 
 
 def _placed(candidate: ContactCandidate, contact: Contact) -> PlacedCandidate:
@@ -151,10 +169,13 @@ def _warnings(placed: Sequence[PlacedCandidate], chosen: Sequence[str],
 def config_check_summary(check: ConfigCheck) -> str:
     """Return the check in words: the robot, each candidate, the analysis and the warnings."""
     given = ', '.join(f'{joint} = {value:g}' for joint, value in check.joint_positions.items())
+    base = 'at the world origin' if not any(check.base_xyz_m) else \
+        'at ({:g}, {:g}, {:g}) m'.format(*check.base_xyz_m)
+    base += ', level' if not any(check.base_rpy_rad) else \
+        ', roll pitch yaw ({:g}, {:g}, {:g}) rad'.format(*check.base_rpy_rad)
     lines = [f'{check.name}: {check.mass_kg:.2f} kg ('
              + ('URDF' if check.mass_from_urdf else 'mass parameter')
-             + '); base at the world origin, level; joints at zero'
-             + (f' but {given}' if given else ''),
+             + f'); base {base}; joints at zero' + (f' but {given}' if given else ''),
              'candidates (world frame; the normal is the contact z axis):']
     for item in check.placed:
         contact, candidate = item.contact, item.candidate
@@ -192,6 +213,8 @@ def config_check_to_dict(check: ConfigCheck) -> dict:
         'mass': check.mass_kg,
         'mass_from_urdf': check.mass_from_urdf,
         'joint_positions': dict(check.joint_positions),
+        'base_xyz': list(check.base_xyz_m),
+        'base_rpy': list(check.base_rpy_rad),
         'com': [float(value) for value in check.com_m],
         'candidates': [{
             'name': item.contact.name,

@@ -26,11 +26,12 @@ SOLES = {'left_foot': 'left_sole_link', 'right_foot': 'right_sole_link'}
 HALF_LENGTH_M, HALF_WIDTH_M = 0.1, 0.06   # talos.yaml's feet
 
 
-def pinocchio_talos(joints=None):
-    """Return the soles' placements and the CoM, base at the origin, joints at zero but these."""
+def pinocchio_talos(joints=None, base=pin.SE3.Identity()):
+    """Return the soles' placements and the CoM, base at ``base``, joints at zero but these."""
     model = pin.buildModelFromXML(URDF.read_text(), pin.JointModelFreeFlyer())
     data = model.createData()
     q = pin.neutral(model)
+    q[:7] = pin.SE3ToXYZQUAT(base)
     for name, value in (joints or {}).items():
         q[model.joints[model.getJointId(name)].idx_q] = value
     pin.framesForwardKinematics(model, data, q)
@@ -99,6 +100,42 @@ def test_given_joints_move_the_contacts_and_the_com_as_pinocchio_does(capsys):
     left = next(item for item in result['candidates'] if item['name'] == 'left_foot')
     np.testing.assert_allclose(left['position'], soles['left_foot'].translation, atol=1e-12)
     assert result['analysed'] == ['left_foot', 'right_foot', 'left_hand', 'right_hand']
+
+
+def test_a_base_pose_given_moves_everything_as_pinocchio_does(capsys):
+    # A base that is not level at zero joints (iCub's root link has x backwards): the feet
+    # and the CoM move with it, and the region with them, rotated.
+    pose = [0.1, -0.2, 1.05, 0.1, 0.3, 1.2]
+    status, out, err = check(capsys, TALOS, '--urdf', URDF, '--contacts', 'left_foot',
+                             'right_foot', '--json', '--base-pose', *pose)
+    assert status == 0, err
+    result = json.loads(out)
+    base = pin.SE3(pin.rpy.rpyToMatrix(*pose[3:]), np.array(pose[:3]))
+    soles, com = pinocchio_talos(base=base)
+    assert result['base_xyz'] == pose[:3] and result['base_rpy'] == pose[3:]
+    np.testing.assert_allclose(result['com'], com, atol=1e-12)
+    placed = {item['name']: item for item in result['candidates']}
+    for contact, placement in soles.items():
+        np.testing.assert_allclose(placed[contact]['position'], placement.translation,
+                                   atol=1e-12)
+        np.testing.assert_allclose(placed[contact]['normal'], placement.rotation[:, 2],
+                                   atol=1e-12)
+        assert placed[contact]['normal_from_up_deg'] == pytest.approx(
+            math.degrees(math.acos(placement.rotation[2, 2])), abs=1e-9)
+    _, out, _ = check(capsys, TALOS, '--urdf', URDF, '--base-pose', *pose)
+    assert out.startswith('talos.yaml: 90.27 kg (URDF); base at (0.1, -0.2, 1.05) m, roll '
+                          'pitch yaw (0.1, 0.3, 1.2) rad; joints at zero\n')
+
+
+def test_a_base_pose_for_a_fixed_base_is_an_error(tmp_path, capsys):
+    document = yaml.safe_load(TALOS.read_text())
+    document['/**']['ros__parameters']['fixed_base'] = True
+    config = tmp_path / 'fixed.yaml'
+    config.write_text(yaml.safe_dump(document))
+    status, out, err = check(capsys, config, '--urdf', URDF, '--base-pose', 0, 0, 0, 0, 0, 0.5)
+    assert (status, out) == (2, '')
+    assert err == ('balance-monitor check-config: base pose: the model has a fixed base: it '
+                   'takes no base pose\n')
 
 
 def test_a_com_outside_one_foot_is_a_warning_with_its_distance(capsys):
