@@ -88,6 +88,10 @@ def _spec(name, default, kind, description, unit='', minimum=None, maximum=None,
     return ParameterSpec(name, default, description, kind, unit, minimum, maximum, read_only)
 
 
+# base_pose_type: the message type of base_pose.
+BASE_POSE_TYPES = {'pose_stamped': 'geometry_msgs/msg/PoseStamped',
+                   'odometry': 'nav_msgs/msg/Odometry'}
+
 COMMON_PARAMETERS = (
     _spec('world_frame', 'world', 'string', 'frame_id of every output', read_only=True),
     _spec('input_timeout_s', 0.5, 'double', 'inputs older than this make the node STALE', 's',
@@ -104,6 +108,10 @@ ESTIMATOR_PARAMETERS = COMMON_PARAMETERS + (
     _spec('urdf_path', '', 'string', 'URDF file; empty: listen to robot_description',
           read_only=True),
     _spec('fixed_base', False, 'bool', 'the root link is the world frame (no base_pose)',
+          read_only=True),
+    _spec('base_pose_type', 'pose_stamped', 'string',
+          "type of base_pose: 'pose_stamped' (geometry_msgs/PoseStamped) or 'odometry' "
+          '(nav_msgs/Odometry: its pose, whose child_frame_id is the root link or empty)',
           read_only=True),
     _spec('ignore_unknown_joints', False, 'bool',
           'joint_states names the URDF lacks are skipped; false: such a message is rejected',
@@ -351,6 +359,10 @@ def stage_values(specs: Sequence[ParameterSpec], lookup: Lookup) -> Dict[str, An
     solver = values.get('solver')
     if solver is not None and solver not in ('daqp', 'highs', 'osqp'):
         raise ConfigError('solver', f"expected 'daqp', 'highs' or 'osqp', got {solver!r}")
+    base_pose_type = values.get('base_pose_type')
+    if base_pose_type is not None and base_pose_type not in BASE_POSE_TYPES:
+        raise ConfigError('base_pose_type', "expected 'pose_stamped' or 'odometry', got "
+                                            f'{base_pose_type!r}')
     return values
 
 

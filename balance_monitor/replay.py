@@ -20,13 +20,13 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence
 
-from balance_monitor.config import ConfigError, read_config, STAGE_NAMES
+from balance_monitor.config import BASE_POSE_TYPES, ConfigError, read_config, STAGE_NAMES
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M, Margin
 from balance_monitor.output_folder import written_whole
 from balance_monitor.pipeline import Pipeline, Rejection
 from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
                                            ReplayError, run_estimator)
-from balance_monitor.topic_names import namespace_name, resolve_topic
+from balance_monitor.topic_names import INPUT_TOPICS, namespace_name, resolve_topic
 from msg_conversions.common import Stamp
 from msg_conversions.contacts import contact_name, read_contacts
 from msg_conversions.diagnostics import diagnostic_array, DroppedInputs, LEVEL_NAMES
@@ -55,7 +55,6 @@ OUTPUT_TYPES = {
 INPUT_TYPES = {
     'robot_description': 'std_msgs/msg/String',
     'joint_states': 'sensor_msgs/msg/JointState',
-    'base_pose': 'geometry_msgs/msg/PoseStamped',
     'com_commanded': 'geometry_msgs/msg/PointStamped',
 }
 WRENCH_TYPE = 'geometry_msgs/msg/WrenchStamped'
@@ -254,9 +253,9 @@ class Replay:
         if not estimator.get('urdf_path'):
             needed['robot_description'] = INPUT_TYPES['robot_description']
         if not estimator.get('fixed_base', False):
-            needed['base_pose'] = INPUT_TYPES['base_pose']
+            needed['base_pose'] = BASE_POSE_TYPES[self.pipeline.estimator.base_pose_type]
         for topic in self.pipeline.input_topics:
-            if topic not in INPUT_TYPES:
+            if topic not in INPUT_TOPICS:   # a force sensor's
                 needed[topic] = WRENCH_TYPE
         return needed
 
@@ -295,8 +294,11 @@ class Replay:
         found = {topic: available[self._full_name(topic)] for topic in needed}
         for topic, msgtype in needed.items():
             if found[topic].msgtype != msgtype:
+                other = [name for name, other_type in BASE_POSE_TYPES.items()
+                         if topic == 'base_pose' and other_type == found[topic].msgtype]
+                hint = f' (or set base_pose_type: {other[0]})' if other else ''
                 raise ReplayError(f'{self.bag}: topic {self._full_name(topic)} has type '
-                                  f'{found[topic].msgtype}, expected {msgtype}')
+                                  f'{found[topic].msgtype}, expected {msgtype}{hint}')
         commanded = available.get(self._full_name('com_commanded'))
         if commanded is not None and commanded.msgtype == INPUT_TYPES['com_commanded']:
             found['com_commanded'] = commanded

@@ -106,6 +106,7 @@ class RobotModel:
     :param fixed_base: True when the root link is the world frame (no floating base).
     :param ignore_unknown_joints: joint names the model lacks are skipped (a robot that
         publishes joints its URDF leaves out); False: they make a joint state an error.
+    :ivar root_link: the URDF's root link: the base (the world frame with a fixed base).
     :ivar never_set_joints: the joints no joint state has named yet (mimic joints aside), in
         model order: they sit at their zero position, which is not where the robot has them.
     """
@@ -127,6 +128,8 @@ class RobotModel:
             raise RobotModelError(f'the URDF does not parse: {first_line}') from None
         self.fixed_base = fixed_base
         self.ignore_unknown_joints = ignore_unknown_joints
+        self.root_link = next(frame.name for frame in self._model.frames
+                              if frame.type == pin.FrameType.BODY)
         self._data = self._model.createData()
         self._q = pin.neutral(self._model)
         # Joints with one degree of freedom, by name: where their coordinate lies in q. A

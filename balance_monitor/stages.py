@@ -37,8 +37,8 @@ from msg_conversions.diagnostics import ERROR, Health, OK, STALE, WARN
 from msg_conversions.factory import MessageFactory
 from msg_conversions.region import (MarkerBuilder, MarkerScene, plane_height_m,
                                     polygon_stamped)
-from msg_conversions.sensor_inputs import (ForceReading, JointStateReader, read_pose_stamped,
-                                           read_wrench_stamped)
+from msg_conversions.sensor_inputs import (ForceReading, JointStateReader, read_odometry_pose,
+                                           read_pose_stamped, read_wrench_stamped)
 from msg_conversions.serialized import (float64_cdr, point_stamped_cdr, PointReading,
                                         read_float64, read_point_stamped)
 import numpy as np
@@ -155,16 +155,20 @@ class EstimatorStage(Stage):
     :param input_timeout_s: sensor readings older than this are reported stale [s].
     :param ignore_unknown_joints: joint names the URDF lacks are skipped, not rejected.
     :param max_rate_hz: largest output rate, by joint-state stamps (0: every joint state) [Hz].
+    :param base_pose_type: ``pose_stamped`` or ``odometry``: the type of ``base_pose``.
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str,
                  candidates: Sequence[ContactCandidate], fixed_base: bool,
                  input_timeout_s: float, ignore_unknown_joints: bool = False,
-                 max_rate_hz: float = 0.0):
+                 max_rate_hz: float = 0.0, base_pose_type: str = 'pose_stamped'):
         """Start without a model."""
         super().__init__(factory, world_frame)
         self.candidates = tuple(candidates)
         self.fixed_base = fixed_base
+        self.base_pose_type = base_pose_type
+        self._read_base_pose = read_odometry_pose if base_pose_type == 'odometry' else \
+            read_pose_stamped
         self.ignore_unknown_joints = ignore_unknown_joints
         self.input_timeout_s = input_timeout_s
         self.max_rate_hz = max_rate_hz
@@ -217,10 +221,20 @@ class EstimatorStage(Stage):
         return []
 
     def on_base_pose(self, data: bytes) -> List[Output]:
-        """Take the base pose (world frame), a serialized PoseStamped."""
+        """
+        Take the base pose (world frame), a serialized PoseStamped or Odometry.
+
+        An Odometry's ``child_frame_id`` must be the root link, or empty: the pose of another
+        frame is not the base's.
+        """
         if self.estimator is not None:
-            reading = read_pose_stamped(data, 'base_pose')
+            reading = self._read_base_pose(data, 'base_pose')
             require_frame(reading.frame_id, self.world_frame, 'base_pose')
+            root_link = self.estimator.model.root_link
+            if reading.child_frame_id not in ('', root_link):
+                raise MessageError(f'base_pose: child_frame_id {reading.child_frame_id!r} is '
+                                   f"not the model's root link {root_link!r}: the pose must be "
+                                   "the base's")
             self.estimator.set_base_pose(reading.position_m, reading.orientation_xyzw,
                                          reading.stamp.seconds)
         return []
@@ -506,7 +520,8 @@ def build_estimator_stage(factory: MessageFactory, lookup) -> EstimatorStage:
     values = stage_values(ESTIMATOR_PARAMETERS, lookup)
     return EstimatorStage(factory, values['world_frame'], contact_candidates(lookup),
                           values['fixed_base'], values['input_timeout_s'],
-                          values['ignore_unknown_joints'], values['max_rate'])
+                          values['ignore_unknown_joints'], values['max_rate'],
+                          values['base_pose_type'])
 
 
 def build_solver_stage(factory: MessageFactory, lookup) -> SolverStage:

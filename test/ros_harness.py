@@ -18,6 +18,7 @@ from conftest import REPOSITORY
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import (PointStamped, PolygonStamped, PoseArray, PoseStamped,
                                WrenchStamped)
+from nav_msgs.msg import Odometry
 import numpy as np
 import pinocchio as pin
 import rclpy
@@ -56,9 +57,11 @@ class Harness:
     Nodes under test plus a harness node that publishes inputs and records outputs.
 
     :param node_factories: callables ``(context) -> node``.
+    :param base_pose_type: ``pose_stamped``, or ``odometry`` (the base pose as a
+        nav_msgs/Odometry of ``base_link``).
     """
 
-    def __init__(self, node_factories):
+    def __init__(self, node_factories, base_pose_type: str = 'pose_stamped'):
         """Start the context, the nodes and the recorder."""
         self.context = Context()
         rclpy.init(context=self.context)
@@ -75,7 +78,8 @@ class Harness:
                                               message), qos)
         self.description = self.node.create_publisher(String, 'robot_description', LATCHED_QOS)
         self.joint_states = self.node.create_publisher(JointState, 'joint_states', 10)
-        self.base_pose = self.node.create_publisher(PoseStamped, 'base_pose', 10)
+        self.base_pose_class = Odometry if base_pose_type == 'odometry' else PoseStamped
+        self.base_pose = self.node.create_publisher(self.base_pose_class, 'base_pose', 10)
         self.commanded = self.node.create_publisher(PointStamped, 'com_commanded', 10)
         self.wrenches = {name: self.node.create_publisher(WrenchStamped, topic, 10)
                          for name, (topic, _) in {**FOOT_SENSORS, **HAND_SENSORS}.items()}
@@ -138,13 +142,15 @@ class Harness:
             expressed in its sensor's frame as a real sensor would.
         """
         stamp = stamp or self.stamp()
-        pose = PoseStamped()
-        pose.header.stamp, pose.header.frame_id = stamp, 'world'
-        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (
-            float(v) for v in q[:3])
-        (pose.pose.orientation.x, pose.pose.orientation.y, pose.pose.orientation.z,
-         pose.pose.orientation.w) = (float(v) for v in q[3:7])
-        self.base_pose.publish(pose)
+        message = self.base_pose_class()
+        message.header.stamp, message.header.frame_id = stamp, 'world'
+        pose = message.pose
+        if isinstance(message, Odometry):
+            message.child_frame_id, pose = 'base_link', message.pose.pose
+        pose.position.x, pose.position.y, pose.position.z = (float(v) for v in q[:3])
+        pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = (
+            float(v) for v in q[3:7])
+        self.base_pose.publish(message)
         frames = {'left_foot': 'left_sole_link', 'right_foot': 'right_sole_link',
                   'left_hand': 'gripper_left_base_link', 'right_hand': 'gripper_right_base_link'}
         for contact, normal_n in wrench_normals_n.items():

@@ -5,8 +5,9 @@
 import math
 import re
 
-from balance_monitor.config import (ConfigError, contact_candidates, ParameterFileError,
-                                    read_parameter_file, SOLVER_PARAMETERS, stage_values)
+from balance_monitor.config import (ConfigError, contact_candidates, ESTIMATOR_PARAMETERS,
+                                    ParameterFileError, read_parameter_file, SOLVER_PARAMETERS,
+                                    stage_values)
 from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import ContactSwitch
 from balance_monitor.polygon import PolygonComputer
@@ -233,9 +234,12 @@ def test_invalid_contact_parameters_name_the_parameter(changes, message):
         contact_candidates(values.__getitem__)
 
 
-def test_solver_name_is_checked():
+def test_solver_name_and_base_pose_type_are_checked():
     with pytest.raises(ConfigError, match="expected 'daqp', 'highs' or 'osqp'"):
         stage_values(SOLVER_PARAMETERS, {'solver': 'cplex'}.__getitem__)
+    with pytest.raises(ConfigError, match="parameter 'base_pose_type': expected 'pose_stamped' "
+                                          "or 'odometry', got 'tf'"):
+        stage_values(ESTIMATOR_PARAMETERS, {'base_pose_type': 'tf'}.__getitem__)
 
 
 def test_wrench_topics_of_every_ros_form_are_taken():

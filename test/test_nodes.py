@@ -19,7 +19,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from rclpy.time import Time
-from ros_harness import Harness, talos_parameters
+from ros_harness import Harness, STANDING_BASE_HEIGHT_M, talos_parameters
 
 GRAVITY = 9.81
 STANDING_LOAD_N = {'left_foot': 440.0, 'right_foot': 440.0, 'left_hand': 0.0,
@@ -372,6 +372,25 @@ def test_a_joint_the_urdf_lacks_is_skipped_when_asked():
         assert publish_until(live, lambda: live.publish_state(
             live.configuration(), STANDING_LOAD_N, joint_names=names, positions=positions),
             lambda: live.last('contacts') is not None and live.last('contacts').width == 2)
+    finally:
+        live.close()
+
+
+def test_a_base_pose_that_is_an_odometry_moves_the_robot():
+    overrides = talos_parameters(base_pose_type='odometry')
+    live = Harness([lambda context: NODE_CLASSES[0](context=context,
+                                                    parameter_overrides=overrides)],
+                   base_pose_type='odometry')
+    try:
+        live.publish_description()
+        assert live.spin_until(lambda: live.nodes[0].stage.estimator is not None)
+        q = live.configuration(base_xyz=(0.4, -0.3, STANDING_BASE_HEIGHT_M),
+                               base_xyzw=(0.0, 0.0, math.sin(0.2), math.cos(0.2)))
+        assert publish_until(live, lambda: live.publish_state(q, STANDING_LOAD_N),
+                             lambda: live.last('com') is not None)
+        com = live.last('com').point
+        expected = pin.centerOfMass(live.model, live.model.createData(), q)
+        assert [com.x, com.y, com.z] == pytest.approx(expected, abs=1e-9)
     finally:
         live.close()
 

@@ -24,6 +24,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
+import yaml
 
 CONFIG = REPOSITORY / 'config' / 'talos.yaml'
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -114,6 +115,48 @@ def test_replay_round_trip_writes_every_output_with_input_stamps(single_support,
     assert {m.status[0].name for _, m in diagnostics} == {'contact_estimator',
                                                           'chebyshev_solver', 'balance_region'}
     assert report['solve_us']['p50'] > 0.0 and report['speed_x_realtime'] > 0.0
+
+
+def test_a_recording_whose_base_pose_is_odometry_replays_as_with_pose_stamped(
+        single_support, tmp_path, capsys):
+    # A state estimator that publishes nav_msgs/Odometry (robot_localization, legged drivers).
+    bag, _ = single_support
+    odometry_bag = tmp_path / 'odometry_bag'
+    types = TYPESTORE.types
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader, \
+            Writer(odometry_bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        connections = {c.id: writer.add_connection(
+            c.topic, 'nav_msgs/msg/Odometry' if c.topic == '/base_pose' else c.msgtype,
+            typestore=TYPESTORE, offered_qos_profiles=c.ext.offered_qos_profiles)
+            for c in reader.connections}
+        for connection, time_ns, raw in reader.messages():
+            if connection.topic == '/base_pose':
+                pose = reader.deserialize(raw, connection.msgtype)
+                odometry = types['nav_msgs/msg/Odometry'](
+                    header=pose.header, child_frame_id='base_link',
+                    pose=types['geometry_msgs/msg/PoseWithCovariance'](
+                        pose=pose.pose, covariance=np.zeros(36)),
+                    twist=types['geometry_msgs/msg/TwistWithCovariance'](
+                        twist=types['geometry_msgs/msg/Twist'](
+                            linear=types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0),
+                            angular=types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)),
+                        covariance=np.zeros(36)))
+                raw = TYPESTORE.serialize_cdr(odometry, 'nav_msgs/msg/Odometry')
+            writer.write(connections[connection.id], time_ns, raw)
+    # The default file expects a PoseStamped, and says what to set.
+    assert main(['replay', str(odometry_bag), '-o', str(tmp_path / 'refused')]) == 2
+    assert capsys.readouterr().err.endswith(
+        'topic /base_pose has type nav_msgs/msg/Odometry, expected '
+        'geometry_msgs/msg/PoseStamped (or set base_pose_type: odometry)\n')
+    document = yaml.safe_load(CONFIG.read_text())
+    document['/**']['ros__parameters']['base_pose_type'] = 'odometry'
+    config = tmp_path / 'odometry.yaml'
+    config.write_text(yaml.safe_dump(document))
+    Replay(odometry_bag, tmp_path / 'from_odometry', config=config).run()
+    Replay(bag, tmp_path / 'from_pose_stamped').run()
+    # Every output the same, byte for byte (the timings in /diagnostics aside).
+    assert without_timings(tmp_path / 'from_odometry') == \
+        without_timings(tmp_path / 'from_pose_stamped')
 
 
 def without_timings(bag):

@@ -10,7 +10,7 @@ from xml.etree import ElementTree
 from balance_monitor.config import ALWAYS, ContactCandidate, FORCE
 from balance_monitor.contact_estimator import ContactEstimator, EstimatorInputError
 from balance_monitor.robot_model import quaternion_xyzw, RobotModel, RobotModelError
-from balance_monitor.robots import robots_directory, talos_urdf
+from balance_monitor.robots import robots_directory, TALOS_URDF, talos_urdf
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -223,3 +223,17 @@ def test_a_urdf_that_is_not_xml_is_refused_saying_where_and_nothing_else(capfd):
         RobotModel('\n'.join(lines))
     assert re.fullmatch(r'the URDF does not parse: .*: line 1172, column \d+', str(error.value))
     assert capfd.readouterr().err == ''
+
+
+@pytest.mark.parametrize('urdf, root_link', [
+    (TALOS_URDF, 'base_link'), ('g1_description/urdf/g1_29dof_rev_1_0.urdf', 'pelvis'),
+    ('go2_description/urdf/go2.urdf', 'base'),
+    ('icub_description/robots/icub_reduced.urdf', 'base_link')])
+def test_the_root_link_is_the_urdfs(urdf, root_link):
+    # What an Odometry base pose must name as its child frame (as the README says).
+    document = (robots_directory() / urdf).read_text()
+    robot = ElementTree.fromstring(document)
+    children = {joint.find('child').get('link') for joint in robot.findall('joint')}
+    links = [link.get('name') for link in robot.findall('link')]
+    assert [link for link in links if link not in children] == [root_link]
+    assert RobotModel(document).root_link == root_link

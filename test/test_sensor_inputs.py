@@ -6,8 +6,9 @@ import math
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from msg_conversions.common import MessageError, Stamp
-from msg_conversions.sensor_inputs import (JointStateReader, read_pose_stamped,
-                                           read_wrench_stamped)
+from msg_conversions.sensor_inputs import (JointStateReader, read_odometry_pose,
+                                           read_pose_stamped, read_wrench_stamped)
+from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
@@ -60,6 +61,21 @@ def test_each_input_reads_as_rosbags_wrote_it_in_either_byte_order(little_endian
     assert (reading.frame_id, reading.stamp) == (FRAME, Stamp(-3, 5))
     assert reading.position_m.tolist() == [1.0, -2.0, 0.5]
     assert reading.orientation_xyzw.tolist() == [0.0, 0.0, 1.0, 0.0]   # normalised
+    # An Odometry's child frame of every length modulo 4 puts its pose on each alignment.
+    nines = types['geometry_msgs/msg/Vector3'](x=9.0, y=9.0, z=9.0)
+    for child in ('', 'b', 'ba', 'bas', '/base_link'):
+        odometry = rosbags('nav_msgs/msg/Odometry', little_endian, child_frame_id=child,
+                           pose=types['geometry_msgs/msg/PoseWithCovariance'](
+                               pose=pose, covariance=np.full(36, 7.0)),
+                           twist=types['geometry_msgs/msg/TwistWithCovariance'](
+                               twist=types['geometry_msgs/msg/Twist'](linear=nines,
+                                                                      angular=nines),
+                               covariance=np.full(36, 8.0)))
+        reading = read_odometry_pose(odometry, 'base_pose')
+        assert (reading.frame_id, reading.stamp) == (FRAME, Stamp(-3, 5))
+        assert reading.child_frame_id == child.lstrip('/')
+        assert reading.position_m.tolist() == [1.0, -2.0, 0.5]
+        assert reading.orientation_xyzw.tolist() == [0.0, 0.0, 1.0, 0.0]
     vector = types['geometry_msgs/msg/Vector3']
     wrench = types['geometry_msgs/msg/Wrench'](
         force=vector(x=1.0, y=2.0, z=443.0), torque=vector(x=4.0, y=5.0, z=6.0))
@@ -91,6 +107,12 @@ def test_every_truncation_is_a_message_error():
     for length in range(len(data) - 8):   # the (empty) velocities and efforts are not read
         with pytest.raises(MessageError, match='joint_states: truncated message'):
             JointStateReader().read(data[:length])
+    odometry = Odometry(child_frame_id='base_link')
+    data = serialize_message(odometry)
+    for length in range(len(data)):   # the twist is not used, but a cut is noticed
+        with pytest.raises(MessageError, match='base_pose: truncated message'):
+            read_odometry_pose(data[:length], 'base_pose')
+    assert read_odometry_pose(data, 'base_pose').child_frame_id == 'base_link'
 
 
 def test_other_encodings_and_bad_values_name_the_field():
@@ -106,6 +128,14 @@ def test_other_encodings_and_bad_values_name_the_field():
     pose.pose.position.y = math.inf
     with pytest.raises(MessageError, match=r'base_pose: pose.position contains NaN or Inf'):
         read_pose_stamped(serialize_message(pose), 'base_pose')
+    odometry = Odometry()
+    odometry.pose.pose.orientation.x = math.nan
+    with pytest.raises(MessageError, match=r'base_pose: pose.pose.orientation contains NaN'):
+        read_odometry_pose(serialize_message(odometry), 'base_pose')
+    odometry.pose.pose.orientation.x = odometry.pose.pose.orientation.w = 0.0
+    with pytest.raises(MessageError, match='base_pose: pose.pose.orientation: quaternion of '
+                                           'zero norm'):
+        read_odometry_pose(serialize_message(odometry), 'base_pose')
     wrench = WrenchStamped()
     wrench.wrench.torque.z = math.nan
     with pytest.raises(MessageError, match='hand wrench: wrench contains NaN or Inf'):

@@ -59,6 +59,50 @@ def wrench(contact: str, seconds: float, force_z_n: float, frame_id: str = '') -
     return bytes(TYPESTORE.serialize_cdr(message, 'geometry_msgs/msg/WrenchStamped'))
 
 
+def base_pose(message_type: str, position_m, child_frame_id: str = '') -> bytes:
+    """Return the base at a position, rotated 0.3 rad about z, as a PoseStamped or Odometry."""
+    pose = FACTORY.make('geometry_msgs/msg/Pose',
+                        position=FACTORY.make('geometry_msgs/msg/Point', x=position_m[0],
+                                              y=position_m[1], z=position_m[2]),
+                        orientation=FACTORY.make('geometry_msgs/msg/Quaternion', x=0.0, y=0.0,
+                                                 z=np.sin(0.15), w=np.cos(0.15)))
+    stamped = header(FACTORY, Stamp.from_seconds(1.0), 'world')
+    if message_type == 'geometry_msgs/msg/PoseStamped':
+        message = FACTORY.make(message_type, header=stamped, pose=pose)
+    else:
+        message = FACTORY.make(message_type, header=stamped, child_frame_id=child_frame_id,
+                               pose=FACTORY.make('geometry_msgs/msg/PoseWithCovariance',
+                                                 pose=pose, covariance=np.zeros(36)),
+                               twist=FACTORY.make('geometry_msgs/msg/TwistWithCovariance',
+                                                  covariance=np.zeros(36)))
+    return bytes(TYPESTORE.serialize_cdr(message, message_type))
+
+
+@pytest.mark.parametrize('child_frame_id', ['', 'base_link', '/base_link'])
+def test_an_odometry_base_pose_moves_the_robot_as_the_same_pose_stamped(child_frame_id):
+    outputs = []
+    for base_pose_type, message_type in (('pose_stamped', 'geometry_msgs/msg/PoseStamped'),
+                                         ('odometry', 'nav_msgs/msg/Odometry')):
+        stage = estimator(base_pose_type=base_pose_type)
+        stage.on_base_pose(base_pose(message_type, (0.5, -0.2, 1.1), child_frame_id))
+        for contact in SENSORS:
+            stage.on_wrench(contact, wrench(contact, 1.0, 400.0 if 'foot' in contact else 0.0))
+        outputs.append(dict(stage.on_joint_state(joint_state(stage, 1.0))))
+    pose_stamped, odometry = outputs
+    assert odometry == pose_stamped
+    assert read_contacts(odometry['contacts']).contacts[0].position_m[0] > 0.3   # it moved
+
+
+def test_an_odometry_of_another_frame_than_the_root_link_is_rejected():
+    stage = estimator(base_pose_type='odometry')
+    with pytest.raises(InputError, match="base_pose: child_frame_id 'imu_link' is not the "
+                                         "model's root link 'base_link': the pose must be the "
+                                         "base's"):
+        stage.on_base_pose(base_pose('nav_msgs/msg/Odometry', (0.0, 0.0, 1.0), 'imu_link'))
+    with pytest.raises(InputError, match='base_pose: truncated message'):   # not an Odometry
+        stage.on_base_pose(base_pose('geometry_msgs/msg/PoseStamped', (0.0, 0.0, 1.0)))
+
+
 def test_silent_sensors_hold_the_first_outputs_for_input_timeout():
     stage = estimator()
     assert stage.on_joint_state(joint_state(stage, 10.0)) == []

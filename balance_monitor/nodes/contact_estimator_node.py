@@ -4,7 +4,8 @@
 contact_estimator: the active contact set and the measured CoM, from the robot model.
 
 Subscribes ``robot_description`` (unless ``urdf_path`` is set), ``joint_states``,
-``base_pose`` (unless ``fixed_base``) and each force-activated contact's ``wrench_topic``.
+``base_pose`` (unless ``fixed_base``; PoseStamped, or Odometry with ``base_pose_type``
+``odometry``) and each force-activated contact's ``wrench_topic``.
 Publishes, on every joint state and stamped with it: ``contacts`` (PointCloud2, see
 :mod:`msg_conversions.contacts`), ``contacts/frames`` (PoseArray) and ``com`` (PointStamped).
 The work is :class:`balance_monitor.stages.EstimatorStage`'s.
@@ -18,7 +19,10 @@ from balance_monitor.nodes.base import BalanceNode, OUTPUT_QOS, run, SENSOR_QOS
 from balance_monitor.robot_model import RobotModelError
 from balance_monitor.stages import build_estimator_stage
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState, PointCloud2
+
+BASE_POSE_CLASSES = {'pose_stamped': PoseStamped, 'odometry': Odometry}
 
 
 class ContactEstimatorNode(BalanceNode):
@@ -53,8 +57,8 @@ class ContactEstimatorNode(BalanceNode):
         self.subscribe(JointState, 'joint_states', self.stage.on_joint_state, SENSOR_QOS,
                        serialized=True)
         if not self.value('fixed_base'):
-            self.subscribe(PoseStamped, 'base_pose', self.stage.on_base_pose, SENSOR_QOS,
-                           serialized=True)
+            self.subscribe(BASE_POSE_CLASSES[self.stage.base_pose_type], 'base_pose',
+                           self.stage.on_base_pose, SENSOR_QOS, serialized=True)
         for candidate in self.stage.candidates:
             if candidate.activation == FORCE:
                 self.subscribe(WrenchStamped, candidate.wrench_topic, self.stage.on_wrench,
