@@ -71,6 +71,13 @@ def _joint_position(text: str) -> tuple:
                                          ) from None
 
 
+def _remap(text: str) -> tuple:
+    source, separator, target = text.partition(':=')
+    if not source or not separator or not target:
+        raise argparse.ArgumentTypeError(f'expected NAME:=TOPIC, got {text!r}')
+    return source, target
+
+
 def _version() -> str:
     try:
         return metadata.version('balance_monitor')
@@ -155,6 +162,10 @@ def build_parser() -> argparse.ArgumentParser:
     replay_parser.add_argument('--namespace', default='/', metavar='NS',
                                help="the nodes' namespace on the robot (default /): topics "
                                     'are read and written under it')
+    replay_parser.add_argument('--remap', nargs='+', type=_remap, default=[],
+                               metavar='NAME:=TOPIC',
+                               help="read (and write) the nodes' topic NAME as TOPIC, as a "
+                                    "node's -r NAME:=TOPIC does")
     replay_parser.add_argument('--plot', default=None, metavar='DIR', help='write PNG plots')
     replay_parser.add_argument('--report', default=None, metavar='FILE.json',
                                help='write the JSON report')
@@ -231,9 +242,13 @@ def run_replay(arguments) -> int:
         _check_writable('--plot', Path(arguments.plot).resolve(), create=True)
     elif arguments.plot_at is not None:
         raise ValueError('--plot-at: the top views are drawn with --plot DIR')
+    remaps = dict(arguments.remap)
+    if len(remaps) != len(arguments.remap):
+        raise ValueError('--remap: a topic is remapped twice')
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
                     arguments.storage, namespace=arguments.namespace,
-                    thin_margin_m=arguments.thin_margin, snapshot_times_s=arguments.plot_at)
+                    thin_margin_m=arguments.thin_margin, snapshot_times_s=arguments.plot_at,
+                    remaps=remaps)
     report = replay.run(progress=sys.stderr.isatty())
     if arguments.report:
         Path(arguments.report).write_text(json.dumps(report, indent=2))

@@ -18,7 +18,7 @@ import math
 from pathlib import Path
 import sys
 import time
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Mapping, Optional, Sequence
 
 from balance_monitor.config import BASE_POSE_TYPES, ConfigError, read_config, STAGE_NAMES
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M, Margin
@@ -26,7 +26,8 @@ from balance_monitor.output_folder import written_whole
 from balance_monitor.pipeline import Pipeline, Rejection
 from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
                                            ReplayError, run_estimator)
-from balance_monitor.topic_names import INPUT_TOPICS, namespace_name, resolve_topic
+from balance_monitor.topic_names import (INPUT_TOPICS, is_topic_name, namespace_name,
+                                         resolve_topic)
 from msg_conversions.common import Stamp
 from msg_conversions.contacts import contact_name, read_contacts
 from msg_conversions.diagnostics import diagnostic_array, DroppedInputs, LEVEL_NAMES
@@ -193,6 +194,9 @@ class Replay:
         outputs written, under it (``/talos/joint_states`` for ``/talos``), as the nodes
         resolve their names.
     :param thin_margin_m: margins below this are "thin": the report gives when [m].
+    :param remaps: topic name as the nodes name it -> the name it has in the bag (and is
+        written under), as a node's ``-r from:=to`` remaps it (a relative name goes under
+        ``namespace``): ``{'base_pose': '/estimator/base'}``.
     :param snapshot_times_s: the instants of the top views, in seconds from the bag's first
         message (each drawn at the first frame with a margin from then on); None: the start,
         the first hand contact and the lowest margin.
@@ -201,7 +205,8 @@ class Replay:
     def __init__(self, bag: Path, out: Path, config: Optional[Path] = None,
                  storage: str = 'mcap', parallel: Optional[bool] = None, namespace: str = '/',
                  thin_margin_m: float = DEFAULT_THIN_MARGIN_M,
-                 snapshot_times_s: Optional[Sequence[float]] = None):
+                 snapshot_times_s: Optional[Sequence[float]] = None,
+                 remaps: Optional[Mapping[str, str]] = None):
         """Check the arguments (nothing is read or written yet)."""
         self.bag, self.out, self.storage = Path(bag), Path(out), storage
         self.parallel = parallel
@@ -238,6 +243,7 @@ class Replay:
         except ConfigError as error:
             raise ReplayError(str(error)) from None
         self.names = list(self.parameters[ESTIMATOR].get('contacts.names', []))
+        self.remaps = self._checked_remaps(dict(remaps or {}))
         self.timeline = Timeline()
         self.counts: Dict[str, int] = {}
         self.wall_s = 0.0
@@ -272,9 +278,21 @@ class Replay:
                                   f'{health.message})')
         return self.report()
 
+    def _checked_remaps(self, remaps: Dict[str, str]) -> Dict[str, str]:
+        """Return the remaps, each of a topic the nodes have to a valid topic name."""
+        topics = [*self.pipeline.input_topics, *OUTPUT_TYPES]
+        for source, target in remaps.items():
+            if source not in topics:
+                raise ReplayError(f'--remap {source}:={target}: the nodes have no topic '
+                                  f'{source}; theirs: {", ".join(topics)}')
+            if not is_topic_name(target):
+                raise ReplayError(f'--remap {source}:={target}: {target!r} is not a ROS topic '
+                                  'name')
+        return remaps
+
     def _full_name(self, topic: str) -> str:
-        """Return a topic's name in the bag: resolved as the nodes resolve it."""
-        return resolve_topic(topic, self.namespace, ESTIMATOR)
+        """Return a topic's name in the bag: remapped and resolved as the nodes do it."""
+        return resolve_topic(self.remaps.get(topic, topic), self.namespace, ESTIMATOR)
 
     def _connections(self, reader: AnyReader) -> dict:
         """Return the bag's connection of each topic the pipeline reads, by pipeline name."""
@@ -290,7 +308,8 @@ class Replay:
             hints = {self._full_name('robot_description'): ' (or set urdf_path in --config)',
                      self._full_name('base_pose'): ' (or, for a fixed base, fixed_base)'}
             named = ', '.join(topic + hints.get(topic, '') for topic in missing)
-            raise ReplayError(f'{self.bag}: missing topics {named}; the bag has {listing}')
+            raise ReplayError(f'{self.bag}: missing topics {named}; the bag has {listing} '
+                              '(--remap NAME:=TOPIC reads a topic under another name)')
         found = {topic: available[self._full_name(topic)] for topic in needed}
         for topic, msgtype in needed.items():
             if found[topic].msgtype != msgtype:

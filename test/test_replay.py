@@ -57,6 +57,28 @@ def read_outputs(bag, topic):
                 for connection, time_ns, raw in reader.messages(connections=connections)]
 
 
+def copy_bag(source: Path, target: Path, rename=None, edit=None, msgtypes=None,
+             storage=StoragePlugin.MCAP) -> Path:
+    """
+    Copy a bag, topics renamed and messages edited on the way.
+
+    :param rename: full topic name -> its new full name.
+    :param edit: ``(full topic name, raw bytes) -> raw bytes``.
+    :param msgtypes: full topic name -> its new message type, for the topics ``edit`` turns
+        into another type.
+    """
+    with AnyReader([source], default_typestore=TYPESTORE) as reader, \
+            Writer(target, version=9, storage_plugin=storage) as writer:
+        connections = {c.id: writer.add_connection(
+            rename(c.topic) if rename else c.topic, (msgtypes or {}).get(c.topic, c.msgtype),
+            typestore=TYPESTORE, offered_qos_profiles=c.ext.offered_qos_profiles)
+            for c in reader.connections}
+        for connection, time_ns, raw in reader.messages():
+            writer.write(connections[connection.id], time_ns,
+                         edit(connection.topic, raw) if edit else raw)
+    return target
+
+
 def test_single_support_margin_crosses_zero_where_the_foot_edge_is(single_support, tmp_path):
     bag, truth = single_support
     scene = TalosScene(CONFIG)
@@ -89,13 +111,7 @@ def test_replay_round_trip_writes_every_output_with_input_stamps(single_support,
     bag, _ = single_support
     source = bag
     if storage == 'sqlite3':   # the same recording in the other storage
-        source = tmp_path / 'sqlite_bag'
-        with AnyReader([bag], default_typestore=TYPESTORE) as reader, \
-                Writer(source, version=9, storage_plugin=StoragePlugin.SQLITE3) as writer:
-            connections = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=TYPESTORE)
-                           for c in reader.connections}
-            for connection, time_ns, raw in reader.messages():
-                writer.write(connections[connection.id], time_ns, raw)
+        source = copy_bag(bag, tmp_path / 'sqlite_bag', storage=StoragePlugin.SQLITE3)
     out = tmp_path / 'out'
     report = Replay(source, out, storage=storage).run()
     assert (out / 'metadata.yaml').is_file()
@@ -121,28 +137,24 @@ def test_a_recording_whose_base_pose_is_odometry_replays_as_with_pose_stamped(
         single_support, tmp_path, capsys):
     # A state estimator that publishes nav_msgs/Odometry (robot_localization, legged drivers).
     bag, _ = single_support
-    odometry_bag = tmp_path / 'odometry_bag'
     types = TYPESTORE.types
-    with AnyReader([bag], default_typestore=TYPESTORE) as reader, \
-            Writer(odometry_bag, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        connections = {c.id: writer.add_connection(
-            c.topic, 'nav_msgs/msg/Odometry' if c.topic == '/base_pose' else c.msgtype,
-            typestore=TYPESTORE, offered_qos_profiles=c.ext.offered_qos_profiles)
-            for c in reader.connections}
-        for connection, time_ns, raw in reader.messages():
-            if connection.topic == '/base_pose':
-                pose = reader.deserialize(raw, connection.msgtype)
-                odometry = types['nav_msgs/msg/Odometry'](
-                    header=pose.header, child_frame_id='base_link',
-                    pose=types['geometry_msgs/msg/PoseWithCovariance'](
-                        pose=pose.pose, covariance=np.zeros(36)),
-                    twist=types['geometry_msgs/msg/TwistWithCovariance'](
-                        twist=types['geometry_msgs/msg/Twist'](
-                            linear=types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0),
-                            angular=types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)),
-                        covariance=np.zeros(36)))
-                raw = TYPESTORE.serialize_cdr(odometry, 'nav_msgs/msg/Odometry')
-            writer.write(connections[connection.id], time_ns, raw)
+    still = types['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
+
+    def odometry(topic, raw):
+        if topic != '/base_pose':
+            return raw
+        pose = TYPESTORE.deserialize_cdr(raw, 'geometry_msgs/msg/PoseStamped')
+        message = types['nav_msgs/msg/Odometry'](
+            header=pose.header, child_frame_id='base_link',
+            pose=types['geometry_msgs/msg/PoseWithCovariance'](pose=pose.pose,
+                                                               covariance=np.zeros(36)),
+            twist=types['geometry_msgs/msg/TwistWithCovariance'](
+                twist=types['geometry_msgs/msg/Twist'](linear=still, angular=still),
+                covariance=np.zeros(36)))
+        return TYPESTORE.serialize_cdr(message, 'nav_msgs/msg/Odometry')
+
+    odometry_bag = copy_bag(bag, tmp_path / 'odometry_bag', edit=odometry,
+                            msgtypes={'/base_pose': 'nav_msgs/msg/Odometry'})
     # The default file expects a PoseStamped, and says what to set.
     assert main(['replay', str(odometry_bag), '-o', str(tmp_path / 'refused')]) == 2
     assert capsys.readouterr().err.endswith(
@@ -327,18 +339,16 @@ def test_the_estimator_process_ends_when_its_replay_is_killed(single_support, tm
 
 
 def test_a_cut_sensor_message_is_dropped_and_reported(single_support, tmp_path, capsys):
-    source, cut = single_support[0], tmp_path / 'cut'
-    with AnyReader([source], default_typestore=TYPESTORE) as reader, \
-            Writer(cut, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        connections = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=TYPESTORE)
-                       for c in reader.connections}
-        joint_states = 0
-        for connection, time_ns, raw in reader.messages():
-            if connection.topic == '/joint_states':
-                joint_states += 1
-                if joint_states == 100:
-                    raw = raw[:40]
-            writer.write(connections[connection.id], time_ns, raw)
+    joint_states = []
+
+    def cut_the_100th_joint_state(topic, raw):
+        if topic == '/joint_states':
+            joint_states.append(raw)
+            if len(joint_states) == 100:
+                return raw[:40]
+        return raw
+
+    cut = copy_bag(single_support[0], tmp_path / 'cut', edit=cut_the_100th_joint_state)
     report_path = tmp_path / 'report.json'
     status, output, _ = run_cli(capsys, 'replay', str(cut), '-o', str(tmp_path / 'out'),
                                 '--report', str(report_path))
@@ -347,7 +357,7 @@ def test_a_cut_sensor_message_is_dropped_and_reported(single_support, tmp_path, 
     assert report['rejected_inputs'] == 1
     assert report['first_rejection'] == {'stage': 'contact_estimator', 'topic': 'joint_states',
                                          'reason': 'joint_states: truncated message (40 bytes)'}
-    assert report['topics']['region/margin'] == joint_states - 1
+    assert report['topics']['region/margin'] == len(joint_states) - 1
     assert 'rejected inputs: 1 (the first by contact_estimator, on joint_states: ' \
         'joint_states: truncated message (40 bytes))' in output
     # /diagnostics says so too, as the node does, although the next joint state was good.
@@ -405,19 +415,62 @@ def test_a_topic_of_the_wrong_type_is_named(single_support, tmp_path, capsys):
         'sensor_msgs/msg/JointState' in error
 
 
+def test_topics_a_robot_names_otherwise_are_read_and_written_as_remapped(
+        single_support, tmp_path, capsys):
+    # A robot's own names: its estimator's base pose, its driver's joint states.
+    bag, _ = single_support
+    renamed = {'/base_pose': '/estimator/base_pose', '/joint_states': '/robot/joint_states'}
+    robots = copy_bag(bag, tmp_path / 'robots_bag',
+                      rename=lambda topic: renamed.get(topic, topic))
+    assert main(['replay', str(robots), '-o', str(tmp_path / 'refused')]) == 2
+    assert capsys.readouterr().err.endswith(
+        '(--remap NAME:=TOPIC reads a topic under another name)\n')
+    assert main(['replay', str(robots), '-o', str(tmp_path / 'out'), '--remap',
+                 'base_pose:=/estimator/base_pose', 'joint_states:=/robot/joint_states',
+                 'region/margin:=balance/margin']) == 0
+    Replay(bag, tmp_path / 'plain').run()
+    margins = read_outputs(tmp_path / 'out', '/balance/margin')
+    assert [(time_ns, m.data) for time_ns, m in margins] == \
+        [(time_ns, m.data) for time_ns, m in read_outputs(tmp_path / 'plain', 'region/margin')]
+    with AnyReader([tmp_path / 'out'], default_typestore=TYPESTORE) as reader:
+        assert '/region/margin' not in {c.topic for c in reader.connections}
+
+
+@pytest.mark.parametrize('remap, message', [
+    ('jointstates:=/robot/joints', '--remap jointstates:=/robot/joints: the nodes have no '
+     'topic jointstates; theirs: robot_description, joint_states, base_pose, com_commanded, '
+     'left_ankle_ft, right_ankle_ft, left_wrist_ft, right_wrist_ft, contacts, '),
+    ('joint_states:=robot joints', "--remap joint_states:=robot joints: 'robot joints' is "
+     'not a ROS topic name'),
+])
+def test_a_remap_of_no_topic_or_to_no_name_is_refused(single_support, tmp_path, capsys,
+                                                      remap, message):
+    assert main(['replay', str(single_support[0]), '-o', str(tmp_path / 'out'), '--remap',
+                 remap]) == 2
+    assert capsys.readouterr().err.startswith(f'balance-monitor replay: {message}')
+    assert not (tmp_path / 'out').exists()
+
+
+@pytest.mark.parametrize('remaps, reason', [
+    (['joint_states'], "expected NAME:=TOPIC, got 'joint_states'"),
+    (['joint_states:=a', 'joint_states:=b'], '--remap: a topic is remapped twice'),
+])
+def test_a_remap_that_is_not_one_is_a_usage_error(tmp_path, capsys, remaps, reason):
+    try:
+        status = main(['replay', str(tmp_path / 'bag'), '-o', str(tmp_path / 'out'), '--remap',
+                       *remaps])
+    except SystemExit as usage:
+        status = usage.code
+    assert status == 2 and reason in capsys.readouterr().err
+
+
 def test_a_namespaced_bag_and_an_absolute_wrench_topic_replay_as_the_nodes_resolve_them(
         single_support, tmp_path):
     # As recorded from nodes started in /talos, the left ankle's sensor on an absolute name.
     bag, _ = single_support
-    moved = tmp_path / 'talos_bag'
-    renamed = {'left_ankle_ft': '/sensors/left_ankle'}
-    with AnyReader([bag], default_typestore=TYPESTORE) as reader, \
-            Writer(moved, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        connections = {c.id: writer.add_connection(
-            renamed.get(c.topic.lstrip('/'), '/talos/' + c.topic.lstrip('/')), c.msgtype,
-            typestore=TYPESTORE) for c in reader.connections}
-        for connection, time_ns, raw in reader.messages():
-            writer.write(connections[connection.id], time_ns, raw)
+    renamed = {'/left_ankle_ft': '/sensors/left_ankle'}
+    moved = copy_bag(bag, tmp_path / 'talos_bag',
+                     rename=lambda topic: renamed.get(topic, '/talos' + topic))
     config = tmp_path / 'absolute.yaml'
     config.write_text(CONFIG.read_text().replace('wrench_topic: left_ankle_ft',
                                                  'wrench_topic: /sensors/left_ankle'))
