@@ -10,9 +10,12 @@ from ament_flake8.main import main_with_errors as flake8_main
 from ament_pep257.main import main as pep257_main
 from balance_monitor.config import (CONTACT_PARAMETERS, ESTIMATOR_PARAMETERS, REGION_PARAMETERS,
                                     SOLVER_PARAMETERS)
+from balance_monitor.nodes.base import LATCHED_QOS, OUTPUT_QOS
 from catkin_pkg.package import parse_package
 from conftest import REPOSITORY
 import pytest
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+import yaml
 
 EXECUTABLES = ['balance-monitor', 'contact_estimator', 'chebyshev_solver', 'balance_region',
                'monitor']
@@ -73,6 +76,7 @@ def test_colcon_build_gives_the_install_tree_ros2_run_needs(tmp_path):
     configs = {path.name for path in (prefix / 'share' / 'balance_monitor' / 'config').glob(
         '*.yaml')}
     assert {'talos.yaml', 'g1.yaml', 'go2.yaml'} <= configs
+    assert (prefix / 'share' / 'balance_monitor' / 'config' / 'balance_monitor.rviz').is_file()
     for name in EXECUTABLES:
         executable = prefix / 'lib' / 'balance_monitor' / name
         assert executable.is_file() and os.access(executable, os.X_OK), name
@@ -83,6 +87,29 @@ def test_colcon_build_gives_the_install_tree_ros2_run_needs(tmp_path):
                          env=dict(os.environ, PYTHONPATH=str(next(prefix.rglob(
                              'site-packages')))))
     assert run.returncode == 0, run.stderr
+
+
+def test_the_rviz_configuration_shows_what_the_nodes_publish_with_qos_they_offer():
+    # A display whose QoS the publisher cannot offer (transient-local asked of a volatile
+    # topic) receives nothing, silently: each must ask for what the node offers.
+    rviz = yaml.safe_load((REPOSITORY / 'config' / 'balance_monitor.rviz').read_text())
+    manager = rviz['Visualization Manager']
+    assert manager['Global Options']['Fixed Frame'] == next(
+        spec.default for spec in ESTIMATOR_PARAMETERS if spec.name == 'world_frame')
+    offered = {'robot_description': LATCHED_QOS, 'region/markers': OUTPUT_QOS,
+               'region/polygon': LATCHED_QOS, 'contacts/frames': OUTPUT_QOS}
+    shown = {}
+    for display in manager['Displays']:
+        topic = display.get('Topic') or display.get('Description Topic')
+        if topic:
+            shown[topic['Value']] = topic
+    assert set(shown) == set(offered)
+    for name, topic in shown.items():
+        qos = offered[name]
+        transient = qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+        assert topic['Durability Policy'] == ('Transient Local' if transient else 'Volatile')
+        assert topic['Reliability Policy'] == 'Reliable' and \
+            qos.reliability == ReliabilityPolicy.RELIABLE
 
 
 def test_readme_documents_every_parameter():
