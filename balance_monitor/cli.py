@@ -166,6 +166,12 @@ def build_parser() -> argparse.ArgumentParser:
                                metavar='NAME:=TOPIC',
                                help="read (and write) the nodes' topic NAME as TOPIC, as a "
                                     "node's -r NAME:=TOPIC does")
+    replay_parser.add_argument('--start', type=_finite, default=0.0, metavar='S',
+                               help="replay from S [s from the bag's first message], as nodes "
+                                    'started then would run (default 0)')
+    replay_parser.add_argument('--end', type=_finite, default=None, metavar='S',
+                               help='replay up to S [s from the first message] (default: the '
+                                    'end)')
     replay_parser.add_argument('--plot', default=None, metavar='DIR', help='write PNG plots')
     replay_parser.add_argument('--report', default=None, metavar='FILE.json',
                                help='write the JSON report')
@@ -248,7 +254,7 @@ def run_replay(arguments) -> int:
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
                     arguments.storage, namespace=arguments.namespace,
                     thin_margin_m=arguments.thin_margin, snapshot_times_s=arguments.plot_at,
-                    remaps=remaps)
+                    remaps=remaps, start_s=arguments.start, end_s=arguments.end)
     report = replay.run(progress=sys.stderr.isatty())
     if arguments.report:
         Path(arguments.report).write_text(json.dumps(report, indent=2))

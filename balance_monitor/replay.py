@@ -18,7 +18,7 @@ import math
 from pathlib import Path
 import sys
 import time
-from typing import Dict, List, Mapping, Optional, Sequence
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 from balance_monitor.config import BASE_POSE_TYPES, ConfigError, read_config, STAGE_NAMES
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M, Margin
@@ -200,13 +200,19 @@ class Replay:
     :param snapshot_times_s: the instants of the top views, in seconds from the bag's first
         message (each drawn at the first frame with a margin from then on); None: the start,
         the first hand contact and the lowest margin.
+    :param start_s: replay from this time on [s from the bag's first message], as nodes
+        started then would run: the last ``robot_description`` before it is taken, no other
+        earlier message.
+    :param end_s: replay up to before this time [s from the bag's first message]; None: to
+        the end.
     """
 
     def __init__(self, bag: Path, out: Path, config: Optional[Path] = None,
                  storage: str = 'mcap', parallel: Optional[bool] = None, namespace: str = '/',
                  thin_margin_m: float = DEFAULT_THIN_MARGIN_M,
                  snapshot_times_s: Optional[Sequence[float]] = None,
-                 remaps: Optional[Mapping[str, str]] = None):
+                 remaps: Optional[Mapping[str, str]] = None, start_s: float = 0.0,
+                 end_s: Optional[float] = None):
         """Check the arguments (nothing is read or written yet)."""
         self.bag, self.out, self.storage = Path(bag), Path(out), storage
         self.parallel = parallel
@@ -215,6 +221,12 @@ class Replay:
         if not 0.0 <= thin_margin_m < math.inf:
             raise ReplayError(f'--thin-margin: expected a distance >= 0 [m], got {thin_margin_m}')
         self.thin_margin_m = float(thin_margin_m)
+        if not 0.0 <= start_s < math.inf:
+            raise ReplayError(f'--start: expected a time >= 0 [s], got {start_s}')
+        if end_s is not None and not start_s < end_s < math.inf:
+            raise ReplayError(f'--end: expected a time after --start ({start_s:g} s), got '
+                              f'{end_s}')
+        self.start_s, self.end_s = float(start_s), end_s
         bad_times = [time_s for time_s in snapshot_times_s or ()
                      if not 0.0 <= time_s < math.inf]
         if bad_times:
@@ -248,6 +260,7 @@ class Replay:
         self.counts: Dict[str, int] = {}
         self.wall_s = 0.0
         self.duration_s = 0.0
+        self.window_s = (0.0, 0.0)
         self.lowest_margin_m = float('inf')
         self.first_rejection: Optional[Rejection] = None
         # What each stage dropped, for its /diagnostics as the node reports it and the report.
@@ -338,29 +351,49 @@ class Replay:
                     self._full_name(topic), msgtype, typestore=self.typestore,
                     offered_qos_profiles=[_qos(topic == 'region/polygon')])
                     for topic, msgtype in OUTPUT_TYPES.items()}
-                self._loop(reader, connections, writer, outputs,
-                           _Progress(reader.end_time - reader.start_time, progress))
+                self._loop(reader, connections, writer, outputs, progress)
             finally:
                 writer.close()
         finally:
             reader.close()
 
-    def _loop(self, reader, connections: dict, writer, outputs, bar: _Progress) -> None:
+    def _window_ns(self, reader) -> Optional[Tuple[int, int]]:
+        """Return the log times [ns] replayed, start to before stop; None: the whole bag."""
+        duration_s = (reader.end_time - reader.start_time) * 1e-9
+        for option, time_s in (('--start', self.start_s), ('--end', self.end_s)):
+            if time_s is not None and time_s > duration_s:
+                raise ReplayError(f'{option} {time_s:g}: the recording ends at '
+                                  f'{duration_s:.3f} s')
+        end_s = duration_s if self.end_s is None else self.end_s
+        for time_s in self._pending_times_s or ():
+            if time_s < self.start_s:
+                raise ReplayError(f'--plot-at {time_s:g}: the replay starts at --start '
+                                  f'{self.start_s:g} s')
+            if time_s > end_s:
+                raise ReplayError(f'--plot-at {time_s:g}: ' + (
+                    f'the recording ends at {duration_s:.3f} s' if self.end_s is None else
+                    f'the replay ends at --end {end_s:g} s'))
+        if not self.start_s and self.end_s is None:
+            return None
+        return (reader.start_time + round(self.start_s * 1e9),
+                reader.end_time if self.end_s is None else
+                reader.start_time + round(self.end_s * 1e9))
+
+    def _loop(self, reader, connections: dict, writer, outputs, progress: bool) -> None:
         start_ns = reader.start_time
         serialize = self.typestore.serialize_cdr
         pipeline = self.pipeline
         msgtypes = {topic: connection.msgtype for topic, connection in connections.items()}
         forwarded = [topic for topic in msgtypes if pipeline.runs_on(topic)]
-        duration_s = (reader.end_time - start_ns) * 1e-9
-        late = [time_s for time_s in self._pending_times_s or () if time_s > duration_s]
-        if late:
-            raise ReplayError(f'--plot-at {late[0]:g}: the recording ends at {duration_s:.3f} s')
+        window_ns = self._window_ns(reader)
+        first_ns, stop_ns = window_ns or (start_ns, reader.end_time)
+        bar = _Progress(stop_ns - first_ns, progress)
         started = time.perf_counter()
         items = 0
         try:
             for item in run_estimator(self.bag, {connection.id: topic for topic, connection
                                                  in connections.items()},
-                                      self.parameters, forwarded, self.parallel):
+                                      self.parameters, forwarded, self.parallel, window_ns):
                 self._count_rejections(item.rejections)
                 message = item.data
                 if message is not None and item.topic not in pipeline.serialized_topics:
@@ -380,8 +413,8 @@ class Replay:
                     self._write_diagnostics(writer, outputs['/diagnostics'], time_ns)
                 items += 1
                 if items % 64 == 0:
-                    bar.update(time_ns - start_ns)
-            bar.update(reader.end_time - start_ns)
+                    bar.update(max(time_ns - first_ns, 0))
+            bar.update(stop_ns - first_ns)
         except ReplayError:
             raise
         except CORRUPT as error:   # a forwarded message that does not deserialize
@@ -389,7 +422,8 @@ class Replay:
         finally:
             bar.close()
         self.wall_s = time.perf_counter() - started
-        self.duration_s = (reader.end_time - start_ns) * 1e-9
+        self.duration_s = (stop_ns - first_ns) * 1e-9
+        self.window_s = ((first_ns - start_ns) * 1e-9, (stop_ns - start_ns) * 1e-9)
         self._name_snapshots()
 
     def _count_rejections(self, rejections: List[Rejection]) -> None:
@@ -490,6 +524,7 @@ class Replay:
                                  for time_s, names in timeline.contact_sets],
             'solve_us': {'p50': _percentile(solve, 50), 'p99': _percentile(solve, 99)},
             'speed_x_realtime': self.duration_s / self.wall_s if self.wall_s else None,
+            'window_s': [round(time_s, 4) for time_s in self.window_s],
             'rejected_inputs': sum(dropped.rejected_total for dropped in self._dropped.values()),
             'first_rejection': asdict(self.first_rejection)
             if self.first_rejection is not None else None,

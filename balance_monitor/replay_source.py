@@ -80,7 +80,8 @@ def open_bag(bag: Path, typestore) -> AnyReader:
 
 
 def estimated_inputs(bag: Path, topics: Mapping[int, str], parameters: dict,
-                     forwarded: Collection[str]) -> Iterator[EstimatedInput]:
+                     forwarded: Collection[str],
+                     window_ns: Optional[Tuple[int, int]] = None) -> Iterator[EstimatedInput]:
     """
     Read the bag's messages on some connections and run the estimator on them.
 
@@ -88,6 +89,11 @@ def estimated_inputs(bag: Path, topics: Mapping[int, str], parameters: dict,
         time the bag is opened), each with the pipeline's name of its topic.
     :param parameters: each node's parameters, by node name (see :class:`Pipeline`).
     :param forwarded: the topics another stage subscribes to: their messages are passed on.
+    :param window_ns: (start, stop) log times [ns]: only the messages from start to before
+        stop, as nodes started at start and stopped at stop would get them: the last
+        ``robot_description`` before start first, at start (it is latched), no other earlier
+        message.
+        None: every message.
     :raises ReplayError: the bag is corrupt or truncated.
     """
     typestore = get_typestore(Stores.ROS2_JAZZY)
@@ -98,7 +104,7 @@ def estimated_inputs(bag: Path, topics: Mapping[int, str], parameters: dict,
         next_diagnostics_ns = reader.start_time   # at the first message, then once a second
         wanted = [connection for connection in reader.connections
                   if connection.id in topics]
-        for connection, time_ns, raw in reader.messages(connections=wanted):
+        for connection, time_ns, raw in _window(reader, wanted, topics, window_ns):
             topic = topics[connection.id]
             outputs = []
             if pipeline.runs_on(topic):   # the estimator's outputs are all CDR bytes
@@ -117,6 +123,24 @@ def estimated_inputs(bag: Path, topics: Mapping[int, str], parameters: dict,
         raise corrupt_recording(bag, error) from None
     finally:
         reader.close()
+
+
+def _window(reader: AnyReader, connections: list, topics: Mapping[int, str],
+            window_ns: Optional[Tuple[int, int]]) -> Iterator[tuple]:
+    """Return the messages a replay of ``window_ns`` reads (see :func:`estimated_inputs`)."""
+    if window_ns is None:
+        yield from reader.messages(connections=connections)
+        return
+    start_ns, stop_ns = window_ns
+    latched = [connection for connection in connections
+               if topics[connection.id] == 'robot_description']
+    last = None
+    if latched:   # rosbags reads every connection for none
+        for last in reader.messages(connections=latched, stop=start_ns):
+            pass
+    if last is not None:   # received as the nodes start
+        yield last[0], start_ns, last[2]
+    yield from reader.messages(connections=connections, start=start_ns, stop=stop_ns)
 
 
 def _produce(connection, replay_end, arguments: tuple) -> None:
@@ -197,8 +221,8 @@ def _usable_cpus() -> int:
 
 
 def run_estimator(bag: Path, topics: Mapping[int, str], parameters: dict,
-                  forwarded: Collection[str], parallel: Optional[bool] = None
-                  ) -> Iterator[EstimatedInput]:
+                  forwarded: Collection[str], parallel: Optional[bool] = None,
+                  window_ns: Optional[Tuple[int, int]] = None) -> Iterator[EstimatedInput]:
     """
     Return :func:`estimated_inputs`, computed in a second process or in this one.
 
@@ -206,8 +230,9 @@ def run_estimator(bag: Path, topics: Mapping[int, str], parameters: dict,
     imported) and is ended when the iteration ends, however it ends.
 
     :param parallel: use a second process; None: when this one may run on two CPUs or more.
+    :param window_ns: the messages to read (see :func:`estimated_inputs`); None: all.
     """
-    arguments = (bag, dict(topics), parameters, frozenset(forwarded))
+    arguments = (bag, dict(topics), parameters, frozenset(forwarded), window_ns)
     if parallel is None:
         parallel = _usable_cpus() >= 2
     if parallel and 'fork' in multiprocessing.get_all_start_methods():

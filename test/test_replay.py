@@ -560,16 +560,52 @@ def test_plot_at_writes_those_views_and_says_which_had_no_region(single_support,
 @pytest.mark.parametrize('arguments, message', [
     (['--plot-at', '1'], '--plot-at: the top views are drawn with --plot DIR'),
     (['--plot', 'PLOTS', '--plot-at', '-1'], '--plot-at: expected times >= 0 [s], got -1.0'),
-    (['--plot', 'PLOTS', '--plot-at', '60'], '--plot-at 60: the recording ends at '),
+    (['--plot', 'PLOTS', '--plot-at', '60'], '--plot-at 60: the recording ends at 3.996 s'),
+    (['--plot', 'PLOTS', '--plot-at', '0.5', '--start', '1'],
+     '--plot-at 0.5: the replay starts at --start 1 s'),
+    (['--plot', 'PLOTS', '--plot-at', '2.5', '--end', '2'],
+     '--plot-at 2.5: the replay ends at --end 2 s'),
+    (['--start', '5'], '--start 5: the recording ends at 3.996 s'),
+    (['--end', '5'], '--end 5: the recording ends at 3.996 s'),
+    (['--start', '2', '--end', '1'], '--end: expected a time after --start (2 s), got 1.0'),
+    (['--start', '-1'], '--start: expected a time >= 0 [s], got -1.0'),
 ])
-def test_plot_at_errors_exit_2_and_leave_nothing(single_support, tmp_path, capsys, arguments,
-                                                 message):
+def test_plot_at_and_window_errors_exit_2_and_leave_nothing(single_support, tmp_path, capsys,
+                                                            arguments, message):
     arguments = [str(tmp_path / 'plots') if item == 'PLOTS' else item for item in arguments]
     status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
                                str(tmp_path / 'out'), *arguments)
     assert status == 2
     assert error.startswith(f'balance-monitor replay: {message}')
     assert not (tmp_path / 'out').exists()
+
+
+def test_a_window_replays_as_nodes_started_and_stopped_then(single_support, tmp_path):
+    # Nodes started at 1.5 s with the latched robot_description, stopped at 3.5 s.
+    bag, _ = single_support
+    start_s, end_s = 1.5, 3.5
+    full = Replay(bag, tmp_path / 'full').run()
+    report = Replay(bag, tmp_path / 'window', start_s=start_s, end_s=end_s).run()
+    assert report['window_s'] == [start_s, end_s]
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+        first_ns = reader.start_time
+    start_ns, end_ns = first_ns + round(start_s * 1e9), first_ns + round(end_s * 1e9)
+    with AnyReader([tmp_path / 'window'], default_typestore=TYPESTORE) as reader:
+        times = [time_ns for _, time_ns, _ in reader.messages()]
+    assert min(times) >= start_ns and max(times) < end_ns
+    joint_states = [time_ns for time_ns, _ in read_outputs(bag, 'joint_states')
+                    if start_ns <= time_ns < end_ns]
+    margins = read_outputs(tmp_path / 'window', 'region/margin')
+    assert [time_ns for time_ns, _ in margins] == joint_states   # from the first frame
+    # The same margins, but for the polygon: made from another frame's noisy poses.
+    full_margins = {time_ns: m.data for time_ns, m in
+                    read_outputs(tmp_path / 'full', 'region/margin')}
+    differences = [abs(m.data - full_margins[time_ns]) for time_ns, m in margins]
+    assert max(differences) <= 1e-3   # the polygon's precision
+    assert report['margin']['negative_intervals'][0][0] == pytest.approx(
+        full['margin']['negative_intervals'][0][0], abs=2.5 / RATE_HZ)   # noise: a frame
+    assert report['margin']['negative_intervals'][-1][1] < end_s
+    assert report['contact_switches'][0][0] == pytest.approx(start_s, abs=1.0 / RATE_HZ)
 
 
 def test_a_replay_without_any_region_says_why(single_support, tmp_path, capsys):
