@@ -6,11 +6,10 @@ The ``balance-monitor`` command.
 ``balance-monitor analyze SCENARIO.yaml [--com X Y] [--precision M] [--solver S] [--json]
 [--plot FILE.png]``, ``balance-monitor check-config CONFIG.yaml [--urdf FILE] [--joints
 NAME=VALUE ...] [--contacts NAME ...] [--base-pose X Y Z ROLL PITCH YAW] [--json] [--plot
-FILE.png]``, ``balance-monitor bench
-[--json] [--runs N] [--solvers S ...]`` and ``balance-monitor latency [--layouts L ...]
-[--duration S] [--rate HZ] [--config YAML]`` (the live nodes over DDS), ``balance-monitor
-make-recording OUT``, ``balance-monitor replay BAG -o OUT``, ``balance-monitor play BAG`` and
-``balance-monitor record OUT --topics ...``.
+FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
+``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML]`` (the
+live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
+OUT``, ``balance-monitor play BAG`` and ``balance-monitor record OUT --topics ...``.
 Bad input exits with status 2 and one line on standard error.
 """
 

@@ -91,9 +91,8 @@ def estimated_inputs(bag: Path, topics: Mapping[int, str], parameters: dict,
     :param forwarded: the topics another stage subscribes to: their messages are passed on.
     :param window_ns: (start, stop) log times [ns]: only the messages from start to before
         stop, as nodes started at start and stopped at stop would get them: the last
-        ``robot_description`` before start first, at start (it is latched), no other earlier
-        message.
-        None: every message.
+        ``robot_description`` before start first, at start (it is latched), and no other
+        earlier message. None: every message.
     :raises ReplayError: the bag is corrupt or truncated.
     """
     typestore = get_typestore(Stores.ROS2_JAZZY)
