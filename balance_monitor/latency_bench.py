@@ -32,6 +32,7 @@ from balance_monitor.robot_model import RobotModel
 from balance_monitor.robots import talos_urdf
 from balance_monitor.stop_signals import stop_requests
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
 from rclpy.context import Context
@@ -75,7 +76,7 @@ class _Feeder:
     """Publishes the robot's inputs and receives the margins; stops when asked (Ctrl-C)."""
 
     def __init__(self, context: Context, joint_names: List[str],
-                 stop_requested: Callable[[], bool]):
+                 stop_requested: Callable[[], bool], base_pose_type: str):
         self.stop_requested = stop_requested
         self.node = Node('latency_feeder', context=context)
         self.executor = EventsExecutor(context=context)
@@ -84,7 +85,9 @@ class _Feeder:
                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.description = self.node.create_publisher(String, 'robot_description', latched)
         self.joint_states = self.node.create_publisher(JointState, 'joint_states', 10)
-        self.base_pose = self.node.create_publisher(PoseStamped, 'base_pose', 10)
+        # The type the estimator's configuration says (an Odometry's pose is its pose's).
+        self.base_pose_class = Odometry if base_pose_type == 'odometry' else PoseStamped
+        self.base_pose = self.node.create_publisher(self.base_pose_class, 'base_pose', 10)
         self.wrenches = {topic: (frame, self.node.create_publisher(WrenchStamped, topic, 10))
                          for topic, frame in {**FEET, **HANDS}.items()}
         self.joint_names = joint_names
@@ -96,11 +99,12 @@ class _Feeder:
 
     def publish(self, swing_rad: float) -> int:
         stamp = self.node.get_clock().now().to_msg()
-        pose = PoseStamped()
-        pose.header.stamp, pose.header.frame_id = stamp, 'world'
-        pose.pose.position.z = STANDING_BASE_HEIGHT_M
-        pose.pose.orientation.w = 1.0
-        self.base_pose.publish(pose)
+        message = self.base_pose_class()
+        message.header.stamp, message.header.frame_id = stamp, 'world'
+        pose = message.pose.pose if isinstance(message, Odometry) else message.pose
+        pose.position.z = STANDING_BASE_HEIGHT_M
+        pose.orientation.w = 1.0
+        self.base_pose.publish(message)
         for topic, (frame_id, publisher) in self.wrenches.items():
             wrench = WrenchStamped()
             wrench.header.stamp, wrench.header.frame_id = stamp, frame_id
@@ -174,7 +178,8 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
                      for name in LAYOUTS[layout]]
         context = Context()
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
-        feeder = _Feeder(context, joint_names, stop_requested)
+        feeder = _Feeder(context, joint_names, stop_requested, read_parameter_file(
+            config, 'contact_estimator').get('base_pose_type', 'pose_stamped'))
         try:
             feeder.description.publish(String(data=urdf))
             warm_until = time.monotonic() + 30.0

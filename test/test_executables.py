@@ -9,10 +9,17 @@ import subprocess
 import sys
 import time
 
+from balance_monitor.latency_bench import _Feeder
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.polygon import PolygonComputer
+from balance_monitor.robot_model import RobotModel
+from balance_monitor.robots import talos_urdf
+from geometry_msgs.msg import PoseStamped
 from msg_conversions.contacts import contacts_from_cloud
+from nav_msgs.msg import Odometry
 import pytest
+import rclpy
+from rclpy.context import Context
 from ros_harness import Harness, TALOS_CONFIG
 from test_nodes import publish_until, stand, STANDING_LOAD_N
 
@@ -193,3 +200,26 @@ def test_a_node_that_cannot_start_ends_the_latency_benchmark_at_once(tmp_path):
         "monitor: cannot start: parameter 'contacts.left_foot.force_off_n': 90.0 N must be "
         'below force_on_n (60.0 N)',
         'balance-monitor latency: monitor (status 2) ended before answering']
+
+
+@pytest.mark.parametrize('base_pose_type, message_type', [('pose_stamped', PoseStamped),
+                                                          ('odometry', Odometry)])
+def test_the_latency_benchmark_feeds_the_base_pose_type_the_file_says(base_pose_type,
+                                                                      message_type):
+    # It always fed a PoseStamped, which an estimator set for an Odometry never receives (it
+    # then warns "no base_pose yet" and puts the base at the origin).
+    context = Context()
+    rclpy.init(context=context)
+    try:
+        feeder = _Feeder(context, list(RobotModel(talos_urdf()).joint_names), lambda: False,
+                         base_pose_type)
+        received = []
+        feeder.node.create_subscription(message_type, 'base_pose', received.append, 10)
+        deadline = time.monotonic() + 10.0
+        while not received and time.monotonic() < deadline:
+            feeder.publish(0.0)
+            feeder.spin(0.05)
+        assert received, f'no {message_type.__name__} on base_pose'
+        feeder.node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
