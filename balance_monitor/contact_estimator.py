@@ -257,6 +257,11 @@ class ContactEstimator:
             frame.rotation @ offset_rotation
         return position, rotation
 
+    @property
+    def has_base_pose(self) -> bool:
+        """Whether the base is placed: a base pose came, or the base is fixed."""
+        return self.model.fixed_base or self._base_stamp_s is not None
+
     def unread_sensors(self) -> List[str]:
         """Return the force-activated contacts whose sensor has not been read yet."""
         return [contact for contact in self._switches if contact not in self._wrench_stamps_s]

@@ -289,10 +289,13 @@ class EstimatorStage(Stage):
                     self.reject(error)
             self._early_wrenches.clear()
         unread = self.estimator.unread_sensors()
-        if unread and stamp.seconds - self._first_joint_state_s < self.input_timeout_s:
-            # At start-up, sensors that have not spoken yet would make a contact set that is
-            # wrong (often empty): wait for them, for input_timeout_s at most.
-            self.health.update(STALE, f'waiting for the wrenches of {", ".join(unread)}')
+        missing = ([] if self.estimator.has_base_pose else ['base_pose']) + (
+            [f'the wrenches of {", ".join(unread)}'] if unread else [])
+        if missing and stamp.seconds - self._first_joint_state_s < self.input_timeout_s:
+            # At start-up, inputs that have not come yet would make a contact set that is
+            # wrong (often empty, or placed with the base at the origin): wait for them, for
+            # input_timeout_s at most.
+            self.health.update(STALE, f'waiting for {" and ".join(missing)}')
             return []
         if self._held_back(stamp.seconds):   # the model has the joints; no output
             return []

@@ -33,8 +33,12 @@ SENSORS = {'left_foot': 'leg_left_6_link', 'right_foot': 'leg_right_6_link',
 
 
 def estimator(**changes):
-    """Return the Talos estimator stage with its model loaded (parameters changed by name)."""
-    values = {**read_parameter_file(TALOS_CONFIG, 'x'), **changes}
+    """
+    Return the Talos estimator stage with its model loaded (parameters changed by name).
+
+    Its base is fixed at the origin (it needs no base pose) unless ``fixed_base=False``.
+    """
+    values = {**read_parameter_file(TALOS_CONFIG, 'x'), 'fixed_base': True, **changes}
     stage = build_estimator_stage(FACTORY, values.__getitem__)
     stage.load_model(talos_urdf())
     return stage
@@ -83,7 +87,7 @@ def test_an_odometry_base_pose_moves_the_robot_as_the_same_pose_stamped(child_fr
     outputs = []
     for base_pose_type, message_type in (('pose_stamped', 'geometry_msgs/msg/PoseStamped'),
                                          ('odometry', 'nav_msgs/msg/Odometry')):
-        stage = estimator(base_pose_type=base_pose_type)
+        stage = estimator(base_pose_type=base_pose_type, fixed_base=False)
         stage.on_base_pose(base_pose(message_type, (0.5, -0.2, 1.1), child_frame_id))
         for contact in SENSORS:
             stage.on_wrench(contact, wrench(contact, 1.0, 400.0 if 'foot' in contact else 0.0))
@@ -94,7 +98,7 @@ def test_an_odometry_base_pose_moves_the_robot_as_the_same_pose_stamped(child_fr
 
 
 def test_an_odometry_of_another_frame_than_the_root_link_is_rejected():
-    stage = estimator(base_pose_type='odometry')
+    stage = estimator(base_pose_type='odometry', fixed_base=False)
     with pytest.raises(InputError, match="base_pose: child_frame_id 'imu_link' is not the "
                                          "model's root link 'base_link': the pose must be the "
                                          "base's"):
@@ -104,15 +108,32 @@ def test_an_odometry_of_another_frame_than_the_root_link_is_rejected():
 
 
 def test_silent_sensors_hold_the_first_outputs_for_input_timeout():
-    stage = estimator()
+    stage = estimator(fixed_base=False)
     assert stage.on_joint_state(joint_state(stage, 10.0)) == []
     assert stage.health.level == STALE
-    assert 'waiting for the wrenches of left_foot, right_foot, left_hand, right_hand' in \
-        stage.health.message
+    assert stage.health.message == ('waiting for base_pose and the wrenches of left_foot, '
+                                    'right_foot, left_hand, right_hand')
     outputs = stage.on_joint_state(joint_state(stage, 10.0 + stage.input_timeout_s))
     assert [topic for topic, _ in outputs] == ['contacts', 'contacts/frames', 'com']
     assert all(isinstance(data, bytes) for _, data in outputs)   # what the replay sends on
+    assert 'no base_pose yet (base at the origin)' in stage.health.message
     assert 'no wrench for left_foot yet' in stage.health.message
+
+
+def test_the_first_outputs_wait_for_the_base_pose():
+    # Before its first base pose the robot would be placed with its base at the origin.
+    stage = estimator(fixed_base=False)
+    for contact in SENSORS:
+        stage.on_wrench(contact, wrench(contact, 10.0, 400.0 if 'foot' in contact else 0.0))
+    assert stage.on_joint_state(joint_state(stage, 10.0)) == []
+    assert (stage.health.level, stage.health.message) == (STALE, 'waiting for base_pose')
+    stage.on_base_pose(base_pose('geometry_msgs/msg/PoseStamped', (0.5, -0.2, 1.1)))
+    outputs = dict(stage.on_joint_state(joint_state(stage, 10.01)))
+    assert read_contacts(outputs['contacts']).contacts[0].position_m[0] > 0.3   # placed
+    fixed = estimator()   # a fixed base: nothing to wait for
+    for contact in SENSORS:
+        fixed.on_wrench(contact, wrench(contact, 10.0, 400.0 if 'foot' in contact else 0.0))
+    assert fixed.on_joint_state(joint_state(fixed, 10.0)) != []
 
 
 def test_readings_before_the_first_joint_state_count():
@@ -179,8 +200,7 @@ def test_a_sensor_that_reads_a_pull_is_said_to_be_maybe_the_other_way_round():
     assert stage.health.message == '; '.join([
         'no active contact: every sensor reads below its force_on_n',
         hint.format('left_foot', 'left_foot', 'false'),
-        hint.format('right_foot', 'right_foot', 'false'),
-        'no base_pose yet (base at the origin)'])
+        hint.format('right_foot', 'right_foot', 'false')])
     # Told the sensor gives the robot's wrench, a reading of +400 N is that pull.
     stage = estimator(**{'contacts.left_foot.wrench_on_robot': False})
     stand(stage, 1.0)
@@ -193,7 +213,7 @@ def test_no_candidate_contact_is_a_warning_that_says_so():
     assert [topic for topic, _ in stage.on_joint_state(joint_state(stage, 1.0))] == \
         ['contacts', 'contacts/frames', 'com']
     assert stage.health.level == WARN
-    assert stage.health.message.startswith('no candidate contacts: contacts.names is empty; ')
+    assert stage.health.message == 'no candidate contacts: contacts.names is empty'
 
 
 def test_the_diagnostics_show_each_sensors_normal_force():
@@ -235,7 +255,7 @@ def test_unstamped_inputs_are_a_warning():
 
 def test_frame_ids_with_a_leading_slash_are_the_same_frames():
     # ROS 1 habits (and some drivers) write '/leg_left_6_link', '/world': tf2 drops the slash.
-    stage = estimator()
+    stage = estimator(fixed_base=False)
     for contact in SENSORS:
         stage.on_wrench(contact, wrench(contact, 1.0, 400.0 if 'foot' in contact else 0.0,
                                         '/' + SENSORS[contact]))
