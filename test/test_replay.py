@@ -488,6 +488,12 @@ def test_a_namespaced_bag_and_an_absolute_wrench_topic_replay_as_the_nodes_resol
         'talos/contact_estimator', 'talos/chebyshev_solver', 'talos/balance_region'}
     with pytest.raises(ReplayError, match="--namespace: 'ta los' is not a ROS namespace"):
         Replay(moved, tmp_path / 'bad', config, namespace='ta los')
+    # A relative remap goes under the namespace, as a node's -r does.
+    Replay(moved, tmp_path / 'remapped', config, namespace='talos',
+           remaps={'region/margin': 'balance/margin'}, end_s=0.5).run()
+    with AnyReader([tmp_path / 'remapped'], default_typestore=TYPESTORE) as reader:
+        topics = {connection.topic for connection in reader.connections}
+    assert '/talos/balance/margin' in topics and '/talos/region/margin' not in topics
 
 
 def test_a_series_at_every_frame_is_nan_where_it_has_no_value():
