@@ -326,9 +326,9 @@ class Replay:
         found = {topic: available[self._full_name(topic)] for topic in needed}
         for topic, msgtype in needed.items():
             if found[topic].msgtype != msgtype:
-                other = [name for name, other_type in BASE_POSE_TYPES.items()
-                         if topic == 'base_pose' and other_type == found[topic].msgtype]
-                hint = f' (or set base_pose_type: {other[0]})' if other else ''
+                hint = next((f' (or set base_pose_type: {name})' for name, base_type
+                             in BASE_POSE_TYPES.items()
+                             if topic == 'base_pose' and base_type == found[topic].msgtype), '')
                 raise ReplayError(f'{self.bag}: topic {self._full_name(topic)} has type '
                                   f'{found[topic].msgtype}, expected {msgtype}{hint}')
         commanded = available.get(self._full_name('com_commanded'))
