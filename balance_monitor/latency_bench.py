@@ -24,7 +24,8 @@ import sys
 import time
 from typing import Callable, Dict, List
 
-from balance_monitor.config import ALWAYS, contact_candidates, read_parameter_file
+from balance_monitor.config import (ALWAYS, contact_candidates, ESTIMATOR_PARAMETERS,
+                                    read_parameter_file, stage_values)
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.polygon import PolygonComputer
@@ -166,10 +167,13 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
     :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core].
     :raises LatencyBenchError: a node ended (its reason on its standard error), or none
         answered within 30 s.
+    :raises ConfigError: an invalid estimator parameter read here (before any node starts).
     :raises KeyboardInterrupt: at SIGINT or SIGTERM, once the nodes are stopped.
     """
     urdf = talos_urdf()
     joint_names = list(RobotModel(urdf).joint_names)
+    base_pose_type = stage_values(ESTIMATOR_PARAMETERS, read_parameter_file(
+        config, 'contact_estimator').__getitem__)['base_pose_type']
     bin_dir = Path(sys.executable).parent
     # Ctrl-C (the nodes get it too) or SIGTERM: stop feeding, stop the nodes, and say so.
     with stop_requests() as stop_requested:
@@ -178,8 +182,7 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
                      for name in LAYOUTS[layout]]
         context = Context()
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
-        feeder = _Feeder(context, joint_names, stop_requested, read_parameter_file(
-            config, 'contact_estimator').get('base_pose_type', 'pose_stamped'))
+        feeder = _Feeder(context, joint_names, stop_requested, base_pose_type)
         try:
             feeder.description.publish(String(data=urdf))
             warm_until = time.monotonic() + 30.0

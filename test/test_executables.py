@@ -223,3 +223,15 @@ def test_the_latency_benchmark_feeds_the_base_pose_type_the_file_says(base_pose_
         feeder.node.destroy_node()
     finally:
         rclpy.try_shutdown(context=context)
+
+
+def test_an_invalid_base_pose_type_ends_the_latency_benchmark_before_any_node(tmp_path):
+    config = tmp_path / 'bad.yaml'
+    config.write_text(TALOS_CONFIG.read_text().replace(
+        'ros__parameters:\n', 'ros__parameters:\n    base_pose_type: tf\n', 1))
+    completed = subprocess.run([str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor',
+                                '--config', str(config)], capture_output=True, text=True,
+                               timeout=60)
+    assert (completed.returncode, completed.stdout) == (2, '')
+    assert completed.stderr == ("balance-monitor latency: parameter 'base_pose_type': expected "
+                                "'pose_stamped' or 'odometry', got 'tf'\n")
