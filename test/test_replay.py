@@ -22,7 +22,7 @@ from conftest import REPOSITORY
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
@@ -58,7 +58,7 @@ def read_outputs(bag, topic):
 
 
 def copy_bag(source: Path, target: Path, rename=None, edit=None, msgtypes=None,
-             storage=StoragePlugin.MCAP) -> Path:
+             storage=StoragePlugin.MCAP, compression=None) -> Path:
     """
     Copy a bag, topics renamed and messages edited on the way.
 
@@ -66,9 +66,12 @@ def copy_bag(source: Path, target: Path, rename=None, edit=None, msgtypes=None,
     :param edit: ``(full topic name, raw bytes) -> raw bytes``.
     :param msgtypes: full topic name -> its new message type, for the topics ``edit`` turns
         into another type.
+    :param compression: a ``CompressionMode`` (zstd), as ``ros2 bag record`` may write.
     """
-    with AnyReader([source], default_typestore=TYPESTORE) as reader, \
-            Writer(target, version=9, storage_plugin=storage) as writer:
+    writer = Writer(target, version=9, storage_plugin=storage)
+    if compression is not None:
+        writer.set_compression(compression, CompressionFormat.ZSTD)
+    with AnyReader([source], default_typestore=TYPESTORE) as reader, writer:
         connections = {c.id: writer.add_connection(
             rename(c.topic) if rename else c.topic, (msgtypes or {}).get(c.topic, c.msgtype),
             typestore=TYPESTORE, offered_qos_profiles=c.ext.offered_qos_profiles)
@@ -169,6 +172,22 @@ def test_a_recording_whose_base_pose_is_odometry_replays_as_with_pose_stamped(
     # Every output the same, byte for byte (the timings in /diagnostics aside).
     assert without_timings(tmp_path / 'from_odometry') == \
         without_timings(tmp_path / 'from_pose_stamped')
+
+
+@pytest.mark.parametrize('storage, compression', [
+    (StoragePlugin.MCAP, CompressionMode.FILE), (StoragePlugin.MCAP, CompressionMode.MESSAGE),
+    (StoragePlugin.MCAP, CompressionMode.STORAGE),   # zstd chunks: --storage-preset-profile
+    (StoragePlugin.SQLITE3, CompressionMode.MESSAGE)])
+def test_a_compressed_recording_replays_as_the_plain_one(single_support, tmp_path, storage,
+                                                         compression):
+    # What ros2 bag record writes with --compression-mode, or MCAP's zstd presets.
+    bag, _ = single_support
+    compressed = copy_bag(bag, tmp_path / 'compressed', storage=storage,
+                          compression=compression)
+    Replay(compressed, tmp_path / 'from_compressed', end_s=1.0).run()
+    Replay(bag, tmp_path / 'from_plain', end_s=1.0).run()
+    assert without_timings(tmp_path / 'from_compressed') == \
+        without_timings(tmp_path / 'from_plain')
 
 
 def without_timings(bag):
