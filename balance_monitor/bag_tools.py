@@ -14,6 +14,7 @@ from pathlib import Path
 import time
 from typing import Dict, Optional, Sequence
 
+from balance_monitor.rosbag_files import open_rosbag2, UnreadableRecording
 from balance_monitor.stop_signals import stop_requests
 from msg_conversions.factory import RclpyFactory
 import rclpy
@@ -22,9 +23,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
                        ReliabilityPolicy)
-from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.interfaces import QosDurability, QosReliability
-from rosbags.rosbag2 import ReaderError, StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
 LATCHED_TOPICS = ('robot_description', 'region/polygon')
@@ -103,11 +103,9 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
     with _stop_requests(own_context) as stop_requested:
         try:
             try:
-                reader = AnyReader([Path(bag)], default_typestore=typestore)
-                reader.open()
-            except (ReaderError, AnyReaderError, OSError, ValueError, KeyError) as error:
-                raise BagToolError(f'{bag}: not a readable rosbag2 recording ({error})'
-                                   ) from None
+                reader = open_rosbag2(Path(bag), typestore)
+            except UnreadableRecording as error:
+                raise BagToolError(str(error)) from None
             try:
                 connections = _chosen(bag, reader.connections, topics)
                 publishers = {}

@@ -24,8 +24,9 @@ from balance_monitor.config import BASE_POSE_TYPES, ConfigError, read_config, ST
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M, Margin
 from balance_monitor.output_folder import written_whole
 from balance_monitor.pipeline import Pipeline, Rejection
-from balance_monitor.replay_source import (CORRUPT, corrupt_recording, ESTIMATOR, open_bag,
+from balance_monitor.replay_source import (corrupt_recording, ESTIMATOR, open_bag,
                                            ReplayError, run_estimator)
+from balance_monitor.rosbag_files import CORRUPT
 from balance_monitor.topic_names import (INPUT_TOPICS, is_topic_name, namespace_name,
                                          resolve_topic)
 from msg_conversions.common import Stamp

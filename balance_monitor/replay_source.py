@@ -16,21 +16,17 @@ import multiprocessing
 import os
 from pathlib import Path
 import signal
-import struct
 import traceback
 from typing import Collection, Iterator, List, Mapping, NamedTuple, Optional, Tuple
 
 from balance_monitor.pipeline import Pipeline, Rejection
+from balance_monitor.rosbag_files import CORRUPT, open_rosbag2, UnreadableRecording
 from msg_conversions.diagnostics import Health
 from msg_conversions.factory import RosbagsFactory
-from rosbags.highlevel import AnyReader, AnyReaderError
-from rosbags.rosbag2 import ReaderError
+from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 
 DIAGNOSTICS_PERIOD_NS = 10**9
-# What a bad bag makes rosbags raise, besides its own errors.
-CORRUPT = (ReaderError, AnyReaderError, struct.error, EOFError, KeyError, IndexError,
-           ValueError, AssertionError, OverflowError)
 ESTIMATOR = 'contact_estimator'
 # Messages sent to the replay together: fewer, larger sends cost the two processes less.
 BATCH_SIZE = 128
@@ -70,13 +66,11 @@ def corrupt_recording(bag: Path, error: Exception) -> ReplayError:
 
 
 def open_bag(bag: Path, typestore) -> AnyReader:
-    """Open a bag with rosbags; raise :class:`ReplayError` if it cannot be read."""
+    """Open a rosbag2 with rosbags; raise :class:`ReplayError` if it cannot be read."""
     try:
-        reader = AnyReader([bag], default_typestore=typestore)
-        reader.open()
-    except CORRUPT + (OSError,) as error:
-        raise ReplayError(f'{bag}: not a readable rosbag2 recording ({error})') from None
-    return reader
+        return open_rosbag2(bag, typestore)
+    except UnreadableRecording as error:
+        raise ReplayError(str(error)) from None
 
 
 def estimated_inputs(bag: Path, topics: Mapping[int, str], parameters: dict,

@@ -22,6 +22,7 @@ from conftest import REPOSITORY
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
+from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 import yaml
@@ -188,6 +189,42 @@ def test_a_compressed_recording_replays_as_the_plain_one(single_support, tmp_pat
     Replay(bag, tmp_path / 'from_plain', end_s=1.0).run()
     assert without_timings(tmp_path / 'from_compressed') == \
         without_timings(tmp_path / 'from_plain')
+
+
+def test_a_ros1_bag_is_refused_with_the_command_that_converts_it(
+        single_support, tmp_path, capsys):
+    # Labs' older recordings: ROS 1 messages are not CDR. rosbags converts them.
+    bag, _ = single_support
+    ros1 = tmp_path / 'run.bag'
+    ros1_types = get_typestore(Stores.ROS1_NOETIC)
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader, Writer1(ros1) as writer:
+        connections = {c.id: writer.add_connection(c.topic, c.msgtype, typestore=ros1_types)
+                       for c in reader.connections}
+        for connection, time_ns, raw in reader.messages():
+            writer.write(connections[connection.id], time_ns,
+                         TYPESTORE.cdr_to_ros1(raw, connection.msgtype))
+    converted = tmp_path / 'run_ros2'
+    for command in (['replay', str(ros1), '-o', str(tmp_path / 'out')], ['play', str(ros1)]):
+        assert main(command) == 2
+        assert capsys.readouterr().err == (
+            f'balance-monitor {command[0]}: {ros1}: a ROS 1 bag: convert it to rosbag2 first '
+            f'(rosbags-convert --src {ros1} --dst {converted}, installed with '
+            'balance_monitor) and use that\n')
+    assert not (tmp_path / 'out').exists()
+    # What it says to run, run: the converted bag replays as the rosbag2 it came from.
+    subprocess.run([str(Path(sys.executable).parent / 'rosbags-convert'), '--src', str(ros1),
+                    '--dst', str(converted), '--dst-typestore', 'ros2_jazzy'], check=True,
+                   capture_output=True, timeout=120)
+    Replay(converted, tmp_path / 'from_ros1', end_s=1.0).run()
+    Replay(bag, tmp_path / 'from_ros2', end_s=1.0).run()
+    # A ROS 1 bag orders the messages of one instant its own way: the first joint state may
+    # come before its wrenches and wait for them, and the polygon is then the next frame's.
+    from_ros1 = {t: m.data for t, m in read_outputs(tmp_path / 'from_ros1', 'region/margin')}
+    from_ros2 = {t: m.data for t, m in read_outputs(tmp_path / 'from_ros2', 'region/margin')}
+    assert len(from_ros1) >= len(from_ros2) - 1 and set(from_ros1) <= set(from_ros2)
+    differences = sorted(abs(value - from_ros2[t]) for t, value in from_ros1.items())
+    # And the foot lifted one frame later, where its wrench came after its joint state.
+    assert differences[-2] <= 1e-3 and differences[-1] < 0.05, differences[-3:]
 
 
 def without_timings(bag):

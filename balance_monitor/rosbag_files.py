@@ -1,0 +1,44 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+The recordings the package reads: rosbag2 folders or files (MCAP or sqlite3), with rosbags.
+
+rosbags opens ROS 1 bags too, but their messages are ROS 1-serialized, not the CDR that the
+stages read and DDS carries: they are refused, with the command that converts them.
+"""
+
+from pathlib import Path
+import struct
+
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.rosbag2 import ReaderError
+from rosbags.serde import SerdeError
+
+# What a bad bag makes rosbags raise, besides its own errors.
+CORRUPT = (ReaderError, AnyReaderError, SerdeError, struct.error, EOFError, KeyError,
+           IndexError, ValueError, AssertionError, OverflowError)
+
+
+class UnreadableRecording(ValueError):
+    """A recording cannot be read; the message is one line naming it and why."""
+
+
+def open_rosbag2(bag: Path, typestore) -> AnyReader:
+    """
+    Open a rosbag2 recording with rosbags.
+
+    :param typestore: the message types its connections are read with.
+    :raises UnreadableRecording: not a recording rosbags can open, or a ROS 1 bag.
+    """
+    try:
+        reader = AnyReader([Path(bag)], default_typestore=typestore)
+        reader.open()
+    except CORRUPT + (OSError,) as error:
+        raise UnreadableRecording(f'{bag}: not a readable rosbag2 recording ({error})') from None
+    if not reader.is2:
+        reader.close()
+        converted = Path(bag).parent / (Path(bag).with_suffix('').name + '_ros2')
+        raise UnreadableRecording(f'{bag}: a ROS 1 bag: convert it to rosbag2 first '
+                                  f'(rosbags-convert --src {bag} --dst {converted}, installed '
+                                  'with balance_monitor) and use that')
+    return reader
