@@ -129,7 +129,7 @@ def _pose_reading(stamp: Stamp, frame_id: str, values: tuple, topic: str, field:
                   child_frame_id: str = '') -> PoseReading:
     position = finite_array(values[:3], f'{topic}: {field}.position')
     quaternion = finite_array(values[3:], f'{topic}: {field}.orientation')
-    norm = math.sqrt(float(quaternion @ quaternion))
+    norm = math.hypot(*values[3:])   # no overflow for components near the float limit
     if norm < 1e-6:
         raise MessageError(f'{topic}: {field}.orientation: quaternion of zero norm')
     return PoseReading(stamp, frame_id, position, quaternion / norm, child_frame_id)

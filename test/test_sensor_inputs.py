@@ -3,6 +3,7 @@
 """The sensor inputs read from CDR bytes, against what rclpy and rosbags serialize."""
 
 import math
+import warnings
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from msg_conversions.common import MessageError, Stamp
@@ -113,6 +114,17 @@ def test_every_truncation_is_a_message_error():
         with pytest.raises(MessageError, match='base_pose: truncated message'):
             read_odometry_pose(data[:length], 'base_pose')
     assert read_odometry_pose(data, 'base_pose').child_frame_id == 'base_link'
+
+
+def test_a_quaternion_near_the_float_limit_is_normalised_without_overflow():
+    # Its squared norm overflowed to inf (a RuntimeWarning), and the quaternion became 0.
+    pose = PoseStamped()
+    pose.pose.orientation.z = pose.pose.orientation.w = 1e300
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        reading = read_pose_stamped(serialize_message(pose), 'base_pose')
+    assert reading.orientation_xyzw.tolist() == pytest.approx([0.0, 0.0, 0.5 ** 0.5,
+                                                               0.5 ** 0.5])
 
 
 def test_other_encodings_and_bad_values_name_the_field():
