@@ -51,6 +51,7 @@ OUTPUT_TYPES = {
     'region/polygon': 'geometry_msgs/msg/PolygonStamped',
     'region/margin': 'std_msgs/msg/Float64',
     'region/target_margin': 'std_msgs/msg/Float64',
+    'region/commanded_margin': 'std_msgs/msg/Float64',
     'region/markers': 'visualization_msgs/msg/MarkerArray',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }

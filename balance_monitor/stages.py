@@ -507,11 +507,18 @@ class RegionStage(WeightedStage):
         return []
 
     def on_commanded(self, message) -> List[Output]:
-        """Keep the commanded CoM for the markers (until input_timeout_s without one)."""
+        """
+        Publish the commanded CoM's margin; keep it for the markers.
+
+        It is drawn until ``input_timeout_s`` of measured-CoM stamps pass without one.
+        """
         require_frame(message.header.frame_id, self.world_frame, 'com_commanded')
         self.commanded_m = read_point(message, 'com_commanded')
         self._commanded_at_s = self._com_stamp_s
-        return []
+        result = self.tracker.margin(self.commanded_m)
+        if result is None or result.distance_m is None:   # no region yet, or an empty one
+            return []
+        return [('region/commanded_margin', float64_cdr(result.distance_m))]
 
 
 def build_estimator_stage(factory: MessageFactory, lookup) -> EstimatorStage:

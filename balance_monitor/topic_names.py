@@ -13,7 +13,7 @@ import re
 INPUT_TOPICS = ('robot_description', 'joint_states', 'base_pose', 'com_commanded')
 OUTPUT_TOPICS = ('contacts', 'contacts/frames', 'com', 'com_target', 'chebyshev/radius',
                  'chebyshev/com_radius', 'region/polygon', 'region/margin',
-                 'region/target_margin', 'region/markers')
+                 'region/target_margin', 'region/commanded_margin', 'region/markers')
 # A ROS 2 topic name: relative, absolute (/) or private (~/); tokens of letters, digits and
 # underscores, none starting with a digit (substitutions such as {node} are not taken).
 _TOPIC_NAME = re.compile(r'(~/|/)?[A-Za-z_][A-Za-z0-9_]*(/[A-Za-z_][A-Za-z0-9_]*)*')

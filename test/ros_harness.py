@@ -40,7 +40,8 @@ OUTPUTS = {
     'contacts': PointCloud2, 'contacts/frames': PoseArray, 'com': PointStamped,
     'com_target': PointStamped, 'chebyshev/radius': Float64,
     'chebyshev/com_radius': Float64, 'region/polygon': PolygonStamped,
-    'region/margin': Float64, 'region/target_margin': Float64, 'region/markers': MarkerArray,
+    'region/margin': Float64, 'region/target_margin': Float64,
+    'region/commanded_margin': Float64, 'region/markers': MarkerArray,
     '/diagnostics': DiagnosticArray,
 }
 

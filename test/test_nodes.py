@@ -9,7 +9,7 @@ from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.monitor import NODE_CLASSES
 from balance_monitor.polygon import PolygonComputer
-from geometry_msgs.msg import PoseArray
+from geometry_msgs.msg import PointStamped, PoseArray
 from msg_conversions.contacts import contacts_from_cloud
 from msg_conversions.sensor_inputs import JointStateReader
 import numpy as np
@@ -120,6 +120,13 @@ def test_polygon_and_margin_equal_the_core(harness):
     com = harness.last('com').point
     assert harness.last('region/margin').data == pytest.approx(
         signed_distance_m(core, (com.x, com.y)), abs=1e-9)
+    # A whole-body controller's commanded CoM, 4 cm ahead: its margin too.
+    command = PointStamped()
+    command.header.frame_id, command.point.x, command.point.y = 'world', com.x + 0.04, com.y
+    assert publish_until(harness, lambda: harness.commanded.publish(command),
+                         lambda: harness.last('region/commanded_margin') is not None)
+    assert harness.last('region/commanded_margin').data == pytest.approx(
+        signed_distance_m(core, (com.x + 0.04, com.y)), abs=1e-9)
 
 
 def test_margin_changes_sign_when_the_base_tilts(harness):

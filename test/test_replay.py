@@ -25,6 +25,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.rosbag1 import Writer as Writer1
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
+from scipy.spatial import ConvexHull
 import yaml
 
 CONFIG = REPOSITORY / 'config' / 'talos.yaml'
@@ -59,7 +60,7 @@ def read_outputs(bag, topic):
 
 
 def copy_bag(source: Path, target: Path, rename=None, edit=None, msgtypes=None,
-             storage=StoragePlugin.MCAP, compression=None) -> Path:
+             storage=StoragePlugin.MCAP, compression=None, added=None) -> Path:
     """
     Copy a bag, topics renamed and messages edited on the way.
 
@@ -68,6 +69,7 @@ def copy_bag(source: Path, target: Path, rename=None, edit=None, msgtypes=None,
     :param msgtypes: full topic name -> its new message type, for the topics ``edit`` turns
         into another type.
     :param compression: a ``CompressionMode`` (zstd), as ``ros2 bag record`` may write.
+    :param added: a topic to add: ``(full name, type, [(log time [ns], message object)])``.
     """
     writer = Writer(target, version=9, storage_plugin=storage)
     if compression is not None:
@@ -77,9 +79,16 @@ def copy_bag(source: Path, target: Path, rename=None, edit=None, msgtypes=None,
             rename(c.topic) if rename else c.topic, (msgtypes or {}).get(c.topic, c.msgtype),
             typestore=TYPESTORE, offered_qos_profiles=c.ext.offered_qos_profiles)
             for c in reader.connections}
-        for connection, time_ns, raw in reader.messages():
-            writer.write(connections[connection.id], time_ns,
-                         edit(connection.topic, raw) if edit else raw)
+        rows = [(time_ns, connections[connection.id],
+                 edit(connection.topic, raw) if edit else raw)
+                for connection, time_ns, raw in reader.messages()]
+        if added:
+            topic, msgtype, messages = added
+            connection = writer.add_connection(topic, msgtype, typestore=TYPESTORE)
+            rows += [(time_ns, connection, TYPESTORE.serialize_cdr(message, msgtype))
+                     for time_ns, message in messages]
+        for time_ns, connection, raw in sorted(rows, key=lambda row: row[0]):
+            writer.write(connection, time_ns, raw)
     return target
 
 
@@ -189,6 +198,36 @@ def test_a_compressed_recording_replays_as_the_plain_one(single_support, tmp_pat
     Replay(bag, tmp_path / 'from_plain', end_s=1.0).run()
     assert without_timings(tmp_path / 'from_compressed') == \
         without_timings(tmp_path / 'from_plain')
+
+
+def test_a_recorded_commanded_com_gets_its_margin_against_the_polygon_of_its_time(
+        single_support, tmp_path):
+    bag, _ = single_support
+    types = TYPESTORE.types
+    with AnyReader([bag], default_typestore=TYPESTORE) as reader:
+        first_ns = reader.start_time
+    commands = []
+    for index in range(1, 20):   # every 0.2 s, from 0.2 s: 2 cm off the foot's centre line
+        time_ns = first_ns + index * 200_000_000 + 1
+        stamp = types['builtin_interfaces/msg/Time'](sec=time_ns // 10**9,
+                                                     nanosec=time_ns % 10**9)
+        commands.append((time_ns, types['geometry_msgs/msg/PointStamped'](
+            header=types['std_msgs/msg/Header'](stamp=stamp, frame_id='world'),
+            point=types['geometry_msgs/msg/Point'](x=0.0, y=0.1 + 0.002 * index, z=0.9))))
+    commanded = copy_bag(bag, tmp_path / 'commanded', added=(
+        '/com_commanded', 'geometry_msgs/msg/PointStamped', commands))
+    report = Replay(commanded, tmp_path / 'out').run()
+    margins = read_outputs(tmp_path / 'out', 'region/commanded_margin')
+    assert report['topics']['region/commanded_margin'] == len(margins) == len(commands)
+    polygons = read_outputs(tmp_path / 'out', 'region/polygon')
+    for (time_ns, margin_message), (_, command) in zip(margins, commands):
+        polygon = [polygon for polygon_ns, polygon in polygons if polygon_ns <= time_ns][-1]
+        hull = ConvexHull([(point.x, point.y) for point in polygon.polygon.points])
+        # Inside (all of them are): the distance to the nearest edge's line. The published
+        # vertices are float32: to within a few µm.
+        inside_m = -np.max(hull.equations[:, :2] @ (command.point.x, command.point.y)
+                           + hull.equations[:, 2])
+        assert 0.0 < margin_message.data == pytest.approx(inside_m, abs=1e-5)
 
 
 def test_a_ros1_bag_is_refused_with_the_command_that_converts_it(

@@ -20,7 +20,7 @@ from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
 from msg_conversions.diagnostics import ERROR, OK, STALE, WARN
 from msg_conversions.factory import RosbagsFactory
-from msg_conversions.serialized import point_stamped_cdr
+from msg_conversions.serialized import point_stamped_cdr, read_float64
 import numpy as np
 import pytest
 from ros_harness import TALOS_CONFIG
@@ -342,6 +342,25 @@ def test_a_new_robot_description_keeps_the_contacts_from_its_first_frame():
     assert stage.drain_events()[-1].startswith('robot model')
     # The readings of the frame before the new model's first joint state count.
     assert read_contacts(stand(stage, 1.002)['contacts']).indices == (0, 1)
+
+
+def commanded(x_m: float, y_m: float):
+    """Return a commanded CoM, as a controller publishes it (a PointStamped object)."""
+    return FACTORY.make('geometry_msgs/msg/PointStamped',
+                        header=header(FACTORY, Stamp(1, 0), 'world'),
+                        point=FACTORY.make('geometry_msgs/msg/Point', x=x_m, y=y_m, z=0.9))
+
+
+def test_the_commanded_com_gets_its_margin():
+    # The region of the feet is their hull, |x| <= 0.1 m and |y| <= 0.15 m.
+    stage = region_on_two_feet()
+    for (x_m, y_m), expected_m in (((0.03, 0.05), 0.07), ((0.13, 0.0), -0.03)):
+        (topic, data), = stage.on_commanded(commanded(x_m, y_m))
+        assert topic == 'region/commanded_margin'
+        assert read_float64(data, topic) == pytest.approx(expected_m, abs=1e-9)
+    lookup = read_parameter_file(TALOS_CONFIG, 'balance_region')
+    no_region = build_region_stage(FACTORY, {**lookup, 'mass': 90.0}.__getitem__)
+    assert no_region.on_commanded(commanded(0.0, 0.0)) == []   # no contact set yet
 
 
 def test_a_commanded_com_that_stops_coming_is_no_longer_drawn():

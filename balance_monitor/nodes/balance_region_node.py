@@ -5,7 +5,8 @@ balance_region: the static-equilibrium polygon, the margins and the RViz markers
 
 Subscribes ``contacts`` (the polygon is recomputed only when the set changes beyond
 ``contact_tolerance``), ``com`` (``region/margin`` on every message), ``com_target`` and
-``chebyshev/com_radius`` (``region/target_margin``), ``com_commanded`` (drawn only) and
+``chebyshev/com_radius`` (``region/target_margin``), ``com_commanded`` (drawn, and
+``region/commanded_margin``) and
 ``robot_description`` (its mass counts while ``mass`` is 0). Publishes ``region/polygon``
 (PolygonStamped, transient-local), the margins (Float64 [m], positive inside) and
 ``region/markers`` at most at ``markers_rate``. The work is
@@ -36,6 +37,7 @@ class BalanceRegionNode(BalanceNode):
         self.advertise({'region/polygon': (PolygonStamped, LATCHED_QOS),
                         'region/margin': (Float64, OUTPUT_QOS),
                         'region/target_margin': (Float64, OUTPUT_QOS),
+                        'region/commanded_margin': (Float64, OUTPUT_QOS),
                         'region/markers': (MarkerArray, OUTPUT_QOS)})
         self.subscribe_description()   # its mass counts whenever the mass parameter is 0
         stage = self.stage
