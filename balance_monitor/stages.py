@@ -492,11 +492,10 @@ class RegionStage(WeightedStage):
     def on_target(self, data: bytes) -> List[Output]:
         """Publish the target's margin (the target a serialized PointStamped)."""
         target = self._read_point(data, 'com_target').point_m
-        result = self.tracker.margin(target)
-        if result is None or result.distance_m is None:   # no region yet, or an empty one
-            return []
-        self.target_m = target
-        return [('region/target_margin', float64_cdr(result.distance_m))]
+        outputs = self._margin_output('region/target_margin', target)
+        if outputs:
+            self.target_m = target
+        return outputs
 
     def on_com_radius(self, data: bytes) -> List[Output]:
         """Keep r_com (a serialized Float64) for the circle."""
@@ -515,10 +514,14 @@ class RegionStage(WeightedStage):
         require_frame(message.header.frame_id, self.world_frame, 'com_commanded')
         self.commanded_m = read_point(message, 'com_commanded')
         self._commanded_at_s = self._com_stamp_s
-        result = self.tracker.margin(self.commanded_m)
-        if result is None or result.distance_m is None:   # no region yet, or an empty one
+        return self._margin_output('region/commanded_margin', self.commanded_m)
+
+    def _margin_output(self, topic: str, point_m) -> List[Output]:
+        """Return a point's margin on ``topic``; nothing without a region (none yet, empty)."""
+        result = self.tracker.margin(point_m)
+        if result is None or result.distance_m is None:
             return []
-        return [('region/commanded_margin', float64_cdr(result.distance_m))]
+        return [(topic, float64_cdr(result.distance_m))]
 
 
 def build_estimator_stage(factory: MessageFactory, lookup) -> EstimatorStage:
