@@ -3,27 +3,27 @@
 """A bag folder written under a temporary name, so that a failed or interrupted run leaves none."""
 
 import contextlib
-import os
 from pathlib import Path
 import shutil
+import tempfile
 from typing import Iterator
 
 
 @contextlib.contextmanager
 def written_whole(out: Path) -> Iterator[Path]:
     """
-    Give a hidden sibling of ``out`` to write into; rename it to ``out`` if the block succeeds.
+    Give a folder named as ``out`` inside a hidden sibling; move it to ``out`` on success.
 
     If the block raises (an error, Ctrl-C), the sibling and what it holds are removed, and
-    ``out`` is never created: a half-written bag would look like a whole one.
+    ``out`` is never created: a half-written bag would look like a whole one. The folder has
+    ``out``'s name because rosbags names a bag's files after its folder (``out/out.mcap``).
 
-    :param out: the folder to create (its parent must exist).
+    :param out: the folder to create (its parent must exist; the block creates the folder).
     """
     out = Path(out)
-    partial = out.parent / f'.{out.name}.partial-{os.getpid()}'
+    staging = Path(tempfile.mkdtemp(prefix=f'.{out.name}.partial-', dir=out.parent))
     try:
-        yield partial
-        partial.rename(out)
+        yield staging / out.name
+        (staging / out.name).rename(out)
     finally:
-        if partial.exists():
-            shutil.rmtree(partial, ignore_errors=True)
+        shutil.rmtree(staging, ignore_errors=True)

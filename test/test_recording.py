@@ -119,3 +119,7 @@ def test_an_interrupted_recording_leaves_no_bag(tmp_path, monkeypatch):
     monkeypatch.undo()
     recording.make_recording(tmp_path / 'bag', CONFIG, 'single_support', rate_hz=25.0)
     assert sorted(path.name for path in tmp_path.iterdir()) == ['bag']
+    # The data file named after the bag, not after its temporary folder (once a hidden
+    # '.bag.partial-<pid>.mcap' that `ls` did not show).
+    written = sorted(path.name for path in (tmp_path / 'bag').iterdir())
+    assert written == ['bag.mcap', 'metadata.yaml']

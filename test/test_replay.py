@@ -127,7 +127,9 @@ def test_replay_round_trip_writes_every_output_with_input_stamps(single_support,
         source = copy_bag(bag, tmp_path / 'sqlite_bag', storage=StoragePlugin.SQLITE3)
     out = tmp_path / 'out'
     report = Replay(source, out, storage=storage).run()
-    assert (out / 'metadata.yaml').is_file()
+    # Named as ros2 bag names a bag's files: after its folder.
+    assert sorted(path.name for path in out.iterdir()) == [
+        'metadata.yaml', 'out.mcap' if storage == 'mcap' else 'out.db3']
     assert not list(tmp_path.glob('.out.partial-*'))
     frames = int(4.0 * RATE_HZ)
     for topic in ('contacts', 'com', 'chebyshev/radius', 'chebyshev/com_radius'):
