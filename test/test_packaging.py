@@ -3,8 +3,10 @@
 """The package as ROS 2 tools see it: colcon install tree, package.xml, linters, licences."""
 
 import os
+import runpy
 import subprocess
 import sys
+import types
 
 from ament_flake8.main import main_with_errors as flake8_main
 from ament_pep257.main import main as pep257_main
@@ -19,7 +21,7 @@ import yaml
 
 EXECUTABLES = ['balance-monitor', 'contact_estimator', 'chebyshev_solver', 'balance_region',
                'monitor']
-PYTHON_DIRS = ['balance_monitor', 'msg_conversions', 'test']
+PYTHON_DIRS = ['balance_monitor', 'msg_conversions', 'test', 'launch']
 
 
 def python_files():
@@ -87,6 +89,104 @@ def test_colcon_build_gives_the_install_tree_ros2_run_needs(tmp_path):
                          env=dict(os.environ, PYTHONPATH=str(next(prefix.rglob(
                              'site-packages')))))
     assert run.returncode == 0, run.stderr
+    # The installed launch file starts installed executables with the installed parameter file.
+    launch_file = prefix / 'share' / 'balance_monitor' / 'launch' / 'balance_monitor.launch.py'
+    share = prefix / 'share' / 'balance_monitor'
+    talos = str(share / 'config' / 'talos.yaml')
+    assert launched(launch_file, share, {}) == [('monitor', '', [talos])]
+    three = launched(launch_file, share, {'separate_processes': 'true', 'namespace': 'robot1',
+                                          'config': str(share / 'config' / 'g1.yaml')})
+    assert three == [(name, 'robot1', [str(share / 'config' / 'g1.yaml')])
+                     for name in ('contact_estimator', 'chebyshev_solver', 'balance_region')]
+    for executable, _, parameter_files in three + launched(launch_file, share, {}):
+        path = prefix / 'lib' / 'balance_monitor' / executable
+        assert path.is_file() and os.access(path, os.X_OK), executable
+        assert all(os.path.isfile(path) for path in parameter_files)
+    with pytest.raises(AssertionError, match='separate_processes: yes'):
+        launched(launch_file, share, {'separate_processes': 'yes'})
+
+
+class _Recorded:
+    """A stand-in for a launch class: keeps what it was built with."""
+
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+def _stub_launch_modules() -> dict:
+    """
+    Return stand-ins for the modules of launch and launch_ros, which PyPI does not have.
+
+    Each class the launch file uses records its arguments, for :func:`launched` to evaluate
+    as ``ros2 launch`` would. The names are Jazzy's; a class the file names that is not here
+    (a typo, or one of another distribution) fails the import.
+    """
+    classes = {name: type(name, (_Recorded,), {}) for name in (
+        'LaunchDescription', 'DeclareLaunchArgument', 'IfCondition', 'UnlessCondition',
+        'LaunchConfiguration', 'PathJoinSubstitution', 'Node', 'FindPackageShare')}
+    members = {'launch': ['LaunchDescription'], 'launch.actions': ['DeclareLaunchArgument'],
+               'launch.conditions': ['IfCondition', 'UnlessCondition'],
+               'launch.substitutions': ['LaunchConfiguration', 'PathJoinSubstitution'],
+               'launch_ros': [], 'launch_ros.actions': ['Node'],
+               'launch_ros.substitutions': ['FindPackageShare']}
+    modules = {}
+    for module_name, names in members.items():
+        module = modules[module_name] = types.ModuleType(module_name)
+        module.__dict__.update({name: classes[name] for name in names})
+    return modules
+
+
+def launched(launch_file, share, arguments: dict) -> list:
+    """
+    Return ``(executable, namespace, parameter files)`` of each node a launch file starts.
+
+    :param share: what ``FindPackageShare('balance_monitor')`` finds.
+    :param arguments: the ``name:=value`` given on the command line.
+    """
+    saved = {name: sys.modules.get(name) for name in _stub_launch_modules()}
+    sys.modules.update(_stub_launch_modules())
+    try:
+        description = runpy.run_path(str(launch_file))['generate_launch_description']()
+    finally:
+        for name, module in saved.items():
+            if module is None:
+                sys.modules.pop(name)
+            else:
+                sys.modules[name] = module
+    entities = description.args[0]
+    declared = {entity.args[0]: entity.kwargs for entity in entities
+                if type(entity).__name__ == 'DeclareLaunchArgument'}
+    assert set(arguments) <= set(declared), 'undeclared arguments'
+    values = {name: arguments.get(name, declaration.get('default_value'))
+              for name, declaration in declared.items()}
+    for name, declaration in declared.items():
+        choices = declaration.get('choices')
+        assert choices is None or values[name] in choices, f'{name}: {values[name]}'
+
+    def evaluated(value) -> str:
+        kind = type(value).__name__
+        if isinstance(value, str):
+            return value
+        if kind == 'LaunchConfiguration':
+            return evaluated(values[value.args[0]])
+        if kind == 'PathJoinSubstitution':
+            return os.path.join(*map(evaluated, value.args[0]))
+        assert kind == 'FindPackageShare' and value.args == ('balance_monitor',), kind
+        return str(share)
+
+    started = []
+    for node in entities:
+        if type(node).__name__ != 'Node':
+            continue
+        condition = node.kwargs['condition']
+        flag = evaluated(condition.args[0])
+        assert flag in ('true', 'false')
+        if (flag == 'true') == (type(condition).__name__ == 'IfCondition'):
+            # A name would rename every node of monitor's process (and their parameters).
+            assert node.kwargs['package'] == 'balance_monitor' and 'name' not in node.kwargs
+            started.append((node.kwargs['executable'], evaluated(node.kwargs['namespace']),
+                            [evaluated(path) for path in node.kwargs['parameters']]))
+    return started
 
 
 def test_the_rviz_configuration_shows_what_the_nodes_publish_with_qos_they_offer():
