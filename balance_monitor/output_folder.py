@@ -18,9 +18,11 @@ def written_whole(out: Path) -> Iterator[Path]:
     ``out`` is never created: a half-written bag would look like a whole one. The folder has
     ``out``'s name because rosbags names a bag's files after its folder (``out/out.mcap``).
 
-    :param out: the folder to create (its parent must exist; the block creates the folder).
+    :param out: the folder to create (the block creates it; its parents are made here, as
+        rosbags makes them).
     """
     out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=f'.{out.name}.partial-', dir=out.parent))
     try:
         yield staging / out.name

@@ -123,3 +123,10 @@ def test_an_interrupted_recording_leaves_no_bag(tmp_path, monkeypatch):
     # '.bag.partial-<pid>.mcap' that `ls` did not show).
     written = sorted(path.name for path in (tmp_path / 'bag').iterdir())
     assert written == ['bag.mcap', 'metadata.yaml']
+
+
+def test_a_recording_goes_into_folders_made_for_it(tmp_path):
+    # As rosbags makes a bag's parents: `make-recording out/recording` on a fresh clone.
+    recording.make_recording(tmp_path / 'new' / 'bag', CONFIG, 'single_support', rate_hz=25.0)
+    assert sorted(path.name for path in (tmp_path / 'new').iterdir()) == ['bag']
+    assert (tmp_path / 'new' / 'bag' / 'bag.mcap').is_file()
