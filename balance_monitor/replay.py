@@ -506,6 +506,7 @@ class Replay:
         """Build the summary of the run (fields described in the README)."""
         timeline = self.timeline
         margins, times = timeline.margin.values, timeline.margin.times_s
+        frames_s = timeline.com_radius.times_s   # the solver answers every frame
         target_margins = timeline.target_margin.values
         radii = timeline.com_radius.at(timeline.target_margin.times_s)
         inside = (target_margins > 0.0) & ~np.isnan(radii)
@@ -519,6 +520,8 @@ class Replay:
                 'negative_intervals': intervals_below(times, margins, 0.0),
                 'thin_m': self.thin_margin_m,
                 'thin_intervals': intervals_below(times, margins, self.thin_margin_m),
+                'no_region_intervals': intervals_where(
+                    frames_s, np.isnan(timeline.margin.at(frames_s))),
             },
             'conservativeness': {'p50': _percentile(conservativeness, 50),
                                  'max': _stat(np.max, conservativeness)},
@@ -548,8 +551,12 @@ def _percentile(values: np.ndarray, percent: float) -> Optional[float]:
 def intervals_below(times_s: np.ndarray, margins_m: np.ndarray,
                     threshold_m: float) -> List[List[float]]:
     """Return the [first, last] times [s] of each run of margins below a threshold [m]."""
-    below = np.asarray(margins_m) < threshold_m
-    edges = np.flatnonzero(np.diff(np.concatenate([[False], below, [False]]).astype(int)))
+    return intervals_where(times_s, np.asarray(margins_m) < threshold_m)
+
+
+def intervals_where(times_s: np.ndarray, holds: np.ndarray) -> List[List[float]]:
+    """Return the [first, last] times [s] of each run of frames where ``holds`` is true."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[False], holds, [False]]).astype(int)))
     return [[round(float(times_s[first]), 4), round(float(times_s[last - 1]), 4)]
             for first, last in zip(edges[::2], edges[1::2])]
 
@@ -565,10 +572,15 @@ def replay_summary(report: dict, out: Path) -> str:
                      for name, health in report['final_health'].items()
                      if health['level'] != 'OK')
     else:
+        thin = f'{margin["thin_m"]:.3f} m'
         lines += [f'margin: min {margin["min"]:.4f} m, p50 {margin["p50"]:.4f} m',
                   f'margin below zero from t = {crossing:.3f} s' if crossing is not None
                   else 'margin never below zero',
-                  _thin_line(margin)]
+                  _intervals_line(margin['thin_intervals'], f'margin below {thin}') or
+                  f'margin never below {thin}']
+        if margin['no_region_intervals']:   # frames the margins above leave out
+            lines.append(_intervals_line(margin['no_region_intervals'],
+                                         'no region (no contact set balances: no margin)'))
     lines.append(f'speed: {report["speed_x_realtime"]:.2f}x real time'
                  if report['speed_x_realtime'] else 'speed: n/a')
     if report['rejected_inputs']:
@@ -578,10 +590,10 @@ def replay_summary(report: dict, out: Path) -> str:
     return '\n'.join(lines)
 
 
-def _thin_line(margin: dict) -> str:
-    thin = margin['thin_intervals']
-    if not thin:
-        return f'margin never below {margin["thin_m"]:.3f} m'
-    seconds = sum(last - first for first, last in thin)
-    return (f'margin below {margin["thin_m"]:.3f} m in {len(thin)} interval(s), '
-            f'{seconds:.2f} s in all, the first from t = {thin[0][0]:.3f} s')
+def _intervals_line(intervals: List[List[float]], what: str) -> str:
+    """Say how many intervals, how long in all and the first; '' for none."""
+    if not intervals:
+        return ''
+    seconds = sum(last - first for first, last in intervals)
+    return (f'{what} in {len(intervals)} interval(s), {seconds:.2f} s in all, the first from '
+            f't = {intervals[0][0]:.3f} s')

@@ -313,6 +313,43 @@ def run_cli(capsys, *arguments):
     return status, captured.out, captured.err
 
 
+def test_frames_without_a_region_are_reported(single_support, tmp_path, capsys):
+    # The robot lifted for half a second: every sensor reads nothing, the contact set is
+    # empty, and so is the region; no margin is published. The report's margins leave those
+    # frames out, and once said nothing about them.
+    def lift(topic, raw):
+        if topic.endswith('_ft'):
+            message = TYPESTORE.deserialize_cdr(raw, 'geometry_msgs/msg/WrenchStamped')
+            stamp_s = message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+            if 1.0 <= stamp_s - first_stamp_s < 1.5:
+                message.wrench.force.z = 0.0
+                return TYPESTORE.serialize_cdr(message, 'geometry_msgs/msg/WrenchStamped')
+        return raw
+
+    stamp = read_outputs(single_support[0], '/joint_states')[0][1].header.stamp
+    first_stamp_s = stamp.sec + stamp.nanosec * 1e-9
+    lifted = copy_bag(single_support[0], tmp_path / 'lifted', edit=lift)
+    report_path = tmp_path / 'report.json'
+    status, output, _ = run_cli(capsys, 'replay', str(lifted), '-o', str(tmp_path / 'out'),
+                                '--report', str(report_path))
+    assert status == 0
+    report = json.loads(report_path.read_text())
+    # Independently: the frames whose contact set came out empty.
+    with AnyReader([lifted]) as reader:
+        start_ns = reader.start_time
+    clouds = read_outputs(tmp_path / 'out', '/contacts')
+    empty = np.array([cloud.width == 0 for _, cloud in clouds])
+    times_s = np.array([(time_ns - start_ns) * 1e-9 for time_ns, _ in clouds])
+    indices = np.flatnonzero(empty)
+    assert len(indices) and np.all(np.diff(indices) == 1)   # one run
+    first_s, last_s = round(times_s[indices[0]], 4), round(times_s[indices[-1]], 4)
+    assert 1.0 <= first_s < last_s < 1.6
+    assert report['margin']['no_region_intervals'] == [[first_s, last_s]]
+    assert report['topics']['region/margin'] == len(clouds) - len(indices)
+    assert (f'no region (no contact set balances: no margin) in 1 interval(s), '
+            f'{last_s - first_s:.2f} s in all, the first from t = {first_s:.3f} s' in output)
+
+
 def test_replay_refuses_an_existing_output(single_support, tmp_path, capsys):
     out = tmp_path / 'exists'
     out.mkdir()
