@@ -20,6 +20,7 @@ from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from rclpy.time import Time
 from ros_harness import Harness, STANDING_BASE_HEIGHT_M, talos_parameters
+from std_msgs.msg import String
 
 GRAVITY = 9.81
 STANDING_LOAD_N = {'left_foot': 440.0, 'right_foot': 440.0, 'left_hand': 0.0,
@@ -411,6 +412,34 @@ def test_a_namespaced_node_names_its_namespace_in_diagnostics():
         assert live.spin_until(lambda: any(
             (status.name, status.hardware_id) == ('robot1/chebyshev_solver', '/robot1')
             for array in live.received['/diagnostics'] for status in array.status))
+    finally:
+        live.close()
+
+
+def test_a_volatile_robot_description_is_named_as_why_the_node_waits():
+    # A robot_description published volatile (a script's default QoS) never reaches the
+    # transient-local subscription; the node said only "waiting for robot_description".
+    live = Harness([lambda context: NODE_CLASSES[0](
+        context=context, parameter_overrides=talos_parameters())])
+    try:
+        volatile = live.node.create_publisher(String, 'robot_description', 10)
+        estimator = live.nodes[0]
+
+        def reports():
+            estimator.publish_health()
+            live.spin_for(0.05)
+            return [status.message for array in live.received['/diagnostics']
+                    for status in array.status if status.name == 'contact_estimator']
+
+        expected = ('waiting for robot_description; a publisher of robot_description offers '
+                    'incompatible QoS (DURABILITY), so nothing comes from it: publish it '
+                    'reliable and transient-local, as robot_state_publisher does')
+        assert live.spin_until(lambda: expected in reports())
+        volatile.publish(String(data='<robot name="never received"/>'))
+        live.publish_description()   # the latched publisher's comes: the note goes
+        assert live.spin_until(lambda: estimator.stage.estimator is not None)
+        live.received['/diagnostics'].clear()
+        assert reports()[-1] == 'waiting for joint_states'
     finally:
         live.close()
 

@@ -34,15 +34,16 @@ from msg_conversions.factory import RclpyFactory
 from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
                                 SetParametersResult)
 import rclpy
-from rclpy.event_handler import PublisherEventCallbacks, QoSPublisherMatchedInfo
+from rclpy.event_handler import (PublisherEventCallbacks, QoSPublisherMatchedInfo,
+                                 QoSRequestedIncompatibleQoSInfo, SubscriptionEventCallbacks)
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
-                       ReliabilityPolicy)
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSPolicyKind,
+                       QoSProfile, ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import String
 
@@ -103,6 +104,8 @@ class BalanceNode(Node):
         # rmw (get_subscription_count) cost ~5 µs a call, nine calls a frame.
         self._matched: Dict[str, int] = {}
         self._last_input_s: Optional[float] = None
+        # Latched inputs a publisher offers with QoS they cannot take: topic -> what to do.
+        self._incompatible_qos: Dict[str, str] = {}
         self.dropped = DroppedInputs()
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_health)
@@ -180,12 +183,27 @@ class BalanceNode(Node):
             per-frame topic of the stages: taken from DDS without building a Python message).
         """
         def deliver(message):
+            if self._incompatible_qos:   # one publisher's QoS fits: its message came
+                self._incompatible_qos.pop(topic, None)
             self.feed(handler, *args, message, topic=topic)
         resolved = self.resolve_topic_name(topic)
         if self.bus is not None and self.bus.carries(resolved):
             self.bus.subscribe(resolved, deliver)
         else:
-            self.create_subscription(message_type, topic, deliver, qos, raw=serialized)
+            # A volatile or best-effort publisher cannot serve a transient-local subscription:
+            # nothing would ever come, and the stage could only say that it waits.
+            callbacks = SubscriptionEventCallbacks(incompatible_qos=functools.partial(
+                self._on_incompatible_qos, topic)) \
+                if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else None
+            self.create_subscription(message_type, topic, deliver, qos, raw=serialized,
+                                     event_callbacks=callbacks)
+
+    def _on_incompatible_qos(self, topic: str, info: QoSRequestedIncompatibleQoSInfo) -> None:
+        policy = QoSPolicyKind(int(info.last_policy_kind)).name
+        self._incompatible_qos[topic] = (
+            f'a publisher of {topic} offers incompatible QoS ({policy}), so nothing comes from '
+            'it: publish it reliable and transient-local, as robot_state_publisher does')
+        self.get_logger().warning(self._incompatible_qos[topic])
 
     def feed(self, handler, *args, topic: str = '') -> None:
         """
@@ -262,17 +280,22 @@ class BalanceNode(Node):
         Publish the node's DiagnosticArray (STALE when inputs stopped), with what it dropped.
 
         The status is named by the node's name with its namespace (``robot1/balance_region``;
-        ``balance_region`` at the root), so that two robots' nodes can be told apart.
+        ``balance_region`` at the root), so that two robots' nodes can be told apart. A STALE
+        node waiting for a latched input that a publisher offers with QoS it cannot take (a
+        volatile robot_description) says so, and what to change.
         """
         timeout = self.value('input_timeout_s')
         health = self.stage.health
         if self._last_input_s is not None and health.level != STALE and \
                 time.monotonic() - self._last_input_s > timeout:
             health.update(STALE, f'no input for more than {timeout:g} s')
+        report = self.dropped.report(health)
+        if self._incompatible_qos and report.level == STALE:   # the reason it waits, likely
+            report.message = '; '.join([report.message, *self._incompatible_qos.values()])
         now = self.get_clock().now().seconds_nanoseconds()
         self._diagnostics.publish(diagnostic_array(
             self.factory, Stamp(*now), self.get_fully_qualified_name().lstrip('/'),
-            self.get_namespace(), self.dropped.report(health)))
+            self.get_namespace(), report))
 
 
 @contextlib.contextmanager
