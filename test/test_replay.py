@@ -313,6 +313,20 @@ def run_cli(capsys, *arguments):
     return status, captured.out, captured.err
 
 
+def replay_edited(bag, tmp_path, capsys, edit):
+    """
+    Replay a copy of a bag with messages edited (``copy_bag``) into ``tmp_path / 'out'``.
+
+    :return: (the edited bag, the report, what the command printed); it must exit 0.
+    """
+    edited = copy_bag(bag, tmp_path / 'edited', edit=edit)
+    report_path = tmp_path / 'report.json'
+    status, output, _ = run_cli(capsys, 'replay', str(edited), '-o', str(tmp_path / 'out'),
+                                '--report', str(report_path))
+    assert status == 0
+    return edited, json.loads(report_path.read_text()), output
+
+
 def test_frames_without_a_region_are_reported(single_support, tmp_path, capsys):
     # The robot lifted for half a second: every sensor reads nothing, the contact set is
     # empty, and so is the region; no margin is published. The report's margins leave those
@@ -328,12 +342,7 @@ def test_frames_without_a_region_are_reported(single_support, tmp_path, capsys):
 
     stamp = read_outputs(single_support[0], '/joint_states')[0][1].header.stamp
     first_stamp_s = stamp.sec + stamp.nanosec * 1e-9
-    lifted = copy_bag(single_support[0], tmp_path / 'lifted', edit=lift)
-    report_path = tmp_path / 'report.json'
-    status, output, _ = run_cli(capsys, 'replay', str(lifted), '-o', str(tmp_path / 'out'),
-                                '--report', str(report_path))
-    assert status == 0
-    report = json.loads(report_path.read_text())
+    lifted, report, output = replay_edited(single_support[0], tmp_path, capsys, lift)
     # Independently: the frames whose contact set came out empty.
     with AnyReader([lifted]) as reader:
         start_ns = reader.start_time
@@ -482,12 +491,8 @@ def test_a_cut_sensor_message_is_dropped_and_reported(single_support, tmp_path, 
                 return raw[:40]
         return raw
 
-    cut = copy_bag(single_support[0], tmp_path / 'cut', edit=cut_the_100th_joint_state)
-    report_path = tmp_path / 'report.json'
-    status, output, _ = run_cli(capsys, 'replay', str(cut), '-o', str(tmp_path / 'out'),
-                                '--report', str(report_path))
-    assert status == 0
-    report = json.loads(report_path.read_text())
+    _, report, output = replay_edited(single_support[0], tmp_path, capsys,
+                                      cut_the_100th_joint_state)
     assert report['rejected_inputs'] == 1
     assert report['first_rejection'] == {'stage': 'contact_estimator', 'topic': 'joint_states',
                                          'reason': 'joint_states: truncated message (40 bytes)'}
