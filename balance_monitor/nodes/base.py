@@ -183,20 +183,23 @@ class BalanceNode(Node):
             per-frame topic of the stages: taken from DDS without building a Python message).
         """
         def deliver(message):
-            if self._incompatible_qos:   # one publisher's QoS fits: its message came
-                self._incompatible_qos.pop(topic, None)
             self.feed(handler, *args, message, topic=topic)
+
+        def deliver_latched(message):
+            self._incompatible_qos.pop(topic, None)   # a publisher's QoS fits: its message came
+            deliver(message)
         resolved = self.resolve_topic_name(topic)
         if self.bus is not None and self.bus.carries(resolved):
             self.bus.subscribe(resolved, deliver)
-        else:
+        elif qos.durability == DurabilityPolicy.TRANSIENT_LOCAL:
             # A volatile or best-effort publisher cannot serve a transient-local subscription:
             # nothing would ever come, and the stage could only say that it waits.
-            callbacks = SubscriptionEventCallbacks(incompatible_qos=functools.partial(
-                self._on_incompatible_qos, topic)) \
-                if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else None
-            self.create_subscription(message_type, topic, deliver, qos, raw=serialized,
-                                     event_callbacks=callbacks)
+            self.create_subscription(message_type, topic, deliver_latched, qos, raw=serialized,
+                                     event_callbacks=SubscriptionEventCallbacks(
+                                         incompatible_qos=functools.partial(
+                                             self._on_incompatible_qos, topic)))
+        else:
+            self.create_subscription(message_type, topic, deliver, qos, raw=serialized)
 
     def _on_incompatible_qos(self, topic: str, info: QoSRequestedIncompatibleQoSInfo) -> None:
         policy = QoSPolicyKind(int(info.last_policy_kind)).name
