@@ -143,8 +143,9 @@ def launched(launch_file, share, arguments: dict) -> list:
     :param share: what ``FindPackageShare('balance_monitor')`` finds.
     :param arguments: the ``name:=value`` given on the command line.
     """
-    saved = {name: sys.modules.get(name) for name in _stub_launch_modules()}
-    sys.modules.update(_stub_launch_modules())
+    stubs = _stub_launch_modules()
+    saved = {name: sys.modules.get(name) for name in stubs}
+    sys.modules.update(stubs)
     try:
         description = runpy.run_path(str(launch_file))['generate_launch_description']()
     finally:
