@@ -127,7 +127,7 @@ def test_replay_round_trip_writes_every_output_with_input_stamps(single_support,
         source = copy_bag(bag, tmp_path / 'sqlite_bag', storage=StoragePlugin.SQLITE3)
     out = tmp_path / 'out'
     report = Replay(source, out, storage=storage).run()
-    # Named as ros2 bag names a bag's files: after its folder.
+    # Named after the bag's folder (as rosbags names them; ros2 bag record adds _0).
     assert sorted(path.name for path in out.iterdir()) == [
         'metadata.yaml', 'out.mcap' if storage == 'mcap' else 'out.db3']
     assert not list(tmp_path.glob('.out.partial-*'))
