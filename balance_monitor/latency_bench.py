@@ -28,11 +28,12 @@ from balance_monitor.config import (ALWAYS, contact_candidates, ESTIMATOR_PARAME
                                     read_parameter_file, stage_values)
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.margin import signed_distance_m
+from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.robot_model import RobotModel
 from balance_monitor.robots import talos_urdf
 from balance_monitor.stop_signals import stop_requests
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
@@ -87,7 +88,7 @@ class _Feeder:
         self.description = self.node.create_publisher(String, 'robot_description', latched)
         self.joint_states = self.node.create_publisher(JointState, 'joint_states', 10)
         # The type the estimator's configuration says (an Odometry's pose is its pose's).
-        self.base_pose_class = Odometry if base_pose_type == 'odometry' else PoseStamped
+        self.base_pose_class = BASE_POSE_CLASSES[base_pose_type]
         self.base_pose = self.node.create_publisher(self.base_pose_class, 'base_pose', 10)
         self.wrenches = {topic: (frame, self.node.create_publisher(WrenchStamped, topic, 10))
                          for topic, frame in {**FEET, **HANDS}.items()}

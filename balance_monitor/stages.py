@@ -44,6 +44,8 @@ from msg_conversions.serialized import (float64_cdr, point_stamped_cdr, PointRea
 import numpy as np
 
 Output = Tuple[str, object]
+# base_pose_type -> the reader of base_pose's bytes (see config.BASE_POSE_TYPES).
+_BASE_POSE_READERS = {'pose_stamped': read_pose_stamped, 'odometry': read_odometry_pose}
 
 
 class Stage:
@@ -167,8 +169,7 @@ class EstimatorStage(Stage):
         self.candidates = tuple(candidates)
         self.fixed_base = fixed_base
         self.base_pose_type = base_pose_type
-        self._read_base_pose = read_odometry_pose if base_pose_type == 'odometry' else \
-            read_pose_stamped
+        self._read_base_pose = _BASE_POSE_READERS[base_pose_type]
         self.ignore_unknown_joints = ignore_unknown_joints
         self.input_timeout_s = input_timeout_s
         self.max_rate_hz = max_rate_hz

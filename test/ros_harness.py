@@ -13,11 +13,11 @@ import time
 
 from balance_monitor.config import read_parameter_file
 from balance_monitor.nodes.base import LATCHED_QOS
+from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
 from balance_monitor.robots import talos_urdf
 from conftest import REPOSITORY
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import (PointStamped, PolygonStamped, PoseArray, PoseStamped,
-                               WrenchStamped)
+from geometry_msgs.msg import PointStamped, PolygonStamped, PoseArray, WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 import pinocchio as pin
@@ -79,7 +79,7 @@ class Harness:
                                               message), qos)
         self.description = self.node.create_publisher(String, 'robot_description', LATCHED_QOS)
         self.joint_states = self.node.create_publisher(JointState, 'joint_states', 10)
-        self.base_pose_class = Odometry if base_pose_type == 'odometry' else PoseStamped
+        self.base_pose_class = BASE_POSE_CLASSES[base_pose_type]
         self.base_pose = self.node.create_publisher(self.base_pose_class, 'base_pose', 10)
         self.commanded = self.node.create_publisher(PointStamped, 'com_commanded', 10)
         self.wrenches = {name: self.node.create_publisher(WrenchStamped, topic, 10)
