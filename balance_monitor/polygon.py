@@ -189,6 +189,33 @@ def _distance_to_segment(point: np.ndarray, start: np.ndarray, end: np.ndarray) 
     return math.hypot(px - t * ex, py - t * ey)
 
 
+def _convex_hull(points: np.ndarray) -> np.ndarray:
+    """
+    Return the convex hull of 2-D points, counter-clockwise (Andrew's monotone chain).
+
+    An inexact LP can leave a micrometre spike or back-step among the support points, in the
+    search's order; its reversed edge would put every CoM outside that edge's line. The hull
+    has none: every edge's line supports the polygon.
+    """
+    ordered = np.unique(points, axis=0).tolist()   # sorted by x, then y
+    if len(ordered) < 3:
+        return np.array(ordered)
+
+    def turns_left(first, second, third) -> bool:
+        return (second[0] - first[0]) * (third[1] - first[1]) - \
+            (second[1] - first[1]) * (third[0] - first[0]) > 0.0
+
+    def chain(sequence) -> list:
+        kept = []
+        for point in sequence:
+            while len(kept) >= 2 and not turns_left(kept[-2], kept[-1], point):
+                kept.pop()
+            kept.append(point)
+        return kept
+
+    return np.array(chain(ordered)[:-1] + chain(reversed(ordered))[:-1])
+
+
 def _without_collinear(points: np.ndarray) -> np.ndarray:
     """Drop vertices that lie on the segment between their neighbours (to _EXACT_EDGE_M)."""
     if len(points) < 3:
@@ -246,7 +273,8 @@ class _Search:
         precision = self.refine(vertices) if len(vertices) > 1 else 0.0
         if precision is None:
             return SOLVER_FAILURE, np.zeros((0, 2)), math.inf, 'LP failed during refinement'
-        points = _without_collinear(np.array([vertex.point for vertex in vertices]))
+        points = _without_collinear(_convex_hull(np.array([vertex.point
+                                                           for vertex in vertices])))
         status = STATUS_UNBOUNDED if self.clipped else FEASIBLE
         message = (f'the region is unbounded; clipped to +/-{self.clip_m:g} m around the '
                    'contacts' if self.clipped else '')

@@ -234,7 +234,11 @@ def test_translating_the_scene_by_100_m_translates_the_answer(solver):
     near_polygon = PolygonComputer(solver).compute(board_scene(0.0), MASS_KG, GRAVITY)
     far_polygon = PolygonComputer(solver).compute(board_scene(offset), MASS_KG, GRAVITY)
     assert far_polygon.area_m2 == pytest.approx(near_polygon.area_m2, rel=1e-6)
-    np.testing.assert_allclose(far_polygon.vertices_m - offset[:2], near_polygon.vertices_m,
+    moved_back = far_polygon.vertices_m - offset[:2]
+    assert len(moved_back) == len(near_polygon.vertices_m)
+    # The same polygon, whichever vertex it starts at.
+    start = int(np.argmin(np.linalg.norm(moved_back - near_polygon.vertices_m[0], axis=1)))
+    np.testing.assert_allclose(np.roll(moved_back, -start, axis=0), near_polygon.vertices_m,
                                atol=1e-6)
 
 

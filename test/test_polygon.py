@@ -91,6 +91,36 @@ def test_scenarios_polygon_and_chebyshev_circle(scenario):
     assert 0.0 < margins.conservativeness <= 1.0 + polygon.precision_m / result.r_com_m
 
 
+def test_an_ill_conditioned_set_still_gives_a_convex_polygon():
+    """Friction 0.01 and 0.1 mm wide rectangles: the support LPs are inexact to ~1 um."""
+    contacts = [
+        Contact('wall', (0.3598205110779229, -0.914472677376361, 1.0),
+                (0.7071067811865475, 0.0, 0.0, 0.7071067811865476), 1.0, 0.0, 0.0, 1000.0),
+        Contact('ceiling', (0.3172678553890307, 0.33162271086132755, 2.1189676245381577),
+                (-0.33919919705009016, -0.32293480863040513, 0.8775707799354471,
+                 0.10259892932632873), 0.01, 0.5, 0.0001, 100000.0),
+        Contact('slope', (0.12385661272597781, 0.05780482933290432, 0.0029180286279385406),
+                (-0.19221429635114753, -0.03968220219852286, -0.14365948374409188,
+                 0.9699695561394129), 0.1, 0.0001, 0.05, math.inf),
+        Contact('rail', (0.9525064978035054, 0.15338904478179627, 1.0),
+                (0.7071067811865475, 0.0, 0.0, 0.7071067811865476), 0.01, 0.1, 0.0001, 1000.0),
+        Contact('board', (0.07645659075312305, -0.27456983653019146, 0.013358914391932661),
+                (-0.1289563890227491, -0.024406694295833566, -0.2076759207038256,
+                 0.9693530187519827), 0.5, 0.5, 0.3, 50.0),
+    ]
+    polygon = PolygonComputer().compute(contacts, 90.0, GRAVITY)
+    assert polygon.status == 'feasible'
+    # Every turn is to the left: a micrometre back-step among the support points made one
+    # edge face outwards, and every CoM inside read as outside (-0.44 m for this target).
+    edges = polygon.edges_m
+    following = np.roll(edges, -1, axis=0)
+    assert np.all(edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0] > 0.0)
+    target = ChebyshevSolver().solve(contacts, 90.0, GRAVITY, (0.18754098, 0.00894046))
+    assert is_balanced(contacts, 90.0, GRAVITY, target.com_target_m[:2])
+    assert signed_distance_m(polygon, target.com_target_m) > 0.4
+    assert _check_against_oracle(contacts, 90.0, polygon, np.random.default_rng(2)) > 20
+
+
 def test_two_point_contacts_give_a_segment():
     contacts = [Contact(n, (x, y, 0.0), (0, 0, 0, 1), 0.6, 0.0, 0.0, 1000.0)
                 for n, x, y in (('a', 0.3, 0.2), ('b', -0.3, -0.2))]
