@@ -199,13 +199,21 @@ class ChebyshevSolver:
         second = self._target_stage.solve(problems.target, _TARGET_STAGE_CHANGES)
         iterations += second.iterations
         target_is_closest = second.status == OPTIMAL
-        solution = second.x if target_is_closest else first.x
-        delta, stacked, radius = certify(model, solution[:_RADIUS])
+        target_failure = '' if target_is_closest else second.detail
+        delta, stacked, radius = certify(model, (second.x if target_is_closest
+                                                 else first.x)[:_RADIUS])
+        if radius < -ZERO_RADIUS_TOLERANCE and target_is_closest:
+            # An inexact stage-2 solution (seen on ill-conditioned sets): stage 1's may hold.
+            target_is_closest = False
+            target_failure = (f'violates the cones by {-radius * model.weight_n:.3g} N after '
+                              'correction')
+            delta, stacked, radius = certify(model, first.x[:_RADIUS])
         delta_x, delta_y = delta.tolist()
         if radius < -ZERO_RADIUS_TOLERANCE:
             return self._failure(SOLVER_FAILURE,
                                  f'solution violates the cones by {-radius * model.weight_n:.3g}'
-                                 f' N after correction ({second.detail})', iterations,
+                                 f' N after correction (radius stage: {first.detail}; target '
+                                 f'stage: {target_failure})', iterations,
                                  optimal_radius * model.weight_n)
         radius = min(max(radius, 0.0), RADIUS_CAP)
         unbounded = max(optimal_radius, radius) >= RADIUS_CAP * (1.0 - 1e-6) or \
@@ -226,7 +234,7 @@ class ChebyshevSolver:
             target_is_closest=target_is_closest,
             message='' if target_is_closest and not unbounded else _joined(
                 'radius reached its cap: internal forces are unbounded' if unbounded else '',
-                '' if target_is_closest else f'target stage failed ({second.detail}): the '
+                '' if target_is_closest else f'target stage failed ({target_failure}): the '
                 'target is an optimal CoM, not the one closest to the reference'),
         )
 

@@ -242,6 +242,27 @@ def test_translating_the_scene_by_100_m_translates_the_answer(solver):
                                atol=1e-6)
 
 
+def test_a_target_stage_solution_that_fails_certification_falls_back_to_stage_one():
+    """Ill-conditioned (a 0.1 mm wide foot, 1 kg): DAQP's stage-2 optimum is 0.04 N off."""
+    contacts = [
+        Contact('strip', (0.12375647361459663, 0.2620802559602505, 0.01208010726501145),
+                (0.1219753181557665, 0.014347983143470707, 0.12774250384524038,
+                 0.9841737701503038), 0.5, 0.0001, 0.05, 100000.0),
+        Contact('foot', (0.0932463943053059, 0.16807517366134989, -0.007704885547048218),
+                (-0.25159379350571864, -0.02091901174695511, -0.12775808974592967,
+                 0.9591354589010895), 1.0, 0.1, 0.01, 300.0),
+        Contact('wall', (-0.9439885411685427, 0.682240421752129, 1.0),
+                (0.0, -0.7071067811865475, 0.0, 0.7071067811865476), 0.5, 0.0, 0.0, 1000.0),
+    ]
+    result = ChebyshevSolver('daqp').solve(contacts, 1.0, GRAVITY,
+                                           (0.2398850872616447, -0.056422110361288635))
+    assert result.status == 'feasible' and not result.target_is_closest
+    assert re.search(r'target stage failed \(violates the cones by [0-9.e-]+ N after '
+                     r'correction\): the target is an optimal CoM', result.message)
+    assert result.radius_n == pytest.approx(optimal_radius_n(contacts, 1.0, GRAVITY), rel=1e-3)
+    assert is_balanced(contacts, 1.0, GRAVITY, result.com_target_m[:2])
+
+
 def test_infeasible_set_is_a_status_not_an_exception():
     wall = Contact('hand', (0.6, 0.3, 1.2), quaternion([0, 1, 0], -math.pi / 2), 0.5, 0.05, 0.05,
                    300.0)
