@@ -243,7 +243,12 @@ def test_translating_the_scene_by_100_m_translates_the_answer(solver):
 
 
 def test_a_target_stage_solution_that_fails_certification_falls_back_to_stage_one():
-    """Ill-conditioned (a 0.1 mm wide foot, 1 kg): DAQP's stage-2 optimum is 0.04 N off."""
+    """
+    Ill-conditioned (a 0.1 mm wide foot, 1 kg): DAQP's stage-2 optimum is 0.04 N off.
+
+    A case found by fuzzing, for the pinned DAQP (constraints.txt); a more exact release may
+    need another.
+    """
     contacts = [
         Contact('strip', (0.12375647361459663, 0.2620802559602505, 0.01208010726501145),
                 (0.1219753181557665, 0.014347983143470707, 0.12774250384524038,
@@ -261,6 +266,36 @@ def test_a_target_stage_solution_that_fails_certification_falls_back_to_stage_on
                      r'correction\): the target is an optimal CoM', result.message)
     assert result.radius_n == pytest.approx(optimal_radius_n(contacts, 1.0, GRAVITY), rel=1e-3)
     assert is_balanced(contacts, 1.0, GRAVITY, result.com_target_m[:2])
+
+
+def test_a_set_whose_solutions_never_certify_is_a_solver_failure_that_says_why():
+    """
+    Nearly degenerate (r* = 0.2 mN for 500 kg): neither stage's optimum passes the check.
+
+    A case found by fuzzing, for the pinned DAQP (constraints.txt), as above.
+    """
+    contacts = [
+        Contact('c0', (9.657881002826263, -20.223812878094797, 6.92040590522154),
+                (0.8221249046698412, -0.4995840605990314, 0.23442876717410374,
+                 0.1398912457526128), 0.01, 0.0001, 0.0001, 50.0),
+        Contact('c1', (9.782313973334366, -19.96641137713948, 5.002209299961977),
+                (0.003924526997519048, -0.08850766780056546, -0.09045471671433877,
+                 0.9919520830425627), 2.0, 0.01, 0.05, 100000.0),
+        Contact('c2', (9.799949905915492, -19.75067815765117, 4.989717556655413),
+                (0.0039034510334900155, 0.063384855971011, 0.1526735599383482,
+                 0.9862342050442761), 2.0, 0.1, 0.0001, 50.0),
+        Contact('c3', (9.894466529424495, -20.212189580103203, 7.462895658127541),
+                (0.02327419553680696, 0.6071481380464926, 0.7906003024672014,
+                 0.07603033623206966), 1.0, 0.1, 0.05, 100000.0),
+    ]
+    result = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY,
+                                           (9.816970919135938, -19.89865061985726))
+    assert result.status == 'solver_failure' and not result.ok
+    assert result.com_target_m is None and result.radius_n == 0.0 and result.r_com_m == 0.0
+    assert re.fullmatch(r'solution violates the cones by [0-9.e-]+ N after correction \(radius '
+                        r'stage: daqp exitflag 1; target stage: violates the cones by '
+                        r'[0-9.e-]+ N after correction\)', result.message), result.message
+    assert 0.0 < result.optimal_radius_n < 1e-3   # what stage 1 claimed, uncertified
 
 
 def test_infeasible_set_is_a_status_not_an_exception():

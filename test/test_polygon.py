@@ -92,7 +92,12 @@ def test_scenarios_polygon_and_chebyshev_circle(scenario):
 
 
 def test_an_ill_conditioned_set_still_gives_a_convex_polygon():
-    """Friction 0.01 and 0.1 mm wide rectangles: the support LPs are inexact to ~1 um."""
+    """
+    Friction 0.01 and 0.1 mm wide rectangles: the support LPs are inexact to ~1 um.
+
+    A case found by fuzzing, for the pinned DAQP (constraints.txt); the hull makes any
+    polygon convex, so the checks below hold for any solver.
+    """
     contacts = [
         Contact('wall', (0.3598205110779229, -0.914472677376361, 1.0),
                 (0.7071067811865475, 0.0, 0.0, 0.7071067811865476), 1.0, 0.0, 0.0, 1000.0),
