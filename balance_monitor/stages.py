@@ -395,8 +395,9 @@ class RegionStage(WeightedStage):
 
     :param tracker: the polygon cache.
     :param markers_rate_hz: largest rate of ``region/markers`` (by input stamps) [Hz].
-    :param input_timeout_s: a commanded CoM is no longer drawn when none came for this long,
-        by the measured CoM's stamps (the controller stopped sending it) [s].
+    :param input_timeout_s: the commanded CoM or the target is no longer drawn when none came
+        for this long, by the measured CoM's stamps (the controller stopped sending it, the
+        solver finds none) [s].
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str, tracker: RegionTracker,
@@ -411,8 +412,10 @@ class RegionStage(WeightedStage):
         self.com_m: Optional[np.ndarray] = None
         self.target_m: Optional[np.ndarray] = None
         self.commanded_m: Optional[np.ndarray] = None
-        # The measured CoM's stamp when the commanded one came (its own stamp may be unset).
+        # The measured CoM's stamp when the commanded CoM (its own stamp may be unset) and the
+        # target last came.
         self._commanded_at_s: Optional[float] = None
+        self._target_at_s: Optional[float] = None
         self._com_stamp_s: Optional[float] = None
         self.com_radius_m = 0.0
         self.margin: Optional[Margin] = None
@@ -450,11 +453,10 @@ class RegionStage(WeightedStage):
         self.com_m = reading.point_m
         stamp = reading.stamp
         self._com_stamp_s = stamp.seconds
-        if self.commanded_m is not None:
-            if self._commanded_at_s is None:   # it came before the first measured CoM
-                self._commanded_at_s = stamp.seconds
-            elif abs(stamp.seconds - self._commanded_at_s) > self.input_timeout_s:
-                self.commanded_m = None
+        self.commanded_m, self._commanded_at_s = self._aged(self.commanded_m,
+                                                            self._commanded_at_s, stamp.seconds)
+        self.target_m, self._target_at_s = self._aged(self.target_m, self._target_at_s,
+                                                      stamp.seconds)
         outputs: List[Output] = []
         self.margin = self.tracker.margin(self.com_m, self.target_m, self.com_radius_m)
         if self.margin is not None and self.margin.distance_m is not None:
@@ -468,6 +470,17 @@ class RegionStage(WeightedStage):
                 self.tracker.polygon, self.tracker.contacts, self.com_m, self.target_m,
                 self.commanded_m, self.com_radius_m))))
         return outputs
+
+    def _aged(self, point_m: Optional[np.ndarray], came_at_s: Optional[float],
+              now_s: float) -> tuple:
+        """Return ``(point, when it came)``, the point None once it is input_timeout_s old."""
+        if point_m is None:
+            return None, came_at_s
+        if came_at_s is None:   # it came before the first measured CoM
+            return point_m, now_s
+        if abs(now_s - came_at_s) > self.input_timeout_s:
+            return None, came_at_s
+        return point_m, came_at_s
 
     def _judge(self) -> None:
         """Set the health from the region and the measured CoM's last margin."""
@@ -495,7 +508,7 @@ class RegionStage(WeightedStage):
         target = self._read_point(data, 'com_target').point_m
         outputs = self._margin_output('region/target_margin', target)
         if outputs:
-            self.target_m = target
+            self.target_m, self._target_at_s = target, self._com_stamp_s
         return outputs
 
     def on_com_radius(self, data: bytes) -> List[Output]:

@@ -363,6 +363,15 @@ def test_the_commanded_com_gets_its_margin():
     assert no_region.on_commanded(commanded(0.0, 0.0)) == []   # no contact set yet
 
 
+def com_marker_action(stage, seconds: float, marker_id: int) -> int:
+    """Feed a measured CoM at ``seconds``; return the action of its ``com`` marker (0 drawn)."""
+    outputs = dict(stage.on_com(point_stamped_cdr(Stamp.from_seconds(seconds), 'world',
+                                                  (0.0, 0.0, 0.9))))
+    markers = TYPESTORE.deserialize_cdr(outputs['region/markers'],
+                                        'visualization_msgs/msg/MarkerArray').markers
+    return next(m.action for m in markers if (m.ns, m.id) == ('com', marker_id))
+
+
 def test_a_commanded_com_that_stops_coming_is_no_longer_drawn():
     stage = region_on_two_feet()
     # A controller that leaves its stamps unset: its CoM's age counts by the measured CoM's.
@@ -370,18 +379,23 @@ def test_a_commanded_com_that_stops_coming_is_no_longer_drawn():
                                     header=header(FACTORY, Stamp(0, 0), 'world'),
                                     point=FACTORY.make('geometry_msgs/msg/Point', x=0.01,
                                                        y=0.0, z=0.9)))
-
-    def commanded_marker_action(seconds: float) -> int:
-        outputs = dict(stage.on_com(point_stamped_cdr(Stamp.from_seconds(seconds), 'world',
-                                                      (0.0, 0.0, 0.9))))
-        markers = TYPESTORE.deserialize_cdr(outputs['region/markers'],
-                                            'visualization_msgs/msg/MarkerArray').markers
-        return next(m.action for m in markers if (m.ns, m.id) == ('com', 1))
-
     assert stage.input_timeout_s == 0.5
-    assert commanded_marker_action(100.0) == 0   # drawn
-    assert commanded_marker_action(100.5) == 0   # drawn: none for 0.5 s, not more
-    assert commanded_marker_action(101.01) == 2   # none for 1.01 s: deleted
+    assert com_marker_action(stage, 100.0, 1) == 0   # drawn
+    assert com_marker_action(stage, 100.5, 1) == 0   # drawn: none for 0.5 s, not more
+    assert com_marker_action(stage, 101.01, 1) == 2   # none for 1.01 s: deleted
+
+
+def test_a_target_the_solver_no_longer_finds_is_no_longer_drawn():
+    # The solver publishes no target while it fails (radii 0): the last one is not current.
+    stage = region_on_two_feet()
+    com_marker_action(stage, 100.0, 0)
+    stage.on_target(point_stamped_cdr(Stamp.from_seconds(100.0), 'world', (0.02, 0.0, 0.9)))
+    assert com_marker_action(stage, 100.1, 0) == 0   # drawn (markers at 30 Hz at most)
+    assert com_marker_action(stage, 100.5, 0) == 0
+    assert com_marker_action(stage, 100.55, 0) == 2   # none for 0.55 s: deleted
+    assert stage.target_m is None and stage.margin.target_distance_m is None
+    stage.on_target(point_stamped_cdr(Stamp.from_seconds(100.6), 'world', (0.02, 0.0, 0.9)))
+    assert com_marker_action(stage, 100.6, 0) == 0   # found again
 
 
 def test_mass_set_back_to_zero_is_the_urdfs_again():
