@@ -12,6 +12,7 @@ rectangles 0.1 mm to 0.5 m, exact walls and ceilings, force ceilings from 50 N t
 * the polygon is convex and counter-clockwise;
 * a feasible Chebyshev target is balanced and inside the polygon, and its r_com circle lies
   inside the polygon (to the polygon's precision), with balanced points on and in it;
+* the margin is positive exactly where the oracle balances a CoM, away from the edges;
 
 and counts both statuses. It exits with 1 when a property fails, naming the set.
 """
@@ -33,6 +34,8 @@ GRAVITY = 9.81
 # A point this far inside the circle or the polygon's edge is judged (the LPs' tolerance).
 INSIDE = 1.0 - 1e-6
 EDGE_TOLERANCE_M = 1e-6
+# Random CoMs per set whose margin's sign is checked.
+MARGIN_POINTS = 4
 
 
 def extreme_contact_set(rng: np.random.Generator) -> list:
@@ -104,6 +107,15 @@ def violations(contacts: list, mass_kg: float, reference_xy, rng: np.random.Gene
                 failed.append(f'a CoM {scale * result.r_com_m:.3g} m from the target, within '
                               'r_com, is not balanced')
                 break
+    # The margin's sign is the oracle's, away from the edges (the polygon's precision).
+    low, high = polygon.vertices_m.min(axis=0) - 0.05, polygon.vertices_m.max(axis=0) + 0.05
+    for point in rng.uniform(low, high, size=(MARGIN_POINTS, 2)):
+        margin_m = signed_distance_m(polygon, point)
+        if abs(margin_m) > 2.0 * slack_m and \
+                is_balanced(centred, mass_kg, GRAVITY, point - shift[:2]) != (margin_m > 0.0):
+            failed.append(f'the margin at {point.round(4).tolist()} is {margin_m:.3g} m, and '
+                          'the oracle says otherwise')
+            break
     return failed
 
 
