@@ -107,3 +107,10 @@ def radius_at_com_n(contacts, mass_kg, gravity_mps2, com_xy) -> float:
     equality, rows, bounds = _face_form_ball(contacts, point, extra_columns=0)
     result = _max_radius(equality, rows, bounds, mass_kg * gravity_mps2)
     return float(result.x[-1]) if result.status == 0 else -math.inf
+
+
+def turns_left_at_every_vertex(vertices_m) -> bool:
+    """Whether a polygon (k x 2, k >= 3) is strictly convex and counter-clockwise."""
+    edges = np.roll(vertices_m, -1, axis=0) - vertices_m
+    following = np.roll(edges, -1, axis=0)
+    return bool(np.all(edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0] > 0.0))

@@ -28,7 +28,7 @@ from balance_monitor.margin import signed_distance_m
 from balance_monitor.polygon import PolygonComputer
 from conftest import quaternion, random_contact_set
 import numpy as np
-from oracle import is_balanced
+from oracle import is_balanced, turns_left_at_every_vertex
 
 GRAVITY = 9.81
 # A point this far inside the circle or the polygon's edge is judged (the LPs' tolerance).
@@ -75,11 +75,8 @@ def violations(contacts: list, mass_kg: float, reference_xy, rng: np.random.Gene
     polygon = computer.compute(contacts, mass_kg, GRAVITY)
     counts[f'chebyshev {result.status}, polygon {polygon.status}'] += 1
     failed = []
-    if len(polygon.vertices_m) >= 3:
-        edges = polygon.edges_m
-        following = np.roll(edges, -1, axis=0)
-        if np.any(edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0] <= 0.0):
-            failed.append('the polygon is not convex and counter-clockwise')
+    if len(polygon.vertices_m) >= 3 and not turns_left_at_every_vertex(polygon.vertices_m):
+        failed.append('the polygon is not convex and counter-clockwise')
     if result.status != 'feasible' or polygon.status != 'feasible':
         return failed
     # The oracle works in world coordinates: about the contacts, it stays well conditioned.

@@ -11,7 +11,7 @@ from balance_monitor.margin import margin, signed_distance_m
 from balance_monitor.polygon import PolygonComputer
 from conftest import quaternion, random_contact_set
 import numpy as np
-from oracle import is_balanced
+from oracle import is_balanced, turns_left_at_every_vertex
 import pytest
 from scipy.spatial import ConvexHull
 
@@ -117,9 +117,7 @@ def test_an_ill_conditioned_set_still_gives_a_convex_polygon():
     assert polygon.status == 'feasible'
     # Every turn is to the left: a micrometre back-step among the support points made one
     # edge face outwards, and every CoM inside read as outside (-0.44 m for this target).
-    edges = polygon.edges_m
-    following = np.roll(edges, -1, axis=0)
-    assert np.all(edges[:, 0] * following[:, 1] - edges[:, 1] * following[:, 0] > 0.0)
+    assert turns_left_at_every_vertex(polygon.vertices_m)
     target = ChebyshevSolver().solve(contacts, 90.0, GRAVITY, (0.18754098, 0.00894046))
     assert is_balanced(contacts, 90.0, GRAVITY, target.com_target_m[:2])
     assert signed_distance_m(polygon, target.com_target_m) > 0.4
