@@ -13,7 +13,10 @@ their cost, so each warm-starts from the previous one.
 
 The region depends only on the contacts and on m g, never on the CoM: cache it per contact set.
 Regions without a bound (internal forces without a force ceiling) are clipped to a square around
-the contacts and reported ``unbounded``; two point contacts give a segment, one a point.
+the contacts and reported ``unbounded``; two point contacts give a segment, one a point. When the
+chosen solver fails or finds the region empty, HiGHS's simplex redoes the search: on nearly
+degenerate sets DAQP can cycle, or miss a region that is a single point. That costs a few
+milliseconds, once per contact set.
 """
 
 from dataclasses import dataclass, field
@@ -36,6 +39,8 @@ SOLVER_FAILURE = 'solver_failure'
 DEFAULT_PRECISION_M = 1e-3
 DEFAULT_CLIP_HALF_SIZE_M = 10.0
 MAX_LINEAR_PROGRAMS = 400
+# Redoes a search that the chosen solver failed or found empty (a simplex: it does not cycle).
+FALLBACK_SOLVER = 'highs'
 
 # A support point no farther than this beyond an edge makes that edge exact [m].
 _EXACT_EDGE_M = 1e-7
@@ -56,7 +61,7 @@ class EquilibriumPolygon:
         (the largest outer-apex distance) [m].
     :ivar linear_programs: number of LPs solved.
     :ivar compute_time_s: wall time [s].
-    :ivar message: why, when not feasible.
+    :ivar message: why, when not feasible; and when the fallback solver computed it, why.
     """
 
     status: str
@@ -140,18 +145,31 @@ class PolygonComputer:
         start = time.perf_counter()
         reference = centroid_m(contacts)
         model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
-        search = _Search(self._backend, self._problem(model), self.precision_m,
-                         self.clip_half_size_m)
+        search = self._search(self._backend, model)
         status, vertices, precision, message = search.run()
+        linear_programs = search.linear_programs
+        if status in (SOLVER_FAILURE, STATUS_INFEASIBLE) and self.solver != FALLBACK_SOLVER:
+            # Cold: a basis from another contact set made HiGHS fail once in 3000 fuzzed sets.
+            fallback = self._search(make_backend(FALLBACK_SOLVER), model)
+            outcome = fallback.run()
+            linear_programs += fallback.linear_programs
+            if outcome[0] not in (status, SOLVER_FAILURE):
+                found = f'failed ({message})' if status == SOLVER_FAILURE else 'found it empty'
+                status, vertices, precision, message = outcome
+                message = '; '.join(filter(None, (message, f'computed with {FALLBACK_SOLVER}: '
+                                                           f'{self.solver} {found}')))
         return EquilibriumPolygon(
             status=status,
             vertices_m=vertices + reference[:2] if len(vertices) else vertices,
             precision_m=precision,
             clip_half_size_m=self.clip_half_size_m,
-            linear_programs=search.linear_programs,
+            linear_programs=linear_programs,
             compute_time_s=time.perf_counter() - start,
             message=message,
         )
+
+    def _search(self, backend, model: EquilibriumModel) -> '_Search':
+        return _Search(backend, self._problem(model), self.precision_m, self.clip_half_size_m)
 
     def _problem(self, model: EquilibriumModel) -> QpProblem:
         count = model.wrench_count

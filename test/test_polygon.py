@@ -11,7 +11,7 @@ from balance_monitor.margin import margin, signed_distance_m
 from balance_monitor.polygon import PolygonComputer
 from conftest import quaternion, random_contact_set
 import numpy as np
-from oracle import is_balanced, turns_left_at_every_vertex
+from oracle import is_balanced, optimal_radius_n, turns_left_at_every_vertex
 import pytest
 from scipy.spatial import ConvexHull
 
@@ -122,6 +122,66 @@ def test_an_ill_conditioned_set_still_gives_a_convex_polygon():
     assert is_balanced(contacts, 90.0, GRAVITY, target.com_target_m[:2])
     assert signed_distance_m(polygon, target.com_target_m) > 0.4
     assert _check_against_oracle(contacts, 90.0, polygon, np.random.default_rng(2)) > 20
+
+
+def test_a_set_the_default_solver_cycles_on_is_computed_by_the_fallback():
+    """
+    500 kg on four sloped feet whose force ceilings (1650 N) cannot hold it: empty region.
+
+    A case found by fuzzing: the pinned DAQP (constraints.txt) cycles on the first support LP
+    (exitflag -2), which made the region a solver failure; HiGHS finds it empty.
+    """
+    contacts = [
+        Contact('c0', (0.25244862937079726, 0.03710081425714562, 0.18623936990357892),
+                (-0.1267913601497667, -0.24845440179065034, 0.1497410109334434,
+                 0.9485631190737139), 1.0, 0.01, 0.01, 50.0),
+        Contact('c1', (-0.29616185111759247, -0.21391389648933146, 0.0023411548116957976),
+                (-0.0003479134351195412, -0.09481062249052873, 0.028834066292625336,
+                 0.995077595688011), 0.01, 0.01, 0.3, 1000.0),
+        Contact('c2', (0.04060714518830111, -0.2810671258148026, 0.0121249461720054),
+                (-6.324831998750358e-05, -0.07305096306156432, -0.016648993360766147,
+                 0.9971892316985284), 2.0, 0.1, 0.0001, 300.0),
+        Contact('c3', (-0.23818495670461548, -0.19991199897170658, 0.008145551518341069),
+                (0.030518358305592144, -0.09351263316310146, 0.06115699488127751,
+                 0.9932692682361245), 2.0, 0.01, 0.0001, 300.0),
+    ]
+    assert optimal_radius_n(contacts, 500.0, GRAVITY) < 0.0   # the oracle: nothing balances
+    polygon = PolygonComputer().compute(contacts, 500.0, GRAVITY)
+    assert polygon.status == 'infeasible'
+    assert polygon.is_empty
+    assert polygon.message == ('no CoM position is balanced: the region is empty; computed '
+                               'with highs: daqp failed (LP failed (daqp exitflag -2))')
+    assert PolygonComputer('highs').compute(contacts, 500.0, GRAVITY).message == \
+        'no CoM position is balanced: the region is empty'
+
+
+def test_a_set_that_balances_at_one_point_is_that_point_not_an_empty_region():
+    """
+    1 kg on three point contacts that balance it with the CoM above one of them only.
+
+    A case found by fuzzing: the pinned DAQP called the region empty, while the Chebyshev
+    solver found that point (r = 0); HiGHS, the fallback, finds it.
+    """
+    contacts = [
+        Contact('slope', (0.8370440088462914, -2.37404431065639, -0.3273929558274522),
+                (-0.19622840790418564, 0.06977589664021154, 0.0008756131859228657,
+                 0.9780720676315175), 0.5, 0.0, 0.0, math.inf),
+        Contact('ice', (1.0546160426990294, -2.1345829042929267, 0.0065268280643303485),
+                (-0.008066859865716133, -0.009836717683591222, 0.016771157573515747,
+                 0.99977842196697), 0.01, 0.0, 0.0, 50.0),
+        Contact('wall', (1.3882075897313608, -2.919669527579922, 1.0),
+                (0.0, 0.7071067811865475, 0.0, 0.7071067811865476), 0.5, 0.0001, 0.0001, 300.0),
+    ]
+    polygon = PolygonComputer().compute(contacts, 1.0, GRAVITY)
+    assert polygon.status == 'feasible'
+    assert polygon.message == 'computed with highs: daqp found it empty'
+    (point,) = polygon.vertices_m
+    assert is_balanced(contacts, 1.0, GRAVITY, point)
+    for step in ((1e-3, 0.0), (0.0, 1e-3), (-1e-3, 0.0), (0.0, -1e-3)):
+        assert not is_balanced(contacts, 1.0, GRAVITY, point + step)
+    target = ChebyshevSolver().solve(contacts, 1.0, GRAVITY, (1.0, -2.4))
+    assert target.radius_n == 0.0
+    assert np.linalg.norm(target.com_target_m[:2] - point) < 1e-6
 
 
 def test_two_point_contacts_give_a_segment():
