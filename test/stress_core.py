@@ -31,8 +31,9 @@ import numpy as np
 from oracle import is_balanced, turns_left_at_every_vertex
 
 GRAVITY = 9.81
-# A point this far inside the circle or the polygon's edge is judged (the LPs' tolerance).
-INSIDE = 1.0 - 1e-6
+# A point this far inside the r_com circle or the polygon's edge is judged [m]: the oracle's
+# LP misjudged points by 0.4 um at the edge of a 0.1 mm rectangle (seed 3, extreme), points
+# that it balances with the whole set scaled up 1000 times.
 EDGE_TOLERANCE_M = 1e-6
 # Random CoMs per set whose margin's sign is checked.
 MARGIN_POINTS = 4
@@ -96,13 +97,13 @@ def violations(contacts: list, mass_kg: float, reference_xy, rng: np.random.Gene
     if result.r_com_m > 0.0:
         angles = np.concatenate([np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False),
                                  rng.uniform(0.0, 2.0 * math.pi, 4)])
-        scales = np.concatenate([np.full(8, INSIDE), np.sqrt(rng.random(4))])
+        scales = np.concatenate([np.ones(8), np.sqrt(rng.random(4))])
+        judged_m = max(result.r_com_m - EDGE_TOLERANCE_M, 0.0)
         for angle, scale in zip(angles, scales):
-            offset = np.array([math.cos(angle), math.sin(angle)]) * scale * result.r_com_m
-            point = target + offset
+            point = target + np.array([math.cos(angle), math.sin(angle)]) * scale * judged_m
             if not is_balanced(centred, mass_kg, GRAVITY, point - shift[:2]):
-                failed.append(f'a CoM {scale * result.r_com_m:.3g} m from the target, within '
-                              'r_com, is not balanced')
+                failed.append(f'a CoM {scale * judged_m:.4g} m from the target, within '
+                              f'r_com ({result.r_com_m:.4g} m), is not balanced')
                 break
     # The margin's sign is the oracle's, away from the edges (the polygon's precision).
     low, high = polygon.vertices_m.min(axis=0) - 0.05, polygon.vertices_m.max(axis=0) + 0.05

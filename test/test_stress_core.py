@@ -6,8 +6,8 @@ from stress_core import stress
 
 
 def test_ill_conditioned_random_sets_keep_the_core_properties():
-    # Before the polygon's vertices were a hull, sets 265 and 368 of these gave a polygon with
-    # a reversed edge.
+    # Before the polygon's vertices were a hull, set 265 of these gave a polygon with a
+    # reversed edge.
     failures, counts = stress(600, seed=1, extreme=True)
     assert failures == []
     assert counts['chebyshev feasible, polygon feasible'] >= 150
