@@ -27,6 +27,7 @@ import scipy.sparse as sparse
 INFINITY = 1e30  # DAQP's infinity; every backend maps |bound| >= INFINITY to its own.
 PROXIMAL_WEIGHT = 1e-2  # DAQP's eps_prox for QPs (see DaqpBackend._setup)
 PROXIMAL_TOLERANCE = 1e-8  # and its eta_prox
+PRIMAL_TOLERANCE = 1e-9  # DAQP's primal_tol (see DaqpBackend._setup)
 
 # The parts of a QpProblem, for QpBackend.solve's ``changed`` (BOUNDS: rows' and variables').
 HESSIAN = 'hessian'
@@ -152,13 +153,18 @@ class DaqpBackend(QpBackend):
 
     def _setup(self, problem):
         self._model = daqp.Model()
+        # DAQP's default primal tolerance, 1e-6, is coarser than the optimal radius of nearly
+        # degenerate contact sets (~1e-7 m g): their Chebyshev solutions then failed the
+        # certification, on 56 of 9000 fuzzed sets (test/stress_core.py --extreme, seeds
+        # 1-3); 1e-9 leaves 2, for no measurable cost.
+        settings = {'primal_tol': PRIMAL_TOLERANCE} if problem.hessian is None else {}
         if problem.hessian is not None and not _positive_definite(problem.hessian):
             # A semi-definite Hessian needs DAQP's proximal iterations. On the Chebyshev target
             # QP, before it was regularised, DAQP's default setting failed on 7 of 1000 jittered
             # scenes and this one on none; the tighter tolerance made repeated solves agree to
             # 1e-9 m. (Slow, though: see chebyshev.TARGET_REGULARISATION.)
-            self._model.settings = {'eps_prox': PROXIMAL_WEIGHT,
-                                    'eta_prox': PROXIMAL_TOLERANCE}
+            settings.update(eps_prox=PROXIMAL_WEIGHT, eta_prox=PROXIMAL_TOLERANCE)
+        self._model.settings = settings
         # DAQP takes the variable bounds first, then the rows', in one array.
         self._upper = np.concatenate([problem.variable_upper, problem.upper])
         self._lower = np.concatenate([problem.variable_lower, problem.lower])

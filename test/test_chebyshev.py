@@ -5,6 +5,7 @@
 import math
 import re
 
+from balance_monitor import qp_backends
 from balance_monitor.bench import scene
 from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.com_radius import LEAST_NORM_REDISTRIBUTION, NO_BOUND, SURFACE_MOMENT_SHARE
@@ -268,11 +269,12 @@ def test_a_target_stage_solution_that_fails_certification_falls_back_to_stage_on
     assert is_balanced(contacts, 1.0, GRAVITY, result.com_target_m[:2])
 
 
-def test_a_set_whose_solutions_never_certify_is_a_solver_failure_that_says_why():
+def test_a_set_whose_solutions_never_certify_is_a_solver_failure_that_says_why(monkeypatch):
     """
-    Nearly degenerate (r* = 0.2 mN for 500 kg): neither stage's optimum passes the check.
+    Nearly degenerate (r* = 0.2 mN for 500 kg), at DAQP's default primal tolerance (1e-6).
 
-    A case found by fuzzing, for the pinned DAQP (constraints.txt), as above.
+    Neither stage's optimum passes the check then. A case found by fuzzing, for the pinned
+    DAQP (constraints.txt), as above; the package's tighter tolerance certifies it.
     """
     contacts = [
         Contact('c0', (9.657881002826263, -20.223812878094797, 6.92040590522154),
@@ -288,14 +290,19 @@ def test_a_set_whose_solutions_never_certify_is_a_solver_failure_that_says_why()
                 (0.02327419553680696, 0.6071481380464926, 0.7906003024672014,
                  0.07603033623206966), 1.0, 0.1, 0.05, 100000.0),
     ]
-    result = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY,
-                                           (9.816970919135938, -19.89865061985726))
+    reference = (9.816970919135938, -19.89865061985726)
+    with monkeypatch.context() as patch:
+        patch.setattr(qp_backends, 'PRIMAL_TOLERANCE', 1e-6)
+        result = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY, reference)
     assert result.status == 'solver_failure' and not result.ok
     assert result.com_target_m is None and result.radius_n == 0.0 and result.r_com_m == 0.0
     assert re.fullmatch(r'solution violates the cones by [0-9.e-]+ N after correction \(radius '
                         r'stage: daqp exitflag 1; target stage: violates the cones by '
                         r'[0-9.e-]+ N after correction\)', result.message), result.message
     assert 0.0 < result.optimal_radius_n < 1e-3   # what stage 1 claimed, uncertified
+    certified = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY, reference)
+    assert certified.status == 'feasible' and 0.0 < certified.radius_n < 1e-3
+    assert is_balanced(contacts, 500.0, GRAVITY, certified.com_target_m[:2])
 
 
 def test_infeasible_set_is_a_status_not_an_exception():
