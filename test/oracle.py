@@ -26,12 +26,20 @@ def _world_rays(contact, point):
     return np.vstack([forces, moments]), rays[2]
 
 
-def is_balanced(contacts, mass_kg, gravity_mps2, com_xy) -> bool:
-    """Whether some wrenches in the cones (span form) hold the robot with its CoM at com_xy."""
+def is_balanced(contacts, mass_kg, gravity_mps2, com_xy, within_m: float = 0.0) -> bool:
+    """
+    Whether some wrenches in the cones (span form) hold the robot with its CoM at com_xy.
+
+    :param within_m: or with its CoM anywhere in the square of this half size around com_xy
+        [m] (for points on the region's boundary, where the verdict is the LP's tolerance's).
+    """
     point = np.array([com_xy[0], com_xy[1], 0.0])
     blocks, normals = zip(*(_world_rays(contact, point) for contact in contacts))
-    equality = np.hstack(blocks)
     weight = mass_kg * gravity_mps2
+    # The CoM's offset (dx, dy) from com_xy moves gravity's moment about it by (W dy, -W dx).
+    offset_columns = np.zeros((6, 2))
+    offset_columns[4, 0], offset_columns[3, 1] = weight, -weight
+    equality = np.hstack(blocks + (offset_columns,))
     rhs = np.array([0.0, 0.0, weight, 0.0, 0.0, 0.0])
     rows, bounds = [], []
     offset = 0
@@ -46,7 +54,7 @@ def is_balanced(contacts, mass_kg, gravity_mps2, com_xy) -> bool:
     result = linprog(np.zeros(equality.shape[1]), A_eq=equality / weight, b_eq=rhs / weight,
                      A_ub=np.array(rows) / weight if rows else None,
                      b_ub=np.array(bounds) / weight if rows else None,
-                     bounds=(0, None), method='highs')
+                     bounds=[(0, None)] * offset + [(-within_m, within_m)] * 2, method='highs')
     return result.status == 0
 
 

@@ -87,7 +87,9 @@ def violations(contacts: list, mass_kg: float, reference_xy, rng: np.random.Gene
                        contact.half_width_m, contact.max_normal_force_n)
                for contact in contacts]
     target = result.com_target_m[:2]
-    if not is_balanced(centred, mass_kg, GRAVITY, target - shift[:2]):
+    # Within EDGE_TOLERANCE_M: a target of r = 0 is on the region's boundary (2 nm outside a
+    # 0.2 mm triangle, on seed 2).
+    if not is_balanced(centred, mass_kg, GRAVITY, target - shift[:2], EDGE_TOLERANCE_M):
         failed.append('the target is not balanced')
     slack_m = polygon.precision_m + EDGE_TOLERANCE_M
     target_margin_m = signed_distance_m(polygon, target)
