@@ -13,7 +13,8 @@ static equilibrium holds. Two stages make the CoM target unique and continuous:
 
 The published radius is certified: equilibrium of the returned solution is made exact by a
 least-norm correction and ``r`` is recomputed as the largest ball that fits around the corrected
-wrenches, so an inexact solver can never over-state it.
+wrenches, so an inexact solver can never over-state it. A solve that fails (DAQP cycling on a
+nearly degenerate set, or a solution that no correction certifies) is redone by HiGHS's simplex.
 """
 
 from collections.abc import Mapping
@@ -25,8 +26,9 @@ from balance_monitor.com_radius import ComRadius, NO_BOUND, proven_com_radius
 from balance_monitor.contact import Contact
 from balance_monitor.equilibrium import (build_equilibrium, EMPTY_CONTACT_SET, EquilibriumModel,
                                          least_norm_solution)
-from balance_monitor.qp_backends import (BOUNDS, COST, DEFAULT_SOLVER, INFEASIBLE, INFINITY,
-                                         make_backend, MATRIX, OPTIMAL, QpProblem)
+from balance_monitor.qp_backends import (BOUNDS, COST, DEFAULT_SOLVER, FALLBACK_SOLVER,
+                                         INFEASIBLE, INFINITY, make_backend, MATRIX, OPTIMAL,
+                                         QpProblem)
 import numpy as np
 
 FEASIBLE = 'feasible'
@@ -73,7 +75,7 @@ class ChebyshevResult:
     :ivar wrenches: contact name -> wrench in the contact frame at its centre [N, N m] (a
         mapping computed when first read: the nodes never read it).
     :ivar optimal_radius_n: the solver's stage-1 optimum r* (uncertified) [N].
-    :ivar solver: backend name.
+    :ivar solver: the backend that solved it: the fallback's when it redid a failed solve.
     :ivar iterations: solver iterations, both stages.
     :ivar solve_time_s: wall time of the whole solve, set-up and certification included [s].
     :ivar target_is_closest: False when stage 2 failed and the target is stage 1's optimal
@@ -165,6 +167,8 @@ class ChebyshevSolver:
         if contacts:
             model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
             result = self._solve_model(model, com_height_m)
+            if result.status == SOLVER_FAILURE and self.solver != FALLBACK_SOLVER:
+                result = self._fallback(model, com_height_m, result)
         else:
             result = self._failure(STATUS_INFEASIBLE, EMPTY_CONTACT_SET, 0)
         result.solve_time_s = time.perf_counter() - start
@@ -237,6 +241,22 @@ class ChebyshevSolver:
                 '' if target_is_closest else f'target stage failed ({target_failure}): the '
                 'target is an optimal CoM, not the one closest to the reference'),
         )
+
+    def _fallback(self, model: EquilibriumModel, com_height_m: float,
+                  failed: ChebyshevResult) -> ChebyshevResult:
+        """Redo a failed solve with the fallback solver; keep its result unless it fails too."""
+        # Cold, as the polygon's fallback: a basis kept from another set made HiGHS fail there.
+        # Failures are rare (2 in 9000 fuzzed degenerate sets), so its milliseconds are too.
+        result = ChebyshevSolver(FALLBACK_SOLVER, self.radius_tolerance)._solve_model(
+            model, com_height_m)
+        result.iterations += failed.iterations
+        if result.status == SOLVER_FAILURE:
+            failed.iterations = result.iterations
+            failed.message = f'{failed.message}; {FALLBACK_SOLVER} failed too ({result.message})'
+            return failed
+        result.message = _joined(result.message, f'computed with {FALLBACK_SOLVER}: '
+                                                 f'{self.solver} failed ({failed.message})')
+        return result
 
     def _failure(self, status: str, message: str, iterations: int,
                  optimal_radius_n: float = 0.0) -> ChebyshevResult:

@@ -27,8 +27,8 @@ from typing import Sequence
 
 from balance_monitor.contact import centroid_m, Contact
 from balance_monitor.equilibrium import build_equilibrium, EMPTY_CONTACT_SET, EquilibriumModel
-from balance_monitor.qp_backends import (COST, DEFAULT_SOLVER, INFEASIBLE, INFINITY,
-                                         make_backend, OPTIMAL, QpProblem)
+from balance_monitor.qp_backends import (COST, DEFAULT_SOLVER, FALLBACK_SOLVER, INFEASIBLE,
+                                         INFINITY, make_backend, OPTIMAL, QpProblem)
 import numpy as np
 
 FEASIBLE = 'feasible'
@@ -39,8 +39,6 @@ SOLVER_FAILURE = 'solver_failure'
 DEFAULT_PRECISION_M = 1e-3
 DEFAULT_CLIP_HALF_SIZE_M = 10.0
 MAX_LINEAR_PROGRAMS = 400
-# Redoes a search that the chosen solver failed or found empty (a simplex: it does not cycle).
-FALLBACK_SOLVER = 'highs'
 
 # A support point no farther than this beyond an edge makes that edge exact [m].
 _EXACT_EDGE_M = 1e-7

@@ -343,6 +343,9 @@ def _csc(matrix: np.ndarray, entries: tuple) -> sparse.csc_matrix:
 BACKENDS = {backend.name: backend for backend in (DaqpBackend, HighsBackend, OsqpBackend)}
 SOLVER_NAMES = tuple(BACKENDS)
 DEFAULT_SOLVER = 'daqp'
+# Redoes what the chosen solver failed (polygon and Chebyshev) or found empty (polygon): a
+# simplex, which does not cycle, at milliseconds where DAQP takes tens of microseconds.
+FALLBACK_SOLVER = 'highs'
 
 
 def make_backend(name: str) -> QpBackend:

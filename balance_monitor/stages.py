@@ -19,7 +19,7 @@ collects what is worth logging (contact switches, a model loaded).
 
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from balance_monitor.chebyshev import ChebyshevResult, ChebyshevSolver, FEASIBLE
+from balance_monitor.chebyshev import ChebyshevResult, ChebyshevSolver
 from balance_monitor.config import (contact_candidates, ContactCandidate,
                                     ESTIMATOR_PARAMETERS, REGION_PARAMETERS, SOLVER_PARAMETERS,
                                     stage_values)
@@ -376,7 +376,7 @@ class SolverStage(WeightedStage):
         if not result.ok:
             self.health.update(ERROR, f'{result.status}: {result.message}')
             return self._radii(0.0, 0.0)
-        if result.status == FEASIBLE and result.target_is_closest:
+        if not result.message:   # feasible, the closest target, by the chosen solver
             self.health.update(OK, f'r = {result.radius_n:.1f} N, r_com = {result.r_com_m:.4f} m')
         else:
             self.health.update(WARN, f'{result.status}: {result.message}')

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
-"""Shared fixtures: the bundled scenarios and random contact sets."""
+"""Shared fixtures: the bundled scenarios, random contact sets and a fuzz-found one."""
 
 from pathlib import Path
 
@@ -12,6 +12,23 @@ import pytest
 REPOSITORY = Path(__file__).resolve().parents[1]
 SCENARIO_DIR = REPOSITORY / 'config' / 'scenarios'
 SCENARIO_FILES = sorted(SCENARIO_DIR.glob('*.yaml'))
+# (contacts, reference CoM [m]) for 500 kg on three tiny rectangles and a wall, balanced only
+# by r* = 5 mN. Found by fuzzing: the pinned DAQP (constraints.txt) cycles on its radius stage
+# (exitflag -2).
+RADIUS_STAGE_CYCLES_500_KG = (
+    [Contact('c0', (9.735787676232112, -19.70964138058308, 0.00786007933708778),
+             (0.08113418299879772, 0.09684153395077416, 0.12019474627706757,
+              0.9846787215221877), 1.0, 0.0001, 0.05, 100000.0),
+     Contact('c1', (10.095699651176838, -19.745173243087017, -0.008130211081218577),
+             (-0.1542430882608336, -0.09611108931710685, 0.01484270752036192,
+              0.9832351815651761), 0.01, 0.0001, 0.0001, 100000.0),
+     Contact('c2', (10.2370766211087, -20.095359425668004, 0.0023016801435611052),
+             (0.21709413367115415, 0.17624870282023658, 0.07612988502722286,
+              0.9570845168978008), 2.0, 0.0001, 0.0001, 300.0),
+     Contact('c3', (9.46231254563835, -20.91630872881579, 1.0),
+             (-0.7071067811865475, 0.0, 0.0, 0.7071067811865476), 1.0, 0.0001, 0.0001,
+             50.0)],
+    (9.91285037814614, -20.067066131941655))
 
 
 def quaternion(axis, angle_rad):

@@ -13,7 +13,7 @@ from balance_monitor.contact import Contact
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.qp_backends import SOLVER_NAMES
-from conftest import quaternion, random_contact_set
+from conftest import quaternion, RADIUS_STAGE_CYCLES_500_KG, random_contact_set
 import numpy as np
 from oracle import is_balanced, optimal_radius_n, radius_at_com_n
 import pytest
@@ -273,8 +273,9 @@ def test_a_set_whose_solutions_never_certify_is_a_solver_failure_that_says_why(m
     """
     Nearly degenerate (r* = 0.2 mN for 500 kg), at DAQP's default primal tolerance (1e-6).
 
-    Neither stage's optimum passes the check then. A case found by fuzzing, for the pinned
-    DAQP (constraints.txt), as above; the package's tighter tolerance certifies it.
+    Neither stage's optimum passes the check then, nor HiGHS's (the fallback, at its default
+    tolerance). A case found by fuzzing, for the pinned DAQP (constraints.txt), as above; the
+    package's tighter tolerance certifies it.
     """
     contacts = [
         Contact('c0', (9.657881002826263, -20.223812878094797, 6.92040590522154),
@@ -298,11 +299,29 @@ def test_a_set_whose_solutions_never_certify_is_a_solver_failure_that_says_why(m
     assert result.com_target_m is None and result.radius_n == 0.0 and result.r_com_m == 0.0
     assert re.fullmatch(r'solution violates the cones by [0-9.e-]+ N after correction \(radius '
                         r'stage: daqp exitflag 1; target stage: violates the cones by '
-                        r'[0-9.e-]+ N after correction\)', result.message), result.message
+                        r'[0-9.e-]+ N after correction\); highs failed too \(solution violates '
+                        r'the cones by [0-9.e-]+ N after correction \(radius stage: highs '
+                        r'Optimal; target stage: [^)]*\)\)', result.message), result.message
     assert 0.0 < result.optimal_radius_n < 1e-3   # what stage 1 claimed, uncertified
     certified = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY, reference)
     assert certified.status == 'feasible' and 0.0 < certified.radius_n < 1e-3
     assert is_balanced(contacts, 500.0, GRAVITY, certified.com_target_m[:2])
+
+
+def test_a_set_the_default_solver_cycles_on_is_computed_by_the_fallback():
+    """500 kg on three tiny rectangles and a wall: HiGHS, the fallback, finds the optimum."""
+    contacts, reference = RADIUS_STAGE_CYCLES_500_KG
+    result = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY, reference)
+    assert result.status == 'feasible' and result.solver == 'highs'
+    assert result.message.endswith('computed with highs: daqp failed (radius stage did not '
+                                   'converge (daqp exitflag -2))'), result.message
+    optimum_n = optimal_radius_n(contacts, 500.0, GRAVITY)
+    assert 0.0 < result.radius_n <= optimum_n * (1.0 + 1e-9)
+    assert result.radius_n >= optimum_n * (1.0 - 1e-6)
+    assert radius_at_com_n(contacts, 500.0, GRAVITY, result.com_target_m[:2]) >= \
+        result.radius_n * (1.0 - 1e-6)
+    assert 'computed with' not in ChebyshevSolver('highs').solve(contacts, 500.0, GRAVITY,
+                                                                 reference).message
 
 
 def test_infeasible_set_is_a_status_not_an_exception():

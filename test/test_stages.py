@@ -16,6 +16,7 @@ from balance_monitor.input_error import InputError
 from balance_monitor.robot_model import RobotModelError
 from balance_monitor.robots import talos_urdf
 from balance_monitor.stages import build_estimator_stage, build_region_stage, build_solver_stage
+from conftest import RADIUS_STAGE_CYCLES_500_KG
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
 from msg_conversions.diagnostics import ERROR, OK, STALE, WARN
@@ -396,6 +397,21 @@ def test_a_target_the_solver_no_longer_finds_is_no_longer_drawn():
     assert stage.target_m is None and stage.margin.target_distance_m is None
     stage.on_target(point_stamped_cdr(Stamp.from_seconds(100.6), 'world', (0.02, 0.0, 0.9)))
     assert com_marker_action(stage, 100.6, 0) == 0   # found again
+
+
+def test_a_solve_the_fallback_solver_did_is_a_warning_that_says_so():
+    contacts, reference = RADIUS_STAGE_CYCLES_500_KG
+    stage = build_solver_stage(FACTORY, {**read_parameter_file(TALOS_CONFIG, 'chebyshev_solver'),
+                                         'mass': 500.0}.__getitem__)
+    stage.on_com(point_stamped_cdr(Stamp(1, 0), 'world', (*reference, 0.9)))
+    outputs = dict(stage.on_contacts(contacts_to_cloud(Stamp(1, 0), 'world', contacts,
+                                                       range(len(contacts)))))
+    assert stage.health.level == WARN
+    assert stage.health.message.startswith('feasible: ')
+    assert stage.health.message.endswith('computed with highs: daqp failed (radius stage did '
+                                         'not converge (daqp exitflag -2))')
+    assert read_float64(outputs['chebyshev/radius'], 'radius') == pytest.approx(5e-3, rel=1e-3)
+    assert 'com_target' in outputs
 
 
 def test_mass_set_back_to_zero_is_the_urdfs_again():
