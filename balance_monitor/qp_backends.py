@@ -28,6 +28,7 @@ INFINITY = 1e30  # DAQP's infinity; every backend maps |bound| >= INFINITY to it
 PROXIMAL_WEIGHT = 1e-2  # DAQP's eps_prox for QPs (see DaqpBackend._setup)
 PROXIMAL_TOLERANCE = 1e-8  # and its eta_prox
 PRIMAL_TOLERANCE = 1e-9  # DAQP's primal_tol (see DaqpBackend._setup)
+HIGHS_ITERATION_LIMIT = 10000  # simplex and QP iterations of one HiGHS solve
 
 # The parts of a QpProblem, for QpBackend.solve's ``changed`` (BOUNDS: rows' and variables').
 HESSIAN = 'hessian'
@@ -91,6 +92,10 @@ class QpSolution:
     detail: str
 
 
+class SetupFailure(Exception):
+    """A backend could not take a problem (its factorisation failed): the solve fails."""
+
+
 class QpBackend(ABC):
     """A solver, set up once per problem shape and warm-started while the shape holds."""
 
@@ -113,11 +118,17 @@ class QpBackend(ABC):
         """
         start = time.perf_counter()
         shape = problem.shape
-        if shape != self._shape:
-            self._setup(problem)
-            self._shape = shape
-        else:
-            self._update(problem, changed if problem is self._problem else EVERYTHING)
+        try:
+            if shape != self._shape:
+                self._shape = None
+                self._setup(problem)
+                self._shape = shape
+            else:
+                self._update(problem, changed if problem is self._problem else EVERYTHING)
+        except SetupFailure as failure:
+            self._shape = None   # the solver's state is unknown: set up afresh next time
+            return QpSolution(FAILED, np.full(problem.matrix.shape[1], np.nan), 0,
+                              time.perf_counter() - start, str(failure))
         self._problem = problem
         status, x, iterations, detail = self._solve()
         return QpSolution(status, x, int(iterations), time.perf_counter() - start, detail)
@@ -172,8 +183,10 @@ class DaqpBackend(QpBackend):
             self._zero_hessian(problem.matrix.shape[1])
         sense = np.zeros(len(self._upper), dtype=np.int32)
         sense[problem.matrix.shape[1]:][problem.equality] = 5
-        self._model.setup(np.ascontiguousarray(hessian), problem.cost,
-                          np.ascontiguousarray(problem.matrix), self._upper, self._lower, sense)
+        exitflag, _ = self._model.setup(np.ascontiguousarray(hessian), problem.cost,
+                                        np.ascontiguousarray(problem.matrix), self._upper,
+                                        self._lower, sense)
+        _check_daqp('set-up', exitflag)
 
     def _update(self, problem, changed):
         # Passing only what changed spares DAQP refactorising the rest: the polygon's LPs change
@@ -193,7 +206,7 @@ class DaqpBackend(QpBackend):
                 problem.variable_lower, problem.lower
             parts['bupper'], parts['blower'] = self._upper, self._lower
         if parts:
-            self._model.update(**parts)
+            _check_daqp('update', self._model.update(**parts))
 
     def _solve(self):
         x, _, exitflag, info = self._model.solve()
@@ -215,6 +228,10 @@ class HighsBackend(QpBackend):
     def _setup(self, problem):
         self._highs = _silent_highs()
         self._highs.setOptionValue('presolve', 'off')
+        # HiGHS's own limits are 2^31 iterations: on a contact set with a lever of 1e11 m its
+        # QP ran for minutes. These problems take at most a few hundred.
+        self._highs.setOptionValue('simplex_iteration_limit', HIGHS_ITERATION_LIMIT)
+        self._highs.setOptionValue('qp_iteration_limit', HIGHS_ITERATION_LIMIT)
         self._load(problem)
 
     def _update(self, problem, changed):
@@ -302,6 +319,14 @@ def _positive_definite(matrix: np.ndarray) -> bool:
     except np.linalg.LinAlgError:
         return False
     return True
+
+
+def _check_daqp(step: str, exitflag: int) -> None:
+    # A DAQP model whose set-up or update failed is left unusable: its next solve raised
+    # RuntimeError, or called a problem infeasible. -6, its "overdetermined initial active
+    # set", came from equality rows dependent to working precision (a lever of 1e12 m).
+    if exitflag < 0:
+        raise SetupFailure(f'daqp {step} exitflag {exitflag}')
 
 
 def _silent_highs() -> highspy.Highs:

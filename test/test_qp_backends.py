@@ -2,8 +2,8 @@
 # Copyright 2026 The balance_monitor authors
 """Each backend on small problems with known answers, including in-place updates."""
 
-from balance_monitor.qp_backends import (BOUNDS, COST, INFINITY, make_backend, MATRIX, OPTIMAL,
-                                         QpProblem, SOLVER_NAMES)
+from balance_monitor.qp_backends import (BOUNDS, COST, FAILED, INFINITY, make_backend, MATRIX,
+                                         OPTIMAL, QpProblem, SOLVER_NAMES)
 import numpy as np
 import pytest
 
@@ -71,3 +71,24 @@ def test_another_problem_of_the_same_shape_is_taken_whole(solver):
     solution = backend.solve(other, frozenset((COST,)))
     assert solution.status == OPTIMAL
     np.testing.assert_allclose(solution.x, [1.75, 0.25], atol=1e-3 if solver == 'osqp' else 1e-7)
+
+
+def test_a_daqp_factorisation_that_fails_is_a_failed_solve_and_the_next_one_starts_afresh():
+    # x0 + x1 = 1 and x0 + x1 = 0.5: DAQP cannot factorise contradictory equality rows (its
+    # exitflag -6). Its model was then unusable: the next solve raised RuntimeError.
+    contradictory = (np.array([[1.0, 1.0], [1.0, 1.0]]), np.array([1.0, 0.5]))
+    consistent = (np.array([[1.0, 1.0], [1.0, -1.0]]), np.array([1.0, 1.0]))   # x = (1, 0)
+    problem = QpProblem(hessian=None, cost=np.array([0.0, -1.0]), matrix=np.zeros((2, 2)),
+                        lower=np.zeros(2), upper=np.zeros(2), equality=np.ones(2, dtype=bool),
+                        variable_lower=np.full(2, -2.0), variable_upper=np.full(2, 2.0))
+    backend = make_backend('daqp')
+    for step, (matrix, bound) in (('set-up', contradictory), ('', consistent),
+                                  ('update', contradictory), ('', consistent)):
+        problem.matrix[:] = matrix
+        problem.lower[:] = problem.upper[:] = bound
+        solution = backend.solve(problem, frozenset((MATRIX, BOUNDS)))
+        if step:
+            assert (solution.status, solution.detail) == (FAILED, f'daqp {step} exitflag -6')
+        else:
+            assert solution.status == OPTIMAL
+            np.testing.assert_allclose(solution.x, [1.0, 0.0], atol=1e-9)
