@@ -23,7 +23,7 @@ import time
 from typing import Optional, Sequence
 
 from balance_monitor.com_radius import ComRadius, NO_BOUND, proven_com_radius
-from balance_monitor.contact import Contact
+from balance_monitor.contact import centroid_m, Contact
 from balance_monitor.equilibrium import (build_equilibrium, EMPTY_CONTACT_SET, EquilibriumModel,
                                          least_norm_solution)
 from balance_monitor.qp_backends import (BOUNDS, COST, DEFAULT_SOLVER, FALLBACK_SOLVER,
@@ -43,7 +43,8 @@ SOLVER_FAILURE = 'solver_failure'
 # QPs infeasible, 1e-5 0.2 %, 1e-4 none of 4000; the target moves by ~1.5 um per 1e-4.
 TARGET_REGULARISATION = 1e-4
 
-# Normalised radius cap (in units of m g) and CoM box [m]: reaching either means unbounded.
+# Normalised radius cap (in units of m g) and CoM box around the contacts' centroid [m]: reaching
+# either means unbounded.
 RADIUS_CAP = 10.0
 # A normalised radius above -this is zero to rounding: a cone without interior (friction 0)
 # leaves no ball at all, and the solvers' r* and the certified r come out at -1e-17 to -1e-14.
@@ -151,8 +152,9 @@ class ChebyshevSolver:
         :param contacts: the active contacts, world frame (none: ``infeasible``).
         :param mass_kg: robot mass [kg].
         :param gravity_mps2: gravity along -z [m/s^2].
-        :param reference_com_m: reference CoM (x, y[, z]) [m]: moments are summed about it and
-            the target is the near-optimal CoM closest to it.
+        :param reference_com_m: reference CoM (x, y[, z]) [m]: the target is the near-optimal
+            CoM closest to it. Moments are summed about the contacts' centroid, so a reference
+            far from the contacts (or a robot far from the origin) conditions nothing.
         :param com_height_m: z of the returned target [m]; default the reference's z, else 0.
         """
         start = time.perf_counter()
@@ -165,10 +167,11 @@ class ChebyshevSolver:
         if com_height_m is None:
             com_height_m = float(reference[2])
         if contacts:
-            model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
-            result = self._solve_model(model, com_height_m)
+            model = build_equilibrium(contacts, mass_kg, gravity_mps2, centroid_m(contacts))
+            reference_xy_m = tuple(reference[:2].tolist())
+            result = self._solve_model(model, reference_xy_m, com_height_m)
             if result.status == SOLVER_FAILURE and self.solver != FALLBACK_SOLVER:
-                result = self._fallback(model, com_height_m, result)
+                result = self._fallback(model, reference_xy_m, com_height_m, result)
         else:
             result = self._failure(STATUS_INFEASIBLE, EMPTY_CONTACT_SET, 0)
         result.solve_time_s = time.perf_counter() - start
@@ -182,7 +185,8 @@ class ChebyshevSolver:
             problems.set_grasp(model.grasp)
         return problems
 
-    def _solve_model(self, model: EquilibriumModel, com_height_m: float) -> ChebyshevResult:
+    def _solve_model(self, model: EquilibriumModel, reference_xy_m: tuple,
+                     com_height_m: float) -> ChebyshevResult:
         problems = self._problems(model)
         first = self._radius_stage.solve(problems.radius, _RADIUS_STAGE_CHANGES)
         iterations = first.iterations
@@ -197,9 +201,13 @@ class ChebyshevSolver:
             return self._failure(STATUS_INFEASIBLE, 'no contact wrenches balance gravity',
                                  iterations, optimal_radius * model.weight_n)
         optimal_radius = max(optimal_radius, 0.0)
-        # Stage 2: closest CoM to the reference among near-optimal ones.
+        # Stage 2: closest CoM to the reference among near-optimal ones: |delta - offset|^2 / 2,
+        # offset the reference's from the centroid, is |delta|^2 / 2 - offset . delta + const.
         problems.target.variable_lower[_RADIUS] = (1.0 - self.radius_tolerance) * optimal_radius
         problems.target.cost[_RADIUS] = -TARGET_REGULARISATION * optimal_radius
+        centre_x, centre_y = model.reference_m[:2].tolist()
+        reference_x, reference_y = reference_xy_m
+        problems.target.cost[_DELTA] = (centre_x - reference_x, centre_y - reference_y)
         second = self._target_stage.solve(problems.target, _TARGET_STAGE_CHANGES)
         iterations += second.iterations
         target_is_closest = second.status == OPTIMAL
@@ -222,8 +230,7 @@ class ChebyshevSolver:
         radius = min(max(radius, 0.0), RADIUS_CAP)
         unbounded = max(optimal_radius, radius) >= RADIUS_CAP * (1.0 - 1e-6) or \
             max(abs(delta_x), abs(delta_y)) >= COM_BOX_HALF_SIZE_M * (1.0 - 1e-6)
-        reference_x, reference_y = model.reference_m[:2].tolist()
-        target = np.array([reference_x + delta_x, reference_y + delta_y, com_height_m])
+        target = np.array([centre_x + delta_x, centre_y + delta_y, com_height_m])
         radius_n = radius * model.weight_n
         return ChebyshevResult(
             status=STATUS_UNBOUNDED if unbounded else FEASIBLE,
@@ -242,13 +249,13 @@ class ChebyshevSolver:
                 'target is an optimal CoM, not the one closest to the reference'),
         )
 
-    def _fallback(self, model: EquilibriumModel, com_height_m: float,
+    def _fallback(self, model: EquilibriumModel, reference_xy_m: tuple, com_height_m: float,
                   failed: ChebyshevResult) -> ChebyshevResult:
         """Redo a failed solve with the fallback solver; keep its result unless it fails too."""
         # Cold, as the polygon's fallback: a basis kept from another set made HiGHS fail there.
         # Failures are rare (2 in 9000 fuzzed degenerate sets), so its milliseconds are too.
         result = ChebyshevSolver(FALLBACK_SOLVER, self.radius_tolerance)._solve_model(
-            model, com_height_m)
+            model, reference_xy_m, com_height_m)
         result.iterations += failed.iterations
         if result.status == SOLVER_FAILURE:
             failed.iterations = result.iterations
@@ -298,8 +305,10 @@ class _StageProblems:
     """
     The two stages' problems for one contact-set shape and weight; poses change only the grasp.
 
-    Unknowns: ``(delta_x, delta_y, stacked wrenches, r)``. Stage 1 maximises r; stage 2 (the
-    same constraints, sharing the matrix) minimises ``|delta|^2 / 2`` with r bounded below,
+    Unknowns: ``(delta_x, delta_y, stacked wrenches, r)``, delta the CoM's offset from the
+    contacts' centroid. Stage 1 maximises r; stage 2 (the same constraints, sharing the
+    matrix) minimises ``|delta - offset|^2 / 2``, offset the reference CoM's (its linear cost
+    term is set per solve), with r bounded below,
     plus ``TARGET_REGULARISATION (|r - r*|^2 + |w|^2) / 2``: among the solutions that reach
     the closest CoM it prefers the smallest wrenches and r nearest r*. The term moves the CoM
     by micrometres (1.5 um on double support; tests compare with HiGHS's exact QP).

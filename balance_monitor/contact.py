@@ -144,9 +144,13 @@ def centroid_m(contacts: Sequence[Contact]) -> np.ndarray:
     Taken relative to the first one, so that coordinates near the largest float do not
     overflow in the sum.
     """
-    first = np.asarray(contacts[0].position_m, dtype=float)
-    return first + np.mean([np.asarray(contact.position_m) - first for contact in contacts],
-                           axis=0)
+    x0, y0, z0 = contacts[0].position_m
+    count = len(contacts)
+    # Plain floats: the Chebyshev solver takes moments about it every frame.
+    sum_x = sum_y = sum_z = 0.0
+    for x, y, z in (contact.position_m for contact in contacts):
+        sum_x, sum_y, sum_z = sum_x + (x - x0), sum_y + (y - y0), sum_z + (z - z0)
+    return np.array([x0 + sum_x / count, y0 + sum_y / count, z0 + sum_z / count])
 
 
 def _number(contact: str, field_name: str, value) -> float:

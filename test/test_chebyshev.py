@@ -179,6 +179,45 @@ def test_daqp_target_stage_converges_and_agrees_with_highs():
     assert compared >= 250
 
 
+@pytest.mark.parametrize('distance_m', [100.0, 1e4, 1e6])
+def test_a_reference_far_from_the_contacts_only_picks_the_closest_end_of_the_optimal_set(
+        distance_m):
+    """
+    A measured CoM far away (a wrong frame, a bad estimate) must not change what balances.
+
+    Moments were summed about the reference, with the CoM bounded to 10 m around it: from
+    100 m away, double support came out infeasible.
+    """
+    contacts = [flat_foot('left', 0.0, 0.1), flat_foot('right', 0.0, -0.1)]
+    optimum_n = optimal_radius_n(contacts, MASS_KG, GRAVITY)
+    for direction in ((1.0, 0.0), (-0.6, 0.8)):
+        near = ChebyshevSolver().solve(contacts, MASS_KG, GRAVITY, np.multiply(direction, 0.3))
+        far = ChebyshevSolver().solve(contacts, MASS_KG, GRAVITY,
+                                      np.multiply(direction, distance_m))
+        assert far.status == 'feasible' and far.target_is_closest, far.message
+        # Stage 2 may give up radius_tolerance (1e-4) of r* to get closer; the certification
+        # (its solution at DAQP's QP tolerance, made exact) a little more.
+        assert optimum_n * (1.0 - 2e-4) <= far.radius_n <= optimum_n * (1.0 + 1e-9)
+        # The near-optimal set is the segment y = 0, |x| < 0.049 m: its end towards the
+        # reference (stage 2's regularisation moves it by a few um).
+        np.testing.assert_allclose(far.com_target_m[:2], near.com_target_m[:2], atol=1e-5)
+        assert abs(far.com_target_m[0]) == pytest.approx(0.049, abs=1e-3)
+
+
+def test_highs_stops_at_its_iteration_limit_instead_of_running_for_minutes():
+    """A fuzzed contact 85 000 km away, half as wide as 1e-300 m: HiGHS's QP never converged."""
+    contacts = [
+        flat_foot('left', -0.008829074096794787, 0.08500143773402735),
+        Contact('far', (-8808007200.244549, -84984675457.42145, -75077.09942622398),
+                (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 1e-300, 2000.0),
+        Contact('tiny', (5.112516426590153e-301, 2.5006026943179618e-301, 1e-300),
+                quaternion([0, 1, 0], -math.pi / 2), 0.5, 0.03, 0.03, 150.0),
+    ]
+    result = ChebyshevSolver('highs').solve(contacts, 90.0, GRAVITY, (0.0, 0.0, 0.9))
+    assert 'highs Iteration limit reached' in result.message, result.message
+    assert result.iterations <= 2 * qp_backends.HIGHS_ITERATION_LIMIT + 200
+
+
 def test_reference_inside_the_optimal_set_is_its_own_target():
     contacts = [flat_foot('left', 0.0, 0.1), flat_foot('right', 0.0, -0.1)]
     # The near-optimal set is the segment y = 0, |x| < 0.049 m between the feet.
@@ -269,43 +308,61 @@ def test_a_target_stage_solution_that_fails_certification_falls_back_to_stage_on
     assert is_balanced(contacts, 1.0, GRAVITY, result.com_target_m[:2])
 
 
-def test_a_set_whose_solutions_never_certify_is_a_solver_failure_that_says_why(monkeypatch):
-    """
-    Nearly degenerate (r* = 0.2 mN for 500 kg), at DAQP's default primal tolerance (1e-6).
+# 500 kg on four contacts, nearly degenerate (r* = 0.1 mN): a case found by fuzzing, for the
+# pinned DAQP (constraints.txt) at its default primal tolerance (1e-6).
+NEARLY_DEGENERATE_500_KG = (
+    [Contact('c0', (9.657881002826263, -20.223812878094797, 6.92040590522154),
+             (0.8221249046698412, -0.4995840605990314, 0.23442876717410374,
+              0.1398912457526128), 0.01, 0.0001, 0.0001, 50.0),
+     Contact('c1', (9.782313973334366, -19.96641137713948, 5.002209299961977),
+             (0.003924526997519048, -0.08850766780056546, -0.09045471671433877,
+              0.9919520830425627), 2.0, 0.01, 0.05, 100000.0),
+     Contact('c2', (9.799949905915492, -19.75067815765117, 4.989717556655413),
+             (0.0039034510334900155, 0.063384855971011, 0.1526735599383482,
+              0.9862342050442761), 2.0, 0.1, 0.0001, 50.0),
+     Contact('c3', (9.894466529424495, -20.212189580103203, 7.462895658127541),
+             (0.02327419553680696, 0.6071481380464926, 0.7906003024672014,
+              0.07603033623206966), 1.0, 0.1, 0.05, 100000.0)],
+    (9.816970919135938, -19.89865061985726))
+# What DAQP's solution of that set fails by at 1e-6, both stages.
+DAQP_NOT_CERTIFIED = (r'solution violates the cones by [0-9.e-]+ N after correction \(radius '
+                      r'stage: daqp exitflag 1; target stage: violates the cones by [0-9.e-]+ N '
+                      r'after correction\)')
 
-    Neither stage's optimum passes the check then, nor HiGHS's (the fallback, at its default
-    tolerance). A case found by fuzzing, for the pinned DAQP (constraints.txt), as above; the
-    package's tighter tolerance certifies it.
-    """
-    contacts = [
-        Contact('c0', (9.657881002826263, -20.223812878094797, 6.92040590522154),
-                (0.8221249046698412, -0.4995840605990314, 0.23442876717410374,
-                 0.1398912457526128), 0.01, 0.0001, 0.0001, 50.0),
-        Contact('c1', (9.782313973334366, -19.96641137713948, 5.002209299961977),
-                (0.003924526997519048, -0.08850766780056546, -0.09045471671433877,
-                 0.9919520830425627), 2.0, 0.01, 0.05, 100000.0),
-        Contact('c2', (9.799949905915492, -19.75067815765117, 4.989717556655413),
-                (0.0039034510334900155, 0.063384855971011, 0.1526735599383482,
-                 0.9862342050442761), 2.0, 0.1, 0.0001, 50.0),
-        Contact('c3', (9.894466529424495, -20.212189580103203, 7.462895658127541),
-                (0.02327419553680696, 0.6071481380464926, 0.7906003024672014,
-                 0.07603033623206966), 1.0, 0.1, 0.05, 100000.0),
-    ]
-    reference = (9.816970919135938, -19.89865061985726)
+
+def test_a_set_whose_daqp_solutions_never_certify_is_computed_by_the_fallback(monkeypatch):
+    """At DAQP's default tolerance neither stage's optimum passes the check; HiGHS's does."""
+    contacts, reference = NEARLY_DEGENERATE_500_KG
     with monkeypatch.context() as patch:
         patch.setattr(qp_backends, 'PRIMAL_TOLERANCE', 1e-6)
         result = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY, reference)
-    assert result.status == 'solver_failure' and not result.ok
-    assert result.com_target_m is None and result.radius_n == 0.0 and result.r_com_m == 0.0
-    assert re.fullmatch(r'solution violates the cones by [0-9.e-]+ N after correction \(radius '
-                        r'stage: daqp exitflag 1; target stage: violates the cones by '
-                        r'[0-9.e-]+ N after correction\); highs failed too \(solution violates '
-                        r'the cones by [0-9.e-]+ N after correction \(radius stage: highs '
-                        r'Optimal; target stage: [^)]*\)\)', result.message), result.message
-    assert 0.0 < result.optimal_radius_n < 1e-3   # what stage 1 claimed, uncertified
+    # HiGHS's stage-1 optimum lies at the CoM box: the region is unbounded, as the polygon says.
+    assert result.status == 'unbounded' and result.solver == 'highs'
+    assert PolygonComputer().compute(contacts, 500.0, GRAVITY).status == 'unbounded'
+    assert re.search(rf'computed with highs: daqp failed \({DAQP_NOT_CERTIFIED}\)$',
+                     result.message), result.message
+    assert 0.0 < result.radius_n <= optimal_radius_n(contacts, 500.0, GRAVITY) * (1.0 + 1e-9)
+    assert radius_at_com_n(contacts, 500.0, GRAVITY, result.com_target_m[:2]) >= \
+        result.radius_n * (1.0 - 1e-6)
+    # The package's tighter tolerance certifies DAQP's own solution.
     certified = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY, reference)
-    assert certified.status == 'feasible' and 0.0 < certified.radius_n < 1e-3
+    assert certified.status == 'feasible' and certified.solver == 'daqp'
+    assert 0.0 < certified.radius_n < 1e-3
     assert is_balanced(contacts, 500.0, GRAVITY, certified.com_target_m[:2])
+
+
+def test_a_solve_that_the_fallback_fails_too_is_a_solver_failure_that_says_why(monkeypatch):
+    contacts, reference = NEARLY_DEGENERATE_500_KG
+    with monkeypatch.context() as patch:
+        patch.setattr(qp_backends, 'PRIMAL_TOLERANCE', 1e-6)
+        patch.setattr(qp_backends, 'HIGHS_ITERATION_LIMIT', 0)
+        result = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY, reference)
+    assert result.status == 'solver_failure' and not result.ok and result.solver == 'daqp'
+    assert result.com_target_m is None and result.radius_n == 0.0 and result.r_com_m == 0.0
+    assert re.fullmatch(rf'{DAQP_NOT_CERTIFIED}; highs failed too \(radius stage did not '
+                        r'converge \(highs Iteration limit reached\)\)', result.message), \
+        result.message
+    assert 0.0 < result.optimal_radius_n < 1e-3   # what DAQP's stage 1 claimed, uncertified
 
 
 def test_a_set_the_default_solver_cycles_on_is_computed_by_the_fallback():
