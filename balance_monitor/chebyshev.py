@@ -156,6 +156,9 @@ class ChebyshevSolver:
             CoM closest to it. Moments are summed about the contacts' centroid, so a reference
             far from the contacts (or a robot far from the origin) conditions nothing.
         :param com_height_m: z of the returned target [m]; default the reference's z, else 0.
+        :raises ContactRangeError: contacts whose equilibrium overflows double precision.
+        :raises ValueError: a mass or gravity that is not positive and finite, or a reference
+            of another size.
         """
         start = time.perf_counter()
         reference = np.asarray(reference_com_m, dtype=float)
@@ -214,14 +217,14 @@ class ChebyshevSolver:
         target_failure = '' if target_is_closest else second.detail
         delta, stacked, radius = certify(model, (second.x if target_is_closest
                                                  else first.x)[:_RADIUS])
-        if radius < -ZERO_RADIUS_TOLERANCE and target_is_closest:
+        if not radius >= -ZERO_RADIUS_TOLERANCE and target_is_closest:   # NaN fails too
             # An inexact stage-2 solution (seen on ill-conditioned sets): stage 1's may hold.
             target_is_closest = False
             target_failure = (f'violates the cones by {-radius * model.weight_n:.3g} N after '
                               'correction')
             delta, stacked, radius = certify(model, first.x[:_RADIUS])
         delta_x, delta_y = delta.tolist()
-        if radius < -ZERO_RADIUS_TOLERANCE:
+        if not radius >= -ZERO_RADIUS_TOLERANCE:
             return self._failure(SOLVER_FAILURE,
                                  f'solution violates the cones by {-radius * model.weight_n:.3g}'
                                  f' N after correction (radius stage: {first.detail}; target '

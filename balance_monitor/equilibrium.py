@@ -6,7 +6,9 @@ The linear model of static equilibrium shared by the Chebyshev solver and the po
 Unknowns are each contact's wrench in its own frame at its centre, divided by the robot's
 weight m g (so that forces are of order one), and the horizontal CoM offset ``delta`` [m] from a
 reference point. Moments are summed about that reference point, not the world origin, so a
-scene far from the origin is as well conditioned as one at it. Equilibrium reads::
+scene far from the origin is as well conditioned as one at it. A contact set whose model
+overflows double precision (contacts 1e200 m apart, a friction of 1e308) is refused: its
+solutions would be NaN. Equilibrium reads::
 
     sum_i G_i w_i = (0, 0, 1, delta_y, -delta_x, 0)
 
@@ -19,6 +21,7 @@ import math
 from typing import Optional, Sequence
 
 from balance_monitor.contact import Contact
+from balance_monitor.input_error import InputError
 from balance_monitor.wrench_cone import wrench_cone, WrenchCone
 import numpy as np
 from scipy.linalg import lapack
@@ -32,12 +35,21 @@ class EmptyContactSetError(ValueError):
     """Raised when an equilibrium model is asked for with no contact."""
 
 
+class ContactRangeError(InputError):
+    """A contact set whose equilibrium model overflows double precision; says which part."""
+
+
 @functools.lru_cache(maxsize=256)
 def _cached_cone(friction: float, half_length_m: float, half_width_m: float,
                  max_normal_force_n: float) -> WrenchCone:
     contact = Contact('cone', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), friction, half_length_m,
                       half_width_m, max_normal_force_n)
-    return wrench_cone(contact)
+    cone = wrench_cone(contact)
+    # The rows' norms overflow first (a friction or a size of 1e155): their rows became NaN.
+    if not np.isfinite(cone.row_norms).all():
+        raise ContactRangeError(f'contact out of range: friction {friction:g}, half sizes '
+                                f'{half_length_m:g} x {half_width_m:g} m overflow its cone')
+    return cone
 
 
 def least_norm_solution(matrix: np.ndarray, rhs: np.ndarray,
@@ -256,6 +268,7 @@ def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2:
     :param gravity_mps2: gravity g along -z [m/s^2].
     :param reference_m: reference point [m], 3 components (its z is irrelevant).
     :raises EmptyContactSetError: without contacts.
+    :raises ContactRangeError: a contact whose cone, or a set whose moments, overflow.
     :raises ValueError: a mass or gravity that is not positive and finite.
     """
     contacts = tuple(contacts)
@@ -272,6 +285,13 @@ def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2:
     matrix = equilibrium_matrix(contacts, reference, layout)
     grasp = matrix[:, 2:]
     grasp_gram = grasp @ grasp.T
+    if not math.isfinite(grasp_gram.trace()):   # lever arms of 1e154 m or more
+        distances_m = {contact.name: math.dist(contact.position_m[:2], reference[:2].tolist())
+                       for contact in contacts}
+        farthest = max(distances_m, key=distances_m.get)
+        raise ContactRangeError(
+            f'contact set out of range: {farthest} is {distances_m[farthest]:.3g} m from the '
+            'point moments are summed about; they overflow double precision')
     return EquilibriumModel(
         contacts=contacts,
         weight_n=weight_n,

@@ -26,7 +26,8 @@ def _boundary_distance(vertices: np.ndarray, edges: np.ndarray, point: np.ndarra
     length_sq = np.einsum('ij,ij->i', edges, edges)
     t = np.einsum('ij,ij->i', offsets, edges) / np.where(length_sq > 0.0, length_sq, 1.0)
     nearest = offsets - np.clip(t, 0.0, 1.0)[:, None] * edges
-    return math.sqrt(float(np.min(np.einsum('ij,ij->i', nearest, nearest))))
+    # hypot: squares overflow for a CoM 1e154 m away, and the margin came out -inf.
+    return float(np.min(np.hypot(nearest[:, 0], nearest[:, 1])))
 
 
 def signed_distance_m(polygon: EquilibriumPolygon, point_xy) -> Optional[float]:
@@ -42,7 +43,7 @@ def signed_distance_m(polygon: EquilibriumPolygon, point_xy) -> Optional[float]:
     point = np.asarray(point_xy, dtype=float)[:2]
     vertices = polygon.vertices_m
     if len(vertices) == 1:
-        return -float(np.linalg.norm(point - vertices[0]))
+        return -math.hypot(*(point - vertices[0]).tolist())
     if len(vertices) >= 3 and polygon.area_m2 > _AREA_EPSILON_M2:
         # The region is convex: inside it, the distance to the boundary is the smallest
         # distance to an edge's line (the ball of that radius lies in every edge's half-plane

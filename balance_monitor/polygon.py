@@ -137,6 +137,7 @@ class PolygonComputer:
         :param contacts: the active contacts, world frame (none: the region is empty).
         :param mass_kg: robot mass [kg].
         :param gravity_mps2: gravity along -z [m/s^2].
+        :raises ContactRangeError: contacts whose equilibrium overflows double precision.
         """
         if not contacts:
             return EquilibriumPolygon(STATUS_INFEASIBLE, message=EMPTY_CONTACT_SET)

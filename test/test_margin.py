@@ -28,6 +28,15 @@ def test_segment_and_point_have_no_inside():
     assert signed_distance_m(point, (1.0, 2.0)) == pytest.approx(-1.0)
 
 
+ONE_POINT = EquilibriumPolygon('feasible', np.array([[1.0, 1.0]]))
+
+
+@pytest.mark.parametrize('polygon', [SQUARE, ONE_POINT], ids=['square', 'point'])
+def test_a_com_1e200_m_away_is_that_far_outside_not_infinitely(polygon):
+    # Its offsets' squares overflow: the margin came out -inf.
+    assert signed_distance_m(polygon, (3e200, 4e200)) == pytest.approx(-5e200)
+
+
 def test_empty_region_has_no_margin():
     empty = EquilibriumPolygon('infeasible')
     result = margin(empty, (0.0, 0.0), (0.0, 0.0), 0.1)

@@ -8,10 +8,11 @@ name no joint, carry another frame name or come faster than ``max_rate``; the so
 region without a mass; the region's health with the CoM outside; the region's markers.
 """
 
+import math
 import re
 
 from balance_monitor.config import read_parameter_file
-from balance_monitor.contact import Contact
+from balance_monitor.contact import Contact, ContactError
 from balance_monitor.input_error import InputError
 from balance_monitor.robot_model import RobotModelError
 from balance_monitor.robots import talos_urdf
@@ -21,7 +22,7 @@ from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
 from msg_conversions.diagnostics import ERROR, OK, STALE, WARN
 from msg_conversions.factory import RosbagsFactory
-from msg_conversions.serialized import point_stamped_cdr, read_float64
+from msg_conversions.serialized import point_stamped_cdr, read_float64, read_point_stamped
 import numpy as np
 import pytest
 from ros_harness import TALOS_CONFIG
@@ -412,6 +413,65 @@ def test_a_solve_the_fallback_solver_did_is_a_warning_that_says_so():
                                          'not converge (daqp exitflag -2))')
     assert read_float64(outputs['chebyshev/radius'], 'radius') == pytest.approx(5e-3, rel=1e-3)
     assert 'com_target' in outputs
+
+
+def test_absurd_but_finite_contacts_are_answered_never_raised_on():
+    """
+    Fuzzed contacts (sizes of 1e-300 m, frictions of 1e300, poses 1e12 m away) and CoMs.
+
+    Any publisher may send them. They found a DAQP model left unusable (RuntimeError on every
+    later frame) and a HiGHS QP that ran for minutes.
+    """
+    rng = np.random.default_rng(5)
+    feet = (Contact('left', (0.0, 0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),
+            Contact('right', (0.0, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0),
+            Contact('hand', (0.5, 0.25, 1.0), (0.0, -0.7071, 0.0, 0.7071), 0.5, 0.03, 0.03,
+                    150.0))
+    extremes = (0.0, 1e-300, 1e300, 1e-12, 1e12, 5e-324, 1.7e308, 1e6)
+    lookups = {name: {**read_parameter_file(TALOS_CONFIG, name), 'mass': 90.0}.__getitem__
+               for name in ('chebyshev_solver', 'balance_region')}
+    stages = (build_solver_stage(FACTORY, lookups['chebyshev_solver']),
+              build_region_stage(FACTORY, lookups['balance_region']))
+    answered = 0
+    for _ in range(150):
+        fields = [[*foot.position_m, foot.friction, foot.half_length_m, foot.half_width_m,
+                   foot.max_normal_force_n] for foot in feet]
+        for values in fields:
+            for _ in range(int(rng.integers(0, 3))):
+                values[int(rng.integers(0, len(values)))] = float(rng.choice(extremes)) * \
+                    float(rng.choice((1.0, -1.0)))
+        contacts = []
+        for foot, values in zip(feet, fields):
+            try:
+                contacts.append(Contact(foot.name, values[:3], foot.orientation_xyzw,
+                                        *values[3:]))
+            except ContactError:
+                pass
+        cloud = contacts_to_cloud(Stamp(1, 0), 'world', contacts, range(len(contacts)))
+        com = (float(rng.choice(extremes)) * float(rng.choice((1.0, -1.0))), 0.0, 0.9)
+        for stage in stages:
+            try:
+                outputs = stage.on_com(point_stamped_cdr(Stamp(1, 0), 'world', com)) + \
+                    stage.on_contacts(cloud)
+            except InputError:
+                continue
+            answered += 1
+            assert stage.health.message
+            for topic, data in outputs:   # a NaN radius was published as feasible
+                if topic == 'com_target':
+                    assert np.isfinite(read_point_stamped(data, topic).point_m).all()
+                elif topic != 'region/polygon':
+                    assert math.isfinite(read_float64(data, topic)), topic
+    assert answered >= 200
+    # And the next sane frame gets the answer a fresh stage gives.
+    for stage, name in zip(stages, ('chebyshev_solver', 'balance_region')):
+        fresh = (build_solver_stage if name == 'chebyshev_solver' else build_region_stage)(
+            FACTORY, lookups[name])
+        for each in (stage, fresh):
+            each.on_com(point_stamped_cdr(Stamp(2, 0), 'world', (0.02, 0.0, 0.9)))
+        cloud = contacts_to_cloud(Stamp(2, 0), 'world', feet, range(3))
+        assert stage.on_contacts(cloud) == fresh.on_contacts(cloud)
+        assert stage.health.message == fresh.health.message
 
 
 def test_mass_set_back_to_zero_is_the_urdfs_again():
