@@ -324,7 +324,8 @@ def _positive_definite(matrix: np.ndarray) -> bool:
 def _check_daqp(step: str, exitflag: int) -> None:
     # A DAQP model whose set-up or update failed is left unusable: its next solve raised
     # RuntimeError, or called a problem infeasible. -6, its "overdetermined initial active
-    # set", came from equality rows dependent to working precision (a lever of 1e12 m).
+    # set", came from contradictory or nearly dependent equality rows (fuzzed contacts with a
+    # rectangle 1e300 m long, or a reference CoM 1e12 m away when moments were summed there).
     if exitflag < 0:
         raise SetupFailure(f'daqp {step} exitflag {exitflag}')
 
