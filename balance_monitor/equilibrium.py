@@ -29,6 +29,9 @@ from scipy.linalg import lapack
 
 # Why nothing balances a robot that touches nothing (lifted, or every sensor below its threshold).
 EMPTY_CONTACT_SET = 'the contact set is empty: no wrench can balance gravity'
+# Longest lever arm of a moment [m]: the squares of its moments, and their sums over a hundred
+# wrench components, stay below the largest double (1.8e308).
+MAX_LEVER_M = 1e150
 
 
 class EmptyContactSetError(ValueError):
@@ -44,7 +47,8 @@ def _cached_cone(friction: float, half_length_m: float, half_width_m: float,
                  max_normal_force_n: float) -> WrenchCone:
     contact = Contact('cone', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), friction, half_length_m,
                       half_width_m, max_normal_force_n)
-    cone = wrench_cone(contact)
+    with np.errstate(over='ignore'):   # checked here, once per cone
+        cone = wrench_cone(contact)
     # The rows' norms overflow first (a friction or a size of 1e155): their rows became NaN.
     if not np.isfinite(cone.row_norms).all():
         raise ContactRangeError(f'contact out of range: friction {friction:g}, half sizes '
@@ -258,6 +262,20 @@ def _stacked_cones(shape: tuple, weight_n: float) -> tuple:
     return cone_matrix, cone_bound, _stacked_layout(sizes)
 
 
+def _check_levers(contacts: Sequence[Contact], reference_m: np.ndarray) -> None:
+    # Plain floats, before any product: a contact set built every frame.
+    reference_x, reference_y, reference_z = reference_m.tolist()
+    for contact in contacts:
+        x, y, z = contact.position_m
+        if not max(abs(x - reference_x), abs(y - reference_y),
+                   abs(z - reference_z)) <= MAX_LEVER_M:
+            raise ContactRangeError(
+                f'contact set out of range: {contact.name} is '
+                f'{math.dist(contact.position_m, (reference_x, reference_y, reference_z)):.3g} m '
+                f'from the point moments are summed about (at most {MAX_LEVER_M:g} m: its '
+                'moments would overflow double precision)')
+
+
 def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2: float,
                       reference_m) -> EquilibriumModel:
     """
@@ -282,16 +300,10 @@ def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2:
     cone_matrix, cone_bound, layout = _stacked_cones(tuple(
         (contact.friction, contact.half_length_m, contact.half_width_m,
          contact.max_normal_force_n) for contact in contacts), weight_n)
+    _check_levers(contacts, reference)
     matrix = equilibrium_matrix(contacts, reference, layout)
     grasp = matrix[:, 2:]
     grasp_gram = grasp @ grasp.T
-    if not math.isfinite(grasp_gram.trace()):   # lever arms of 1e154 m or more
-        distances_m = {contact.name: math.dist(contact.position_m[:2], reference[:2].tolist())
-                       for contact in contacts}
-        farthest = max(distances_m, key=distances_m.get)
-        raise ContactRangeError(
-            f'contact set out of range: {farthest} is {distances_m[farthest]:.3g} m from the '
-            'point moments are summed about; they overflow double precision')
     return EquilibriumModel(
         contacts=contacts,
         weight_n=weight_n,

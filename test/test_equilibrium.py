@@ -37,7 +37,7 @@ def test_a_set_whose_model_overflows_is_refused_naming_why():
     far = Contact('right', (2e200, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)
     with pytest.raises(ContactRangeError, match=re.escape(
             'contact set out of range: right is 2e+200 m from the point moments are summed '
-            'about; they overflow double precision')):
+            'about (at most 1e+150 m: its moments would overflow double precision)')):
         build_equilibrium([foot, far], 90.0, 9.81, (0.0, 0.0, 0.0))
     slippery = Contact('hand', (0.5, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0), 1.7e308, 0.1, 0.05, 150.0)
     with pytest.raises(ContactRangeError, match=re.escape(
