@@ -24,6 +24,7 @@ import sys
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
 from balance_monitor.bench import format_table, MIN_SECONDS, run_benchmarks
 from balance_monitor.config import bundled_config
+from balance_monitor.input_error import InputError
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M
 from balance_monitor.polygon import DEFAULT_PRECISION_M
 from balance_monitor.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
@@ -296,7 +297,10 @@ def run_latency(arguments) -> int:
 def run_analyze(arguments) -> int:
     """Run ``analyze``; return the exit status."""
     scenario = load_scenario(arguments.scenario)
-    analysis = analyze(scenario, arguments.com, arguments.precision, arguments.solver)
+    try:
+        analysis = analyze(scenario, arguments.com, arguments.precision, arguments.solver)
+    except InputError as error:   # contacts out of double precision's range
+        raise ValueError(f'{arguments.scenario}: {error}') from None
     return _finish('analyze', arguments.scenario, analysis, arguments.plot, arguments.com,
                    json.dumps(analysis_to_dict(analysis), indent=2) if arguments.json
                    else analysis_summary(analysis))

@@ -264,16 +264,17 @@ def _stacked_cones(shape: tuple, weight_n: float) -> tuple:
 
 def _check_levers(contacts: Sequence[Contact], reference_m: np.ndarray) -> None:
     # Plain floats, before any product: a contact set built every frame.
-    reference_x, reference_y, reference_z = reference_m.tolist()
-    for contact in contacts:
-        x, y, z = contact.position_m
-        if not max(abs(x - reference_x), abs(y - reference_y),
-                   abs(z - reference_z)) <= MAX_LEVER_M:
-            raise ContactRangeError(
-                f'contact set out of range: {contact.name} is '
-                f'{math.dist(contact.position_m, (reference_x, reference_y, reference_z)):.3g} m '
-                f'from the point moments are summed about (at most {MAX_LEVER_M:g} m: its '
-                'moments would overflow double precision)')
+    reference = reference_m.tolist()
+    if all(abs(coordinate - origin) <= MAX_LEVER_M for contact in contacts
+           for coordinate, origin in zip(contact.position_m, reference)):
+        return
+    # The farthest is the one to blame: the centroid lies near the others.
+    distances_m = {contact.name: math.dist(contact.position_m, reference) for contact in contacts}
+    farthest = max(distances_m, key=distances_m.get)
+    raise ContactRangeError(
+        f'contact set out of range: {farthest} is {distances_m[farthest]:.3g} m from the point '
+        f'moments are summed about (at most {MAX_LEVER_M:g} m: its moments would overflow '
+        'double precision)')
 
 
 def build_equilibrium(contacts: Sequence[Contact], mass_kg: float, gravity_mps2: float,

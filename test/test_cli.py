@@ -91,6 +91,8 @@ def _without(key):
     (_with_contact(position=[0.0, float('nan'), 1.0]), ["'left_hand'", "'position'", 'NaN']),
     (_with_contact(max_normal_force=0.0), ["'left_hand'", "'max_normal_force'", 'positive']),
     (_with_contact(frcition=0.5), ["'left_hand'", "'frcition'", 'unknown']),
+    (_with_contact(position=[2e200, 0.0, 1.0]), ['left_hand is', 'out of range', 'overflow']),
+    (_with_contact(friction=1.7e308), ['friction 1.7e+308', 'out of range', 'overflow']),
     (_with_contact(friction='high'), ["'left_hand'", "'friction'", 'number']),
     ({**GOOD, 'masss': 3.0}, ["'masss'", 'unknown']),
     ({k: v for k, v in GOOD.items() if k != 'mass'}, ["'mass'", 'missing']),
