@@ -360,7 +360,12 @@ class SolverStage(WeightedStage):
         return []
 
     def on_contacts(self, data: bytes) -> List[Output]:
-        """Solve; publish target and radii (radii 0 and no target when infeasible)."""
+        """
+        Solve; publish target and radii (radii 0 and no target when infeasible).
+
+        Before the first ``com`` (the reference that makes the target unique, and its height)
+        only the radii are published: they do not depend on it.
+        """
         read = self._read_contacts(data)
         if read is None:
             return []
@@ -376,13 +381,17 @@ class SolverStage(WeightedStage):
         if not result.ok:
             self.health.update(ERROR, f'{result.status}: {result.message}')
             return self._radii(0.0, 0.0)
+        radii = self._radii(result.radius_n, result.r_com_m)
+        if self.reference_m is None:
+            self.health.update(STALE, 'waiting for com (the measured CoM, reference of the '
+                                      'target): radii published, no target yet')
+            return radii
         if not result.message:   # feasible, the closest target, by the chosen solver
             self.health.update(OK, f'r = {result.radius_n:.1f} N, r_com = {result.r_com_m:.4f} m')
         else:
             self.health.update(WARN, f'{result.status}: {result.message}')
         return [('com_target', point_stamped_cdr(stamp, self.world_frame,
-                                                 result.com_target_m))] + \
-            self._radii(result.radius_n, result.r_com_m)
+                                                 result.com_target_m))] + radii
 
     def _radii(self, radius_n: float, com_radius_m: float) -> List[Output]:
         return [('chebyshev/radius', float64_cdr(radius_n)),

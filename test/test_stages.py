@@ -415,6 +415,27 @@ def test_a_solve_the_fallback_solver_did_is_a_warning_that_says_so():
     assert 'com_target' in outputs
 
 
+def test_before_the_first_com_the_solver_publishes_radii_and_no_target():
+    # The target's height is the measured CoM's: the first frame's was the floor's.
+    stage = build_solver_stage(FACTORY, {**read_parameter_file(TALOS_CONFIG, 'chebyshev_solver'),
+                                         'mass': 90.0}.__getitem__)
+    feet = [Contact(name, (0.0, y_m, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)
+            for name, y_m in (('left', 0.1), ('right', -0.1))]
+    cloud = contacts_to_cloud(Stamp(1, 0), 'world', feet, range(2))
+    first = dict(stage.on_contacts(cloud))
+    assert sorted(first) == ['chebyshev/com_radius', 'chebyshev/radius']
+    assert read_float64(first['chebyshev/radius'], 'radius') > 0.0
+    assert stage.health.level == STALE and stage.health.message.startswith('waiting for com')
+    stage.on_com(point_stamped_cdr(Stamp(1, 0), 'world', (0.01, 0.02, 0.87)))
+    second = dict(stage.on_contacts(cloud))
+    assert read_float64(second['chebyshev/radius'], 'radius') == pytest.approx(
+        read_float64(first['chebyshev/radius'], 'radius'), rel=1e-4)   # radius_tolerance
+    target_m = read_point_stamped(second['com_target'], 'com_target').point_m
+    # The optimal CoMs of two feet side by side lie between them, along x.
+    np.testing.assert_allclose(target_m, (0.01, 0.0, 0.87), atol=1e-4)
+    assert stage.health.level == OK
+
+
 def test_absurd_but_finite_contacts_are_answered_never_raised_on():
     """
     Fuzzed contacts (sizes of 1e-300 m, frictions of 1e300, poses 1e12 m away) and CoMs.
