@@ -63,6 +63,8 @@ INPUT_TYPES = {
 WRENCH_TYPE = 'geometry_msgs/msg/WrenchStamped'
 # A chosen instant of the top views matches a frame's time to within this [s].
 SNAPSHOT_TIME_TOLERANCE_S = 1e-6
+# The start view is the first frame with a margin, or the first with a target within this [s].
+START_TARGET_WAIT_S = 0.1
 
 
 @dataclass
@@ -474,7 +476,12 @@ class Replay:
             while pending and pending[0] <= time_s + SNAPSHOT_TIME_TOLERANCE_S:
                 labels.append(f'at {pending.pop(0):g} s')
         else:
-            labels = [] if 'start' in snapshots else ['start']
+            start = snapshots.get('start')
+            # The first frame has no target (the solver has had no CoM yet): the next frames'
+            # has, and the start view shows it.
+            labels = ['start'] if start is None or (
+                start.target_m is None and region.target_m is not None
+                and time_s - start.time_s <= START_TARGET_WAIT_S) else []
             if 'first hand contact' not in snapshots and any(
                     'hand' in self._name(contact) for contact in region.tracker.contacts):
                 labels.append('first hand contact')

@@ -664,6 +664,17 @@ def test_replay_command_writes_report_and_plots(single_support, tmp_path, capsys
     assert names == ['time_series.png', 'top_view_lowest_margin.png', 'top_view_start.png']
 
 
+def test_the_start_view_is_the_first_frame_with_a_target(single_support, tmp_path):
+    replay = Replay(single_support[0], tmp_path / 'out')
+    replay.run()
+    start = replay.timeline.snapshots['start']
+    times_s = replay.timeline.margin.times_s
+    assert start.time_s == times_s[1]   # the first frame has none: no CoM had come
+    assert start.target_m is not None and start.com_radius_m > 0.0
+    assert margin(start.polygon, start.com_m[:2], start.target_m[:2],
+                  start.com_radius_m).circle_inside
+
+
 def test_top_views_at_chosen_instants_are_the_first_frames_with_a_margin_from_then(
         single_support, tmp_path):
     replay = Replay(single_support[0], tmp_path / 'out', snapshot_times_s=[2.5, 0.5, 0.0])
