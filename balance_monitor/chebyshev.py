@@ -51,6 +51,13 @@ RADIUS_CAP = 10.0
 # 1e-9 m g is a micronewton for a 100 kg robot; a set that cannot balance is off by far more.
 ZERO_RADIUS_TOLERANCE = 1e-9
 COM_BOX_HALF_SIZE_M = 10.0
+# What stage 2's certified solution may lose beyond radius_tolerance before stage 1's, when it
+# certifies more, is preferred: a share of r*, and a normalised radius (DAQP's primal tolerance
+# for QPs, 1e-6 m g: a millinewton for 100 kg). On nearly degenerate sets stage 2's solutions,
+# once corrected, kept as little as 1 % of r* (test/stress_core.py --extreme, 10-16 of 3000
+# sets a seed, where stage 1's certified all of it); a closer target is worth a small loss.
+TARGET_RADIUS_LOSS = 1e-3
+TARGET_RADIUS_SLACK = 1e-6
 
 # Unknowns of both stages: (delta_x, delta_y, stacked wrenches, r). With r last, the first
 # 6 rows of the stages' matrix without their last column are the equilibrium matrix.
@@ -68,7 +75,8 @@ class ChebyshevResult:
     Outcome of one Chebyshev solve.
 
     :ivar status: ``feasible``, ``infeasible`` (no balancing wrench), ``unbounded`` (the radius
-        reached its cap: internal forces without a ceiling) or ``solver_failure``.
+        reached its cap, internal forces without a ceiling, or the target the CoM box) or
+        ``solver_failure``.
     :ivar radius_n: certified Chebyshev radius r [N] (0 unless feasible or unbounded).
     :ivar r_cwc_n: ``l r`` [N], the ball radius in the Minkowski sum of the cones.
     :ivar com_radius: the proven CoM radius and which bound gives it.
@@ -217,12 +225,21 @@ class ChebyshevSolver:
         target_failure = '' if target_is_closest else second.detail
         delta, stacked, radius = certify(model, (second.x if target_is_closest
                                                  else first.x)[:_RADIUS])
-        if not radius >= -ZERO_RADIUS_TOLERANCE and target_is_closest:   # NaN fails too
-            # An inexact stage-2 solution (seen on ill-conditioned sets): stage 1's may hold.
-            target_is_closest = False
-            target_failure = (f'violates the cones by {-radius * model.weight_n:.3g} N after '
-                              'correction')
-            delta, stacked, radius = certify(model, first.x[:_RADIUS])
+        violates = not radius >= -ZERO_RADIUS_TOLERANCE   # NaN too
+        kept = (1.0 - self.radius_tolerance - TARGET_RADIUS_LOSS) * optimal_radius - \
+            TARGET_RADIUS_SLACK
+        if target_is_closest and (violates or radius < kept):
+            # An inexact stage-2 solution (seen on ill-conditioned sets): once corrected it
+            # violates the cones, or keeps less of r* than stage 2 may give up, and stage 1's
+            # may certify more.
+            first_certified = certify(model, first.x[:_RADIUS])
+            if violates or first_certified[2] > radius:
+                target_is_closest = False
+                target_failure = (
+                    f'violates the cones by {-radius * model.weight_n:.3g} N after correction'
+                    if violates else f'certifies only r = {radius * model.weight_n:.6g} N of '
+                    f'r* = {optimal_radius * model.weight_n:.6g} N after correction')
+                delta, stacked, radius = first_certified
         delta_x, delta_y = delta.tolist()
         if not radius >= -ZERO_RADIUS_TOLERANCE:
             return self._failure(SOLVER_FAILURE,
@@ -231,8 +248,9 @@ class ChebyshevSolver:
                                  f'stage: {target_failure})', iterations,
                                  optimal_radius * model.weight_n)
         radius = min(max(radius, 0.0), RADIUS_CAP)
-        unbounded = max(optimal_radius, radius) >= RADIUS_CAP * (1.0 - 1e-6) or \
-            max(abs(delta_x), abs(delta_y)) >= COM_BOX_HALF_SIZE_M * (1.0 - 1e-6)
+        capped = max(optimal_radius, radius) >= RADIUS_CAP * (1.0 - 1e-6)
+        boxed = max(abs(delta_x), abs(delta_y)) >= COM_BOX_HALF_SIZE_M * (1.0 - 1e-6)
+        unbounded = capped or boxed
         target = np.array([centre_x + delta_x, centre_y + delta_y, com_height_m])
         radius_n = radius * model.weight_n
         return ChebyshevResult(
@@ -247,7 +265,9 @@ class ChebyshevSolver:
             iterations=iterations,
             target_is_closest=target_is_closest,
             message='' if target_is_closest and not unbounded else _joined(
-                'radius reached its cap: internal forces are unbounded' if unbounded else '',
+                'radius reached its cap: internal forces are unbounded' if capped else '',
+                f'the target reached the {COM_BOX_HALF_SIZE_M:g} m box around the contacts: '
+                'balanced CoMs reach beyond it' if boxed else '',
                 '' if target_is_closest else f'target stage failed ({target_failure}): the '
                 'target is an optimal CoM, not the one closest to the reference'),
         )

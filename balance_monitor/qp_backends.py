@@ -28,6 +28,8 @@ INFINITY = 1e30  # DAQP's infinity; every backend maps |bound| >= INFINITY to it
 PROXIMAL_WEIGHT = 1e-2  # DAQP's eps_prox for QPs (see DaqpBackend._setup)
 PROXIMAL_TOLERANCE = 1e-8  # and its eta_prox
 PRIMAL_TOLERANCE = 1e-9  # DAQP's primal_tol (see DaqpBackend._setup)
+QP_SINGULARITY_TOLERANCE = 1e-13  # and its sing_tol for QPs
+LP_PROXIMAL_TOLERANCE = 1e-12  # and its eta_prox for LPs
 HIGHS_ITERATION_LIMIT = 10000  # simplex and QP iterations of one HiGHS solve
 
 # The parts of a QpProblem, for QpBackend.solve's ``changed`` (BOUNDS: rows' and variables').
@@ -168,7 +170,20 @@ class DaqpBackend(QpBackend):
         # degenerate contact sets (~1e-7 m g): their Chebyshev solutions then failed the
         # certification, on 56 of 9000 fuzzed sets (test/stress_core.py --extreme, seeds
         # 1-3); 1e-9 leaves 2, for no measurable cost.
-        settings = {'primal_tol': PRIMAL_TOLERANCE} if problem.hessian is None else {}
+        #
+        # An LP is solved by proximal iterations, which stopped short of the optimum on nearly
+        # degenerate sets: the Chebyshev r* came out lower than HiGHS's by over 1e-6 m g on 39
+        # of 3000 (--extreme, seed 11; 170 times lower on one). Stopping only when a step is
+        # under 1e-12 leaves none, for one more iteration a solve.
+        #
+        # DAQP's default singularity tolerance (3.7e-11) is coarser than the pivots of the
+        # Chebyshev target QP on nearly degenerate sets (its Hessian is 1e-4 on the wrenches):
+        # DAQP called it infeasible on 293 of 1367 feasible sets (--extreme, seed 11), whose
+        # targets fell back to stage 1's optimum (25 more came out unbounded: their fallback
+        # target was at the 10 m box). 1e-13 leaves 111; 1e-12 and 1e-15 to 1e-18 left 120 to
+        # 134.
+        settings = {'primal_tol': PRIMAL_TOLERANCE, 'eta_prox': LP_PROXIMAL_TOLERANCE} \
+            if problem.hessian is None else {'sing_tol': QP_SINGULARITY_TOLERANCE}
         if problem.hessian is not None and not _positive_definite(problem.hessian):
             # A semi-definite Hessian needs DAQP's proximal iterations. On the Chebyshev target
             # QP, before it was regularised, DAQP's default setting failed on 7 of 1000 jittered

@@ -365,6 +365,109 @@ def test_a_solve_that_the_fallback_fails_too_is_a_solver_failure_that_says_why(m
     assert 0.0 < result.optimal_radius_n < 1e-3   # what DAQP's stage 1 claimed, uncertified
 
 
+# Nearly degenerate sets found by test/stress_core.py --extreme (seed 11, sets 16 and 2874 of
+# 3000; seed 1, set 159), for the pinned DAQP (constraints.txt).
+OPTIMUM_BEYOND_THE_BOX_1_KG = (
+    [Contact('c0', (0.7031558099399147, -2.265730019673667, 0.010966356125731477),
+             (0.0037350338278955117, 0.04221669386759331, -0.0497481027682049,
+              0.9978621781349158), 0.01, 0.0001, 0.0001, math.inf),
+     Contact('c1', (1.18107022035273, -1.702741200199489, 1.7481110853058288),
+             (0.7880996169116227, -0.5543989810861067, 0.2674013591091896,
+              0.006105468122795922), 2.0, 0.1, 0.05, 100000.0),
+     Contact('c2', (0.8991130396989915, -1.7116997151373787, -0.0015441327115217895),
+             (-0.06085973784950934, 0.04534833631241486, -0.19189278261608933,
+              0.9784767655301987), 2.0, 0.5, 0.0001, math.inf),
+     Contact('c3', (1.4216249699129067, -1.8298937828283623, 2.4752157608898995),
+             (0.1583674187317176, 0.9510650800472696, -0.2631966496709175,
+              0.033503698317316526), 0.01, 0.5, 0.01, 300.0),
+     Contact('c4', (1.2079561178729525, -1.873185841186816, 0.0035978681999064236),
+             (-0.0307803252851651, -0.2574484875062417, 0.11217534564444111,
+              0.9592651039653419), 1.0, 0.5, 0.01, 1000.0)],
+    (1.0412130051726816, -1.892417833314529))
+TARGET_QP_NEAR_SINGULAR_30_KG = (
+    [Contact('c0', (0.3183576054959416, -1.164133617248492, 1.0),
+             (-0.7071067811865475, -0.0, -0.0, 0.7071067811865476), 0.1, 0.01, 0.05,
+             math.inf),
+     Contact('c1', (1.167486490373507, -1.7095623357269778, -0.40911347324510516),
+             (0.5782032071318463, 0.3984878108674403, -0.5064287337756125,
+              0.5004182785020472), 1.0, 0.1, 0.3, 1000.0),
+     Contact('c2', (0.854222295869772, -1.5940739217021263, 1.593678387485093),
+             (0.6061391379304386, 0.16486564266662065, -0.7356412684446668,
+              0.2534691095541798), 2.0, 0.0, 0.0, math.inf),
+     Contact('c3', (1.4504153849658081, -1.7965767739173133, 0.0054247816038643926),
+             (-0.5589380622286685, 0.21134169962341648, -0.3853846462380085,
+              0.703136973168352), 0.01, 0.0001, 0.0001, 1000.0),
+     Contact('c4', (0.5660282059917325, -1.2492324349511572, 1.0),
+             (-0.0, -0.7071067811865475, -0.0, 0.7071067811865476), 1.0, 0.1, 0.0001,
+             300.0)],
+    (0.7206864172352545, -1.7941444947878344))
+TARGET_LOSES_RADIUS_90_KG = (
+    [Contact('c0', (1.1982808896213006, -1.813339072559099, 0.006687754044284367),
+             (-0.2030243736794293, -0.21082245883759673, 0.03811537980110991,
+              0.9554486968772119), 1.0, 0.0001, 0.0001, 100000.0),
+     Contact('c1', (0.736078817563192, -1.9550358563212238, -0.011535237929044664),
+             (0.07186460087098435, 0.14123548598193952, 0.03229575725163209,
+              0.986835852968792), 2.0, 0.0001, 0.3, 100000.0),
+     Contact('c2', (1.2330961375136982, -2.1657002294109517, 2.244333671874702),
+             (-0.9862610093718471, -0.0911068324746958, 0.016924167305233336,
+              0.1367564953860605), 0.5, 0.5, 0.05, 50.0)],
+    (0.7523562664184766, -1.6175938213303924))
+
+
+def test_daqps_lp_reaches_the_optimum_of_a_nearly_degenerate_set(monkeypatch):
+    """At DAQP's own proximal tolerance its r* was 170 times too low, its target 10 m off."""
+    contacts, reference = OPTIMUM_BEYOND_THE_BOX_1_KG
+    exact = ChebyshevSolver('highs').solve(contacts, 1.0, GRAVITY, reference)
+    result = ChebyshevSolver('daqp').solve(contacts, 1.0, GRAVITY, reference)
+    assert result.optimal_radius_n == pytest.approx(exact.optimal_radius_n, rel=1e-6)
+    assert result.radius_n == pytest.approx(exact.optimal_radius_n, rel=1e-3)
+    # The optimal CoMs run on past the 10 m box (without it, the oracle's r* is larger):
+    # unbounded, and said so.
+    assert optimal_radius_n(contacts, 1.0, GRAVITY) > 1.2 * result.radius_n
+    assert result.status == 'unbounded'
+    assert result.message.startswith('the target reached the 10 m box around the contacts: '
+                                     'balanced CoMs reach beyond it'), result.message
+    with monkeypatch.context() as patch:
+        patch.setattr(qp_backends, 'LP_PROXIMAL_TOLERANCE', -1.0)   # DAQP's default
+        coarse = ChebyshevSolver('daqp').solve(contacts, 1.0, GRAVITY, reference)
+    assert coarse.optimal_radius_n < exact.optimal_radius_n / 100.0
+
+
+def test_a_nearly_singular_target_qp_still_gives_the_closest_target(monkeypatch):
+    """At DAQP's default singularity tolerance it called the QP infeasible: a target 0.62 m off."""
+    contacts, reference = TARGET_QP_NEAR_SINGULAR_30_KG
+    result = ChebyshevSolver('daqp').solve(contacts, 30.0, GRAVITY, reference)
+    assert result.status == 'feasible' and result.target_is_closest, result.message
+    # The reference is itself (almost) a near-optimal CoM: the target lies on it.
+    assert np.hypot(*(result.com_target_m[:2] - reference)) < 1e-3
+    assert radius_at_com_n(contacts, 30.0, GRAVITY, result.com_target_m[:2]) >= \
+        result.radius_n * (1.0 - 1e-6)
+    assert result.radius_n >= (1.0 - 2e-4) * optimal_radius_n(contacts, 30.0, GRAVITY)
+    with monkeypatch.context() as patch:
+        patch.setattr(qp_backends, 'QP_SINGULARITY_TOLERANCE', 3.7e-11)   # DAQP's default
+        coarse = ChebyshevSolver('daqp').solve(contacts, 30.0, GRAVITY, reference)
+    assert not coarse.target_is_closest and 'daqp exitflag -1' in coarse.message
+    assert np.hypot(*(coarse.com_target_m[:2] - reference)) > 0.5
+
+
+def test_a_target_whose_correction_costs_radius_gives_way_to_stage_1():
+    """Stage 2's solution, made exact, kept 82 % of r*: stage 1's keeps all of it."""
+    contacts, reference = TARGET_LOSES_RADIUS_90_KG
+    weight_n = 90.0 * GRAVITY
+    result = ChebyshevSolver('daqp').solve(contacts, 90.0, GRAVITY, reference)
+    assert result.status == 'feasible' and not result.target_is_closest
+    match = re.search(r'target stage failed \(certifies only r = ([0-9.e-]+) N of r\* = '
+                      r'([0-9.e-]+) N after correction\): the target is an optimal CoM',
+                      result.message)
+    assert match, result.message
+    lost_n, optimum_n = (float(value) for value in match.groups())
+    assert lost_n < 0.9 * optimum_n
+    assert optimum_n == pytest.approx(optimal_radius_n(contacts, 90.0, GRAVITY), rel=1e-4)
+    assert result.radius_n == pytest.approx(optimum_n, rel=1e-5)
+    assert radius_at_com_n(contacts, 90.0, GRAVITY, result.com_target_m[:2]) >= \
+        result.radius_n - 1e-6 * weight_n
+
+
 def test_a_set_the_default_solver_cycles_on_is_computed_by_the_fallback():
     """500 kg on three tiny rectangles and a wall: HiGHS, the fallback, finds the optimum."""
     contacts, reference = RADIUS_STAGE_CYCLES_500_KG
