@@ -180,8 +180,8 @@ class DaqpBackend(QpBackend):
         # Chebyshev target QP on nearly degenerate sets (its Hessian is 1e-4 on the wrenches):
         # DAQP called it infeasible on 293 of 1367 feasible sets (--extreme, seed 11), whose
         # targets fell back to stage 1's optimum (25 more came out unbounded: their fallback
-        # target was at the 10 m box). 1e-13 leaves 111; 1e-12 and 1e-15 to 1e-18 left 120 to
-        # 134.
+        # target was at the 10 m box). 1e-13 leaves 120; 1e-12, 1e-14 and 1e-16 left 128 to
+        # 139.
         settings = {'primal_tol': PRIMAL_TOLERANCE, 'eta_prox': LP_PROXIMAL_TOLERANCE} \
             if problem.hessian is None else {'sing_tol': QP_SINGULARITY_TOLERANCE}
         if problem.hessian is not None and not _positive_definite(problem.hessian):
