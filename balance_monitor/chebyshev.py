@@ -9,7 +9,9 @@ static equilibrium holds. Two stages make the CoM target unique and continuous:
 
 1. LP: the optimal radius ``r*``.
 2. QP: among CoMs reaching ``r >= (1 - radius_tolerance) r*``, the one closest to a reference
-   CoM (the nodes pass the measured CoM), so the target does not jump between frames.
+   CoM (the nodes pass the measured CoM), so the target does not jump between frames. When
+   the solver calls it infeasible (DAQP, on nearly degenerate sets), it is posed again with r
+   fixed at its bound.
 
 The published radius is certified: equilibrium of the returned solution is made exact by a
 least-norm correction and ``r`` is recomputed as the largest ball that fits around the corrected
@@ -54,7 +56,7 @@ COM_BOX_HALF_SIZE_M = 10.0
 # What stage 2's certified solution may lose beyond radius_tolerance before stage 1's, when it
 # certifies more, is preferred: a share of r*, and a normalised radius (DAQP's primal tolerance
 # for QPs, 1e-6 m g: a millinewton for 100 kg). On nearly degenerate sets stage 2's solutions,
-# once corrected, kept as little as 1 % of r* (test/stress_core.py --extreme, 10-16 of 3000
+# once corrected, kept as little as 1 % of r* (test/stress_core.py --extreme, 11-18 of 3000
 # sets a seed, where stage 1's certified all of it); a closer target is worth a small loss.
 TARGET_RADIUS_LOSS = 1e-3
 TARGET_RADIUS_SLACK = 1e-6
@@ -220,6 +222,9 @@ class ChebyshevSolver:
         reference_x, reference_y = reference_xy_m
         problems.target.cost[_DELTA] = (centre_x - reference_x, centre_y - reference_y)
         second = self._target_stage.solve(problems.target, _TARGET_STAGE_CHANGES)
+        if second.status == INFEASIBLE:   # it is not: stage 1's solution satisfies it
+            iterations += second.iterations
+            second = make_backend(self.solver).solve(problems.shrunk_target())
         iterations += second.iterations
         target_is_closest = second.status == OPTIMAL
         target_failure = '' if target_is_closest else second.detail
@@ -363,6 +368,27 @@ class _StageProblems:
         hessian[_DELTA, _DELTA] = np.eye(2)
         self.target = QpProblem(hessian, np.zeros(size), matrix, lower, upper, equality,
                                 variable_lower.copy(), variable_upper)
+
+    def shrunk_target(self) -> QpProblem:
+        """
+        Return stage 2 as set, r fixed at its lower bound: the cones shrunk by it, r's column 0.
+
+        The same closest CoM (the regularisation of r aside), posed without r: on nearly
+        degenerate sets DAQP called stage 2 infeasible on 177 of 3000 (test/stress_core.py
+        --extreme, seed 11), and solved this form of 104 of them.
+        """
+        target = self.target
+        radius = float(target.variable_lower[_RADIUS])
+        matrix = target.matrix.copy()
+        matrix[6:, _RADIUS] = 0.0
+        upper = target.upper.copy()
+        upper[6:] -= radius
+        variable_lower, variable_upper = target.variable_lower.copy(), target.variable_upper.copy()
+        variable_lower[_RADIUS] = variable_upper[_RADIUS] = radius
+        cost = target.cost.copy()
+        cost[_RADIUS] = 0.0
+        return QpProblem(target.hessian, cost, matrix, target.lower, upper, target.equality,
+                         variable_lower, variable_upper)
 
     def fits(self, model: EquilibriumModel) -> bool:
         """Whether a model has this shape (the same cached cone blocks) and weight."""

@@ -5,7 +5,7 @@
 import math
 import re
 
-from balance_monitor import qp_backends
+from balance_monitor import chebyshev, qp_backends
 from balance_monitor.bench import scene
 from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.com_radius import LEAST_NORM_REDISTRIBUTION, NO_BOUND, SURFACE_MOMENT_SHARE
@@ -365,8 +365,8 @@ def test_a_solve_that_the_fallback_fails_too_is_a_solver_failure_that_says_why(m
     assert 0.0 < result.optimal_radius_n < 1e-3   # what DAQP's stage 1 claimed, uncertified
 
 
-# Nearly degenerate sets found by test/stress_core.py --extreme (seed 11, sets 16 and 2874 of
-# 3000; seed 1, set 159), for the pinned DAQP (constraints.txt).
+# Nearly degenerate sets found by test/stress_core.py --extreme (seed 11, sets 16, 2874 and
+# 2668 of 3000; seed 1, set 159), for the pinned DAQP (constraints.txt).
 OPTIMUM_BEYOND_THE_BOX_1_KG = (
     [Contact('c0', (0.7031558099399147, -2.265730019673667, 0.010966356125731477),
              (0.0037350338278955117, 0.04221669386759331, -0.0497481027682049,
@@ -401,6 +401,16 @@ TARGET_QP_NEAR_SINGULAR_30_KG = (
              (-0.0, -0.7071067811865475, -0.0, 0.7071067811865476), 1.0, 0.1, 0.0001,
              300.0)],
     (0.7206864172352545, -1.7941444947878344))
+SHRUNK_TARGET_90_KG = (
+    [Contact('c0', (0.5331156090417497, 0.9284919105635465, 1.0),
+             (0.0, 0.7071067811865475, 0.0, 0.7071067811865476), 0.1, 0.01, 0.01, 100000.0),
+     Contact('c1', (0.13612833755445808, -0.07823732866873812, 0.008267477851816757),
+             (-0.0193784491706107, -0.1796533588206782, 0.1765375416142978,
+              0.9675658338185422), 0.1, 0.0001, 0.01, math.inf),
+     Contact('c2', (0.08820814572325164, -0.3483441006397573, 2.1901470738587765),
+             (-0.30938674825050155, -0.8464064007700318, -0.35516447950323593,
+              0.24846375438219706), 1.0, 0.5, 0.05, 100000.0)],
+    (0.1048889563030781, 0.24945761359769691))
 TARGET_LOSES_RADIUS_90_KG = (
     [Contact('c0', (1.1982808896213006, -1.813339072559099, 0.006687754044284367),
              (-0.2030243736794293, -0.21082245883759673, 0.03811537980110991,
@@ -448,6 +458,27 @@ def test_a_nearly_singular_target_qp_still_gives_the_closest_target(monkeypatch)
         coarse = ChebyshevSolver('daqp').solve(contacts, 30.0, GRAVITY, reference)
     assert not coarse.target_is_closest and 'daqp exitflag -1' in coarse.message
     assert np.hypot(*(coarse.com_target_m[:2] - reference)) > 0.5
+
+
+def test_a_target_qp_called_infeasible_is_solved_with_the_cones_shrunk(monkeypatch):
+    """DAQP calls stage 2 infeasible; posed with r fixed, it gives the closest target."""
+    contacts, reference = SHRUNK_TARGET_90_KG
+    result = ChebyshevSolver('daqp').solve(contacts, 90.0, GRAVITY, reference)
+    assert result.status == 'feasible' and result.target_is_closest, result.message
+    assert not result.message
+    optimum_n = optimal_radius_n(contacts, 90.0, GRAVITY)
+    assert (1.0 - 2e-4) * optimum_n <= result.radius_n <= optimum_n * (1.0 + 1e-9)
+    assert radius_at_com_n(contacts, 90.0, GRAVITY, result.com_target_m[:2]) >= \
+        result.radius_n * (1.0 - 1e-6)
+    # As close as HiGHS's QP (unregularised) gets: 1.00 m against its 1.03 m.
+    exact = ChebyshevSolver('highs').solve(contacts, 90.0, GRAVITY, reference)
+    distance_m = np.hypot(*(result.com_target_m[:2] - reference))
+    assert distance_m <= np.hypot(*(exact.com_target_m[:2] - reference)) + 1e-4
+    with monkeypatch.context() as patch:   # the same problem again fails the same way
+        patch.setattr(chebyshev._StageProblems, 'shrunk_target', lambda self: self.target)
+        unshrunk = ChebyshevSolver('daqp').solve(contacts, 90.0, GRAVITY, reference)
+    assert not unshrunk.target_is_closest and 'daqp exitflag -1' in unshrunk.message
+    assert np.hypot(*(unshrunk.com_target_m[:2] - reference)) > distance_m + 2.0
 
 
 def test_a_target_whose_correction_costs_radius_gives_way_to_stage_1():
