@@ -24,8 +24,10 @@ _INSIDE_TOLERANCE_M = 1e-9
 def _boundary_distance(vertices: np.ndarray, edges: np.ndarray, point: np.ndarray) -> float:
     offsets = point - vertices
     length_sq = np.einsum('ij,ij->i', edges, edges)
-    t = np.einsum('ij,ij->i', offsets, edges) / np.where(length_sq > 0.0, length_sq, 1.0)
-    nearest = offsets - np.clip(t, 0.0, 1.0)[:, None] * edges
+    # The projection's parameter along each edge, clipped to [0, 1] before dividing: a CoM
+    # 1e300 m from an edge 1e-3 m long would overflow the quotient.
+    along = np.clip(np.einsum('ij,ij->i', offsets, edges), 0.0, length_sq)
+    nearest = offsets - (along / np.where(length_sq > 0.0, length_sq, 1.0))[:, None] * edges
     # hypot: squares overflow for a CoM 1e154 m away, and the margin came out -inf.
     return float(np.min(np.hypot(nearest[:, 0], nearest[:, 1])))
 

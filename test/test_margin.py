@@ -2,6 +2,8 @@
 # Copyright 2026 The balance_monitor authors
 """Signed distances on polygons whose distances are known in closed form."""
 
+import warnings
+
 from balance_monitor.margin import margin, signed_distance_m
 from balance_monitor.polygon import EquilibriumPolygon
 import numpy as np
@@ -35,6 +37,15 @@ ONE_POINT = EquilibriumPolygon('feasible', np.array([[1.0, 1.0]]))
 def test_a_com_1e200_m_away_is_that_far_outside_not_infinitely(polygon):
     # Its offsets' squares overflow: the margin came out -inf.
     assert signed_distance_m(polygon, (3e200, 4e200)) == pytest.approx(-5e200)
+
+
+def test_a_com_1e306_m_from_a_millimetre_segment_is_measured_without_overflow():
+    # Its projection onto the segment overflowed (1e303 m^2 / 1e-6 m^2) before being clipped.
+    segment = EquilibriumPolygon('feasible', np.array([[0.0, 0.0], [1e-3, 0.0]]))
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        assert signed_distance_m(segment, (1e306, 0.0)) == pytest.approx(-1e306)
+        assert signed_distance_m(segment, (-1e306, 1e306)) == pytest.approx(-np.sqrt(2) * 1e306)
 
 
 def test_empty_region_has_no_margin():
