@@ -25,7 +25,7 @@ def _boundary_distance(vertices: np.ndarray, edges: np.ndarray, point: np.ndarra
     offsets = point - vertices
     length_sq = np.einsum('ij,ij->i', edges, edges)
     # The projection's parameter along each edge, clipped to [0, 1] before dividing: a CoM
-    # 1e300 m from an edge 1e-3 m long would overflow the quotient.
+    # 1e306 m from an edge 1e-3 m long would overflow the quotient.
     along = np.clip(np.einsum('ij,ij->i', offsets, edges), 0.0, length_sq)
     nearest = offsets - (along / np.where(length_sq > 0.0, length_sq, 1.0))[:, None] * edges
     # hypot: squares overflow for a CoM 1e154 m away, and the margin came out -inf.
