@@ -12,10 +12,11 @@ the receive time (as ``ros2 bag record`` does).
 import contextlib
 from pathlib import Path
 import time
-from typing import Dict, Optional, Sequence
+from typing import Dict, List, Optional, Sequence
 
 from balance_monitor.rosbag_files import open_rosbag2, UnreadableRecording
 from balance_monitor.stop_signals import stop_requests
+from balance_monitor.topic_names import is_topic_name
 from msg_conversions.factory import RclpyFactory
 import rclpy
 from rclpy.context import Context
@@ -178,14 +179,16 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     Record topics to a new MCAP bag until ``duration_s`` passes or SIGINT/SIGTERM.
 
     :param out: bag folder to create (must not exist).
-    :param topics: topic names (relative ones resolve in the root namespace).
+    :param topics: topic names (relative ones resolve in the root namespace; a topic named
+        twice is recorded once).
     :param duration_s: stop after this long [s] (None: until interrupted).
     :param context: rclpy context (initialised here when None).
     :return: messages written per topic; None when stopped while the topics were still
         being looked for (nothing is written then).
-    :raises BagToolError: output exists, a topic never appeared within 10 s, or its type is
-        not installed here.
+    :raises BagToolError: no topic, a name that is not a topic's, output exists, a topic
+        never appeared within 10 s, or its type is not installed here.
     """
+    names = _full_names(topics)
     out = Path(out)
     if out.exists():
         raise BagToolError(f'{out}: already exists')
@@ -197,7 +200,6 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     node = Node('balance_monitor_record', context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    names = ['/' + topic.lstrip('/') for topic in topics]
     counts = dict.fromkeys(names, 0)
     with _stop_requests(own_context) as stop_requested:
         try:
@@ -241,6 +243,22 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
             if own_context:
                 rclpy.try_shutdown(context=context)
     return counts
+
+
+def _full_names(topics: Sequence[str]) -> List[str]:
+    """
+    Return the full names of topics to record, each once, in order.
+
+    :raises BagToolError: none, or a name that is not a topic's: a private one (``~/x``) too,
+        as no node's name is there to resolve it under.
+    """
+    if not topics:
+        raise BagToolError('no topic to record')
+    for topic in topics:
+        if not is_topic_name(topic) or topic.startswith('~'):
+            raise BagToolError(f'{topic!r} is not a topic name to record (letters, digits and '
+                               'underscores between slashes, relative or absolute)')
+    return list(dict.fromkeys('/' + topic.lstrip('/') for topic in topics))
 
 
 def _discover(node: Node, executor, names: Sequence[str],

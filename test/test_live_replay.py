@@ -105,6 +105,24 @@ def test_record_refuses_a_type_not_installed_here_and_writes_nothing(tmp_path, m
     assert not (tmp_path / 'out').exists()
 
 
+def test_record_takes_a_topic_named_twice_once(tmp_path, monkeypatch):
+    monkeypatch.setattr(bag_tools, '_discover',
+                        lambda node, executor, names, stop: dict.fromkeys(names,
+                                                                          'std_msgs/msg/String'))
+    assert bag_tools.record(tmp_path / 'out', ['thing', '/thing'], duration_s=0.1) == {
+        '/thing': 0}
+    with AnyReader([tmp_path / 'out']) as reader:
+        assert [connection.topic for connection in reader.connections] == ['/thing']
+
+
+@pytest.mark.parametrize('topic', ['bad topic!', '~/private', '2d', ''])
+def test_record_refuses_a_name_that_is_not_a_topic_at_once(tmp_path, capsys, topic):
+    # Before looking for publishers (10 s), which would end in 'no publisher of ...'.
+    assert main(['record', str(tmp_path / 'out'), '--topics', 'com', topic]) == 2
+    assert f'{topic!r} is not a topic name to record' in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()
+
+
 def test_ctrl_c_while_record_looks_for_its_topics_ends_it_with_130(tmp_path):
     # Discovery waits up to 10 s for a publisher: Ctrl-C ends the wait, and nothing is written.
     process = subprocess.Popen([str(BIN / 'balance-monitor'), 'record', str(tmp_path / 'out'),
