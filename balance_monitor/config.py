@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 from balance_monitor.topic_names import INPUT_TOPICS, is_topic_name, OUTPUT_TOPICS
-import yaml
+from balance_monitor.yaml_file import read_yaml, YamlFileError
 
 ALWAYS = 'always'
 FORCE = 'force'
@@ -392,13 +392,9 @@ def read_parameter_file(path, node_name: str) -> Dict[str, Any]:
     :raises ParameterFileError: unreadable file, not YAML or not a ROS 2 parameter file.
     """
     try:
-        document = yaml.safe_load(Path(path).read_text())
-    except (OSError, UnicodeDecodeError) as error:
-        reason = error.strerror if isinstance(error, OSError) else 'not UTF-8 text'
-        raise ParameterFileError(str(path), f'cannot read the parameter file: {reason}'
-                                 ) from None
-    except yaml.YAMLError as error:
-        raise ParameterFileError(str(path), f'not valid YAML: {_yaml_problem(error)}') from None
+        document = read_yaml(path, 'parameter file')
+    except YamlFileError as error:
+        raise ParameterFileError(str(path), str(error)) from None
     if not isinstance(document, dict):
         raise ParameterFileError(str(path), 'not a ROS 2 parameter file (expected a mapping)')
     flat: Dict[str, Any] = {}
@@ -411,14 +407,6 @@ def read_parameter_file(path, node_name: str) -> Dict[str, Any]:
                                      f'section {section!r} has no ros__parameters mapping')
         _flatten(body['ros__parameters'], '', flat)
     return flat
-
-
-def _yaml_problem(error: yaml.YAMLError) -> str:
-    """Return a YAML error in one line: the problem and where (PyYAML's text spans lines)."""
-    problem = getattr(error, 'problem', None) or str(error).strip().splitlines()[0]
-    mark = getattr(error, 'problem_mark', None)
-    return problem if mark is None else f'{problem} (line {mark.line + 1}, column ' \
-        f'{mark.column + 1})'
 
 
 def _flatten(mapping: dict, prefix: str, flat: Dict[str, Any]) -> None:

@@ -26,7 +26,7 @@ import math
 from pathlib import Path
 
 from balance_monitor.contact import Contact, ContactError
-import yaml
+from balance_monitor.yaml_file import read_yaml, YamlFileError
 
 SCENARIO_KEYS = ('name', 'mass', 'gravity', 'com_height', 'contacts')
 CONTACT_KEYS = ('name', 'position', 'orientation', 'friction', 'half_length', 'half_width',
@@ -152,14 +152,7 @@ def load_scenario(path) -> Scenario:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding='utf-8')
-    except (OSError, UnicodeDecodeError) as error:
-        raise ScenarioError(path, f'cannot read: {error.strerror or error}') from None
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        mark = getattr(error, 'problem_mark', None)
-        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
-        raise ScenarioError(path, f'invalid YAML{where}: '
-                            f'{getattr(error, "problem", None) or error}') from None
+        document = read_yaml(path, 'scenario file')
+    except YamlFileError as error:
+        raise ScenarioError(path, str(error)) from None
     return parse_scenario(document, path)

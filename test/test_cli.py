@@ -97,7 +97,7 @@ def _without(key):
     ({**GOOD, 'masss': 3.0}, ["'masss'", 'unknown']),
     ({k: v for k, v in GOOD.items() if k != 'mass'}, ["'mass'", 'missing']),
     ({**GOOD, 'contacts': []}, ["'contacts'", 'non-empty']),
-    ('contacts: [unclosed', ['invalid YAML', 'line']),
+    ('contacts: [unclosed', ['not valid YAML', "expected ',' or ']'", '(line 1, column 20)']),
     ('- just\n- a list\n', ['expected a mapping']),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, document, words):
@@ -116,7 +116,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, document, words):
 def test_missing_file_and_bad_arguments_exit_2(tmp_path):
     missing = run_cli('analyze', tmp_path / 'nope.yaml')
     assert missing.returncode == 2 and 'nope.yaml' in missing.stderr
-    assert 'cannot read' in missing.stderr
+    assert 'cannot read the scenario file: No such file or directory' in missing.stderr
     bad_precision = run_cli('analyze', SCENARIO_DIR / 'single_support.yaml', '--precision', '-1')
     assert bad_precision.returncode == 2 and 'positive' in bad_precision.stderr
     bad_com = run_cli('analyze', SCENARIO_DIR / 'single_support.yaml', '--com', 'nan', '0')
