@@ -65,7 +65,10 @@ def test_summary_and_plot(tmp_path, capsys):
 
 def _write(tmp_path, document, name='bad.yaml'):
     path = tmp_path / name
-    path.write_text(yaml.safe_dump(document) if not isinstance(document, str) else document)
+    if isinstance(document, bytes):
+        path.write_bytes(document)
+    else:
+        path.write_text(yaml.safe_dump(document) if not isinstance(document, str) else document)
     return path
 
 
@@ -99,6 +102,7 @@ def _without(key):
     ({**GOOD, 'contacts': []}, ["'contacts'", 'non-empty']),
     ('contacts: [unclosed', ['not valid YAML', "expected ',' or ']'", '(line 1, column 20)']),
     ('- just\n- a list\n', ['expected a mapping']),
+    (b'name: \xff\xfe\n', ['cannot read the scenario file: not UTF-8 text']),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path, document, words):
     path = _write(tmp_path, document)
