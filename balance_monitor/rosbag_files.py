@@ -17,6 +17,8 @@ from rosbags.serde import SerdeError
 # What a bad bag makes rosbags raise, besides its own errors.
 CORRUPT = (ReaderError, AnyReaderError, SerdeError, struct.error, EOFError, KeyError,
            IndexError, ValueError, AssertionError, OverflowError)
+# The files of rosbag2's storage plugins, which rosbags also opens without their folder.
+STORAGE_SUFFIXES = ('.mcap', '.db3')
 
 
 class UnreadableRecording(ValueError):
@@ -28,16 +30,26 @@ def open_rosbag2(bag: Path, typestore) -> AnyReader:
     Open a rosbag2 recording with rosbags.
 
     :param typestore: the message types its connections are read with.
-    :raises UnreadableRecording: not a recording rosbags can open, or a ROS 1 bag.
+    :raises UnreadableRecording: no such path, a folder without ``metadata.yaml``, not a
+        recording rosbags can open, or a ROS 1 bag.
     """
+    bag = Path(bag)
+    if not bag.exists():
+        raise UnreadableRecording(f'{bag}: no such bag')
+    if bag.is_dir() and not (bag / 'metadata.yaml').is_file():
+        # rosbags says "Expected metadata file '<the folder>' does not exist".
+        files = sorted(path.name for path in bag.iterdir() if path.suffix in STORAGE_SUFFIXES)
+        hint = f' (give one of its files instead: {", ".join(files)})' if files else ''
+        raise UnreadableRecording(f'{bag}: not a rosbag2 recording: a bag folder holds a '
+                                  f'metadata.yaml, this one has none{hint}')
     try:
-        reader = AnyReader([Path(bag)], default_typestore=typestore)
+        reader = AnyReader([bag], default_typestore=typestore)
         reader.open()
     except CORRUPT + (OSError,) as error:
         raise UnreadableRecording(f'{bag}: not a readable rosbag2 recording ({error})') from None
     if not reader.is2:
         reader.close()
-        converted = Path(bag).parent / (Path(bag).with_suffix('').name + '_ros2')
+        converted = bag.parent / (bag.with_suffix('').name + '_ros2')
         raise UnreadableRecording(f'{bag}: a ROS 1 bag: convert it to rosbag2 first '
                                   f'(rosbags-convert --src {bag} --dst {converted}, installed '
                                   'with balance_monitor) and use that')

@@ -68,9 +68,20 @@ def test_live_nodes_and_offline_replay_agree(tmp_path):
 
 
 def test_play_rejects_what_is_not_a_bag(tmp_path):
+    with pytest.raises(BagToolError, match=f'^{tmp_path}/nothing: no such bag$'):
+        play(tmp_path / 'nothing')
     (tmp_path / 'empty').mkdir()
-    with pytest.raises(BagToolError, match='not a readable rosbag2 recording'):
+    with pytest.raises(BagToolError, match=f'^{tmp_path}/empty: not a rosbag2 recording: a bag '
+                                           'folder holds a metadata.yaml, this one has none$'):
         play(tmp_path / 'empty')
+    # A bag folder that lost its metadata.yaml: its storage file can be read on its own.
+    (tmp_path / 'empty' / 'run_0.mcap').write_bytes(b'not an mcap')
+    with pytest.raises(BagToolError, match=r'this one has none \(give one of its files instead: '
+                                           r'run_0.mcap\)$'):
+        play(tmp_path / 'empty')
+    with pytest.raises(BagToolError, match=f'^{tmp_path}/empty/run_0.mcap: not a readable '
+                                           'rosbag2 recording'):
+        play(tmp_path / 'empty' / 'run_0.mcap')
 
 
 def test_play_publishes_only_the_chosen_topics(tmp_path):
@@ -209,4 +220,5 @@ def test_play_and_record_errors_exit_2(tmp_path, capsys):
     assert usage.value.code == 2
     assert 'expected a positive number' in capsys.readouterr().err
     assert main(['play', str(tmp_path / 'nothing')]) == 2
-    assert 'not a readable rosbag2 recording' in capsys.readouterr().err
+    assert capsys.readouterr().err == (f'balance-monitor play: {tmp_path}/nothing: no such '
+                                       'bag\n')
