@@ -137,8 +137,12 @@ def parse_scenario(document, path='<scenario>') -> Scenario:
     if duplicates:
         raise ScenarioError(path, 'duplicate contact name', contact=duplicates[0],
                             field_name='name')
-    return Scenario(name=document['name'], mass_kg=_positive(path, 'mass', document['mass']),
-                    gravity_mps2=_positive(path, 'gravity', document['gravity']),
+    mass_kg = _positive(path, 'mass', document['mass'])
+    gravity_mps2 = _positive(path, 'gravity', document['gravity'])
+    if not math.isfinite(mass_kg * gravity_mps2):
+        raise ScenarioError(path, f'the weight m g ({mass_kg:g} kg x {gravity_mps2:g} m/s^2) '
+                                  'overflows double precision', field_name='mass')
+    return Scenario(name=document['name'], mass_kg=mass_kg, gravity_mps2=gravity_mps2,
                     com_height_m=_positive(path, 'com_height', document['com_height']),
                     contacts=contacts)
 

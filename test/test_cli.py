@@ -100,6 +100,7 @@ def _without(key):
     ({**GOOD, 'masss': 3.0}, ["'masss'", 'unknown']),
     ({k: v for k, v in GOOD.items() if k != 'mass'}, ["'mass'", 'missing']),
     ({**GOOD, 'contacts': []}, ["'contacts'", 'non-empty']),
+    ({**GOOD, 'mass': 1e308}, ["field 'mass'", 'm g (1e+308 kg x 9.81 m/s^2) overflows']),
     ('contacts: [unclosed', ['not valid YAML', "expected ',' or ']'", '(line 1, column 20)']),
     ('- just\n- a list\n', ['expected a mapping']),
     (b'name: \xff\xfe\n', ['cannot read the scenario file: not UTF-8 text']),
