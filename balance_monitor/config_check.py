@@ -140,7 +140,20 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
     analysis = analyze(scenario, com_m[:2], region_values['precision'], solver_values['solver'])
     return ConfigCheck(name, mass_kg, not solver_values['mass'], given, base_xyz_m,
                        base_rpy_rad, com_m, placed, analysis,
-                       tuple(_warnings(placed, chosen, analysis)))
+                       tuple(_beyond_limits(model, given) + _warnings(placed, chosen, analysis)))
+
+
+def _beyond_limits(model: RobotModel, given: Mapping[str, float]) -> list:
+    """Say which given joints lie outside their URDF limits (degrees for radians, often)."""
+    warnings = []
+    for joint, value in given.items():
+        lower, upper, unit = model.position_limits(joint)
+        if not lower <= value <= upper:
+            in_degrees = unit == 'rad' and lower <= math.radians(value) <= upper
+            warnings.append(f'{joint} = {value:g} {unit} is outside its URDF limits '
+                            f'[{lower:g}, {upper:g}] {unit}'
+                            + (' (in degrees? --joints takes radians)' if in_degrees else ''))
+    return warnings
 
 
 def _placed(candidate: ContactCandidate, contact: Contact) -> PlacedCandidate:

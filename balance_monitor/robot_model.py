@@ -22,6 +22,8 @@ import numpy as np
 import pinocchio as pin
 
 QUATERNION_NORM_TOLERANCE = 1e-3
+# pinocchio's position limit where there is none (the free flyer's): the largest double.
+_NO_LIMIT = np.finfo(float).max
 
 
 def quaternion_xyzw(rotation: np.ndarray) -> Tuple[float, float, float, float]:
@@ -174,6 +176,27 @@ class RobotModel:
         Mimic joints are among them: a joint state may name them, or leave them to follow.
         """
         return list(self._joint_names)
+
+    def position_limits(self, joint: str) -> Tuple[float, float, str]:
+        """
+        Return a joint's position limits from the URDF and their unit, ``rad`` or ``m``.
+
+        A continuous joint's are infinite; so are those of a joint whose URDF gives none.
+
+        :raises RobotModelError: not one of :attr:`joint_names`.
+        """
+        if joint in self._continuous_index:
+            return -math.inf, math.inf, 'rad'
+        index = self._joint_index.get(joint)
+        if index is None:
+            raise RobotModelError(f'unknown joint name: {joint}')
+        joint_model = self._model.joints[self._model.getJointId(joint)]
+        # pinocchio's joint models: JointModelRX … RevoluteUnaligned, JointModelPX … Prismatic….
+        unit = 'm' if joint_model.shortname().startswith('JointModelP') else 'rad'
+        lower = float(self._model.lowerPositionLimit[index])
+        upper = float(self._model.upperPositionLimit[index])
+        return (-math.inf if lower <= -_NO_LIMIT else lower,
+                math.inf if upper >= _NO_LIMIT else upper, unit)
 
     def has_frame(self, frame: str) -> bool:
         """Whether the model has a frame (link, joint or sensor) of this name."""

@@ -138,6 +138,23 @@ def test_a_base_pose_for_a_fixed_base_is_an_error(tmp_path, capsys):
                    'takes no base pose\n')
 
 
+def test_a_joint_given_beyond_its_urdf_limits_is_a_warning(capsys):
+    model = pin.buildModelFromXML(URDF.read_text(), pin.JointModelFreeFlyer())
+    knee = model.joints[model.getJointId('leg_left_4_joint')].idx_q
+    lower, upper = model.lowerPositionLimit[knee], model.upperPositionLimit[knee]
+    assert lower <= math.radians(30.0) <= upper < 30.0   # 30 degrees, given as radians
+    status, out, err = check(capsys, TALOS, '--urdf', URDF, '--joints', 'leg_left_4_joint=30')
+    assert status == 0, err
+    assert (f'warning: leg_left_4_joint = 30 rad is outside its URDF limits [{lower:g}, '
+            f'{upper:g}] rad (in degrees? --joints takes radians)') in out
+    status, out, _ = check(capsys, TALOS, '--urdf', URDF, '--joints', 'leg_left_4_joint=-0.5')
+    assert f'warning: leg_left_4_joint = -0.5 rad is outside its URDF limits [{lower:g}, ' \
+        f'{upper:g}] rad\n' in out   # -0.5 degrees is too: no hint
+    status, out, _ = check(capsys, TALOS, '--urdf', URDF, '--joints',
+                           f'leg_left_4_joint={upper}', '--json')
+    assert not [warning for warning in json.loads(out)['warnings'] if 'limits' in warning]
+
+
 def test_a_com_outside_one_foot_is_a_warning_with_its_distance(capsys):
     status, out, err = check(capsys, TALOS, '--urdf', URDF, '--contacts', 'left_foot')
     soles, com = pinocchio_talos()

@@ -130,6 +130,23 @@ def test_a_fixed_base_model_is_placed_as_pinocchio_places_it_and_takes_no_base_p
         estimator.set_base_pose((0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0), 0.0)
 
 
+def test_position_limits_are_the_urdfs_with_their_unit():
+    # TIAGo has the three kinds: a revolute arm, a prismatic torso and continuous wheels.
+    urdf = (robots_directory() / 'tiago_description/robots/tiago.urdf').read_text()
+    model = RobotModel(urdf)
+    root = ElementTree.fromstring(urdf)
+    for joint, unit in (('arm_1_joint', 'rad'), ('torso_lift_joint', 'm')):
+        limit = root.find(f"joint[@name='{joint}']/limit")
+        assert root.find(f"joint[@name='{joint}']").get('type') == {
+            'rad': 'revolute', 'm': 'prismatic'}[unit]
+        assert model.position_limits(joint) == (float(limit.get('lower')),
+                                                float(limit.get('upper')), unit)
+    assert root.find("joint[@name='wheel_left_joint']").get('type') == 'continuous'
+    assert model.position_limits('wheel_left_joint') == (-math.inf, math.inf, 'rad')
+    with pytest.raises(RobotModelError, match='unknown joint name: base_joint'):
+        model.position_limits('base_joint')
+
+
 def test_a_continuous_joint_is_set_by_its_angle():
     # TIAGo's wheels are URDF "continuous" joints: pinocchio holds the cosine and sine of
     # their angle in q, where a one-coordinate joint holds the angle.
