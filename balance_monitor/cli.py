@@ -20,6 +20,7 @@ import math
 import os
 from pathlib import Path
 import sys
+from typing import Sequence
 
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
 from balance_monitor.bench import format_table, MIN_SECONDS, run_benchmarks
@@ -251,6 +252,10 @@ def run_replay(arguments) -> int:
     remaps = dict(arguments.remap)
     if len(remaps) != len(arguments.remap):
         raise ValueError('--remap: a topic is remapped twice')
+    if arguments.config:   # the bundled one has none; said first: they may explain an error
+        from balance_monitor.config import undeclared_parameters
+        _warn_undeclared('replay', arguments.config, undeclared_parameters(arguments.config),
+                         'the nodes and the replay ignore it')
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
                     arguments.storage, namespace=arguments.namespace,
                     thin_margin_m=arguments.thin_margin, snapshot_times_s=arguments.plot_at,
@@ -266,6 +271,13 @@ def run_replay(arguments) -> int:
                   'then on (no region): no top view', file=sys.stderr)
     print(replay_summary(report, Path(arguments.out)))
     return 0
+
+
+def _warn_undeclared(command: str, config, undeclared: Sequence[str], consequence: str) -> None:
+    """Print what a parameter file sets that its nodes do not declare, a line each."""
+    for entry in undeclared:
+        print(f'balance-monitor {command}: warning: {config}: {entry}: {consequence}',
+              file=sys.stderr)
 
 
 def _check_writable(option: str, folder: Path, create: bool = False) -> None:
@@ -333,13 +345,23 @@ def _finish(command: str, source, analysis, plot, measured_xy, text: str) -> int
 
 def run_check_config(arguments) -> int:
     """Run ``check-config``; return the exit status."""
-    from balance_monitor.config import ESTIMATOR_PARAMETERS, read_config, stage_values
-    from balance_monitor.config_check import (check_config, config_check_summary,
-                                              config_check_to_dict)
+    from balance_monitor.config import read_config, undeclared_parameters
     config = Path(arguments.config)
     if not config.is_file():
         raise ValueError(f'{config}: no such parameter file')
-    parameters = read_config(config)
+    undeclared = undeclared_parameters(config)
+    try:
+        return _check_config(arguments, config, read_config(config), undeclared)
+    except ValueError:   # a misspelt parameter may be why
+        _warn_undeclared('check-config', config, undeclared, 'the nodes ignore it')
+        raise
+
+
+def _check_config(arguments, config: Path, parameters: dict, undeclared: Sequence[str]) -> int:
+    """Check the file's contacts on the URDF; print the report; return the exit status."""
+    from balance_monitor.config import ESTIMATOR_PARAMETERS, stage_values
+    from balance_monitor.config_check import (check_config, config_check_summary,
+                                              config_check_to_dict)
     urdf_path = arguments.urdf or stage_values(
         ESTIMATOR_PARAMETERS, parameters['contact_estimator'].__getitem__)['urdf_path']
     if not urdf_path:
@@ -353,7 +375,7 @@ def run_check_config(arguments) -> int:
     if len(joints) != len(arguments.joints):
         raise ValueError('--joints: a joint is given twice')
     check = check_config(parameters, urdf, joints, arguments.contacts, config.name,
-                         arguments.base_pose[:3], arguments.base_pose[3:])
+                         arguments.base_pose[:3], arguments.base_pose[3:], undeclared)
     return _finish('check-config', config, check.analysis, arguments.plot, check.com_m,
                    json.dumps(config_check_to_dict(check), indent=2) if arguments.json
                    else config_check_summary(check))

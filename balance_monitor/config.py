@@ -12,9 +12,10 @@ Per-contact parameters are templated by the contact's name: ``contacts.<name>.fr
 """
 
 from dataclasses import dataclass
+import difflib
 import math
 from pathlib import Path
-from typing import Any, Callable, Dict, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from balance_monitor.topic_names import INPUT_TOPICS, is_topic_name, OUTPUT_TOPICS
 from balance_monitor.yaml_file import read_yaml, YamlFileError
@@ -178,6 +179,17 @@ REGION_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (
           'm', 0.0, 0.1),
     _spec('markers_rate', 30.0, 'double', 'rate of region/markers', 'Hz', 0.1, 1000.0),
 )
+# Each node's top-level parameters (the estimator declares CONTACT_PARAMETERS per contact too).
+NODE_PARAMETERS = {'contact_estimator': ESTIMATOR_PARAMETERS,
+                   'chebyshev_solver': SOLVER_PARAMETERS,
+                   'balance_region': REGION_PARAMETERS}
+# What rclpy declares on every node itself (qos_overrides.* too): not the package's to check.
+RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+# The ROS type a parameter file's value gets (rcl's YAML reader), by Python type of the value.
+_RCL_KINDS = ((bool, 'bool'), (int, 'int'), (float, 'double'), (str, 'string'))
+_KIND_WORDS = {'bool': 'a bool', 'int': 'an integer', 'double': 'a double', 'string': 'a string',
+               'bool_array': 'bools', 'int_array': 'integers', 'double_array': 'doubles',
+               'string_array': 'strings'}
 
 
 @dataclass(frozen=True)
@@ -391,22 +403,137 @@ def read_parameter_file(path, node_name: str) -> Dict[str, Any]:
 
     :raises ParameterFileError: unreadable file, not YAML or not a ROS 2 parameter file.
     """
+    document = _parameter_document(path)
+    flat: Dict[str, Any] = {}
+    for section in ('/**', node_name, '/' + node_name):
+        flat.update(_section_parameters(path, document, section))
+    for name, value in flat.items():
+        spec = declared_spec(node_name, name)
+        problem = '' if spec is None else _rcl_type_problem(spec, value)
+        if problem:
+            raise ParameterFileError(str(path), f'parameter {name!r}: {problem}')
+    return flat
+
+
+def _parameter_document(path) -> dict:
     try:
         document = read_yaml(path, 'parameter file')
     except YamlFileError as error:
         raise ParameterFileError(str(path), str(error)) from None
     if not isinstance(document, dict):
         raise ParameterFileError(str(path), 'not a ROS 2 parameter file (expected a mapping)')
+    return document
+
+
+def _section_parameters(path, document: dict, section: str) -> Dict[str, Any]:
+    """Return a section's parameters, flat (none when the file has no such section)."""
+    body = document.get(section)
+    if body is None:
+        return {}
+    if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
+        raise ParameterFileError(str(path), f'section {section!r} has no ros__parameters mapping')
     flat: Dict[str, Any] = {}
-    for section in ('/**', node_name, '/' + node_name):
-        body = document.get(section)
-        if body is None:
-            continue
-        if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
-            raise ParameterFileError(str(path),
-                                     f'section {section!r} has no ros__parameters mapping')
-        _flatten(body['ros__parameters'], '', flat)
+    _flatten(body['ros__parameters'], '', flat)
     return flat
+
+
+def declared_spec(node_name: str, name: str) -> Optional[ParameterSpec]:
+    """
+    Return the spec of a parameter a node declares, by full name; None for none.
+
+    A per-contact name (``contacts.<contact>.friction``) gets its spec whatever the contact.
+    """
+    if node_name == 'contact_estimator' and name.startswith('contacts.') and \
+            name.count('.') == 2:
+        contact = name.split('.')[1]
+        return next((spec for spec in CONTACT_PARAMETERS if spec.full_name(contact) == name),
+                    None)
+    return next((spec for spec in NODE_PARAMETERS.get(node_name, ()) if spec.name == name),
+                None)
+
+
+def undeclared_parameters(path) -> List[str]:
+    """
+    Say what a parameter file sets that the nodes it addresses do not declare.
+
+    rclpy drops a parameter its node does not declare without a word, so a misspelt one
+    (``frition``) leaves the default in place. Each is ``'<section>: <name>: <why>'``: a
+    ``/**`` parameter when none of the three nodes declares it, a node's when that node does
+    not, a per-contact one also when its contact is not in ``contacts.names``. Other nodes'
+    sections, and what rclpy declares on every node, are not looked at.
+
+    :raises ParameterFileError: as :func:`read_parameter_file`.
+    """
+    document = _parameter_document(path)
+    contacts = read_parameter_file(path, 'contact_estimator').get('contacts.names', [])
+    undeclared = []
+    for section in document:
+        nodes = STAGE_NAMES if section == '/**' else [
+            node for node in STAGE_NAMES if section in (node, '/' + node)]
+        for name in _section_parameters(path, document, section) if nodes else ():
+            if name in RCLPY_PARAMETERS or name.startswith('qos_overrides.'):
+                continue
+            specs = [spec for spec in (declared_spec(node, name) for node in nodes) if spec]
+            if not specs:
+                undeclared.append(f'{section}: {name}: ' + _no_such_parameter(nodes, name))
+            elif '{name}' in specs[0].name and name.split('.')[1] not in contacts:
+                contact = name.split('.')[1]
+                close = difflib.get_close_matches(contact, contacts, n=1)
+                undeclared.append(f'{section}: {name}: {contact} is not in contacts.names'
+                                  + (f' (did you mean {close[0]}?)' if close else ''))
+    return undeclared
+
+
+def _no_such_parameter(nodes: Sequence[str], name: str) -> str:
+    """Say that no node of ``nodes`` declares ``name``, with the likely fix."""
+    others = [node for node in STAGE_NAMES if node not in nodes and declared_spec(node, name)]
+    if others:   # in one node's section, a parameter of the others
+        return (f'{nodes[0]} has no such parameter ({" and ".join(others)} have it: set it '
+                'in /** or in their sections)')
+    known = [spec.name for node in nodes for spec in NODE_PARAMETERS[node]]
+    if name.startswith('contacts.') and name.count('.') == 2:
+        known += [spec.full_name(name.split('.')[1]) for spec in CONTACT_PARAMETERS]
+    close = difflib.get_close_matches(name, known, n=1)
+    reason = 'no balance_monitor node has this parameter' if len(nodes) > 1 else \
+        f'{nodes[0]} has no such parameter'
+    return reason + (f' (did you mean {close[0]}?)' if close else '')
+
+
+def _rcl_kind(value) -> Optional[str]:
+    """Return the ROS type rcl gives a parameter file's value; 'mixed' for a mixed list."""
+    if isinstance(value, list):
+        kinds = {_rcl_kind(item) for item in value}
+        if len(kinds) != 1:
+            return 'mixed' if kinds else None
+        kind = kinds.pop()
+        return None if kind is None or kind.endswith(('_array', 'mixed')) else kind + '_array'
+    return next((kind for python_type, kind in _RCL_KINDS if isinstance(value, python_type)),
+                None)
+
+
+def _rcl_type_problem(spec: ParameterSpec, value) -> str:
+    """
+    Say why a node would not start with this value from a parameter file; '' if it would.
+
+    rcl types each value as YAML writes it and rclpy converts none, so a whole number for a
+    double (``30``, ``[0, 0, 1]``) is an integer there, which the node refuses, and a list of
+    mixed types (``[0, 0.5]``) is refused by rcl itself. Values of no ROS type are left to
+    :func:`check_value`.
+    """
+    kind = _rcl_kind(value)
+    if kind == 'mixed':
+        doubles = [float(item) for item in value] if all(
+            type(item) in (int, float) for item in value) else None
+        return (f'{value} mixes types: rcl reads a list of one type only'
+                + (f' (write {doubles})' if doubles is not None else ''))
+    if kind is None or kind == spec.kind:
+        return ''
+    if (kind, spec.kind) in (('int', 'double'), ('int_array', 'double_array')):
+        written = [float(item) for item in value] if isinstance(value, list) else float(value)
+        return (f'{value} is read as {_KIND_WORDS[kind]}, and the node takes '
+                f'{_KIND_WORDS[spec.kind]} only (ROS 2 converts none): write {written}')
+    return (f'{value!r} is read as {_KIND_WORDS[kind]}, and the node takes '
+            f'{_KIND_WORDS[spec.kind]} only')
 
 
 def _flatten(mapping: dict, prefix: str, flat: Dict[str, Any]) -> None:

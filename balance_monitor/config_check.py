@@ -76,7 +76,8 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
                  joint_positions: Optional[Mapping[str, float]] = None,
                  contacts: Optional[Sequence[str]] = None, name: str = '',
                  base_xyz_m: Sequence[float] = (0.0, 0.0, 0.0),
-                 base_rpy_rad: Sequence[float] = (0.0, 0.0, 0.0)) -> ConfigCheck:
+                 base_rpy_rad: Sequence[float] = (0.0, 0.0, 0.0),
+                 undeclared: Sequence[str] = ()) -> ConfigCheck:
     """
     Place a parameter file's candidate contacts on a robot and analyse the chosen ones.
 
@@ -90,6 +91,8 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
     :param base_xyz_m: the base's origin in the world frame [m].
     :param base_rpy_rad: the base's orientation in the world frame, URDF roll, pitch, yaw
         [rad] (R = Rz(yaw) Ry(pitch) Rx(roll)).
+    :param undeclared: what the file sets that its nodes do not declare (see
+        :func:`~balance_monitor.config.undeclared_parameters`): each is a warning.
     :raises ConfigError: an invalid parameter.
     :raises RobotModelError: the URDF does not parse or has no mass, a contact frame it lacks,
         an unknown joint or NaN among ``joint_positions``, or a base pose for a model with a
@@ -140,7 +143,9 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
     analysis = analyze(scenario, com_m[:2], region_values['precision'], solver_values['solver'])
     return ConfigCheck(name, mass_kg, not solver_values['mass'], given, base_xyz_m,
                        base_rpy_rad, com_m, placed, analysis,
-                       tuple(_beyond_limits(model, given) + _warnings(placed, chosen, analysis)))
+                       tuple([f'{entry}: the nodes ignore it' for entry in undeclared]
+                             + _beyond_limits(model, given)
+                             + _warnings(placed, chosen, analysis)))
 
 
 def _beyond_limits(model: RobotModel, given: Mapping[str, float]) -> list:

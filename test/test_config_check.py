@@ -155,6 +155,26 @@ def test_a_joint_given_beyond_its_urdf_limits_is_a_warning(capsys):
     assert not [warning for warning in json.loads(out)['warnings'] if 'limits' in warning]
 
 
+def test_a_misspelt_parameter_is_a_warning(tmp_path, capsys):
+    config = tmp_path / 'typo.yaml'
+    config.write_text(TALOS.read_text().replace('friction: 0.7', 'frition: 0.7', 1))
+    status, out, err = check(capsys, config, '--urdf', URDF)
+    assert status == 0, err
+    assert ('warning: /**: contacts.left_foot.frition: no balance_monitor node has this '
+            'parameter (did you mean contacts.left_foot.friction?): the nodes ignore it\n'
+            in out)
+    # Where the misspelling makes the file invalid, the warning comes with the error.
+    config.write_text(TALOS.read_text().replace('half_width: 0.06', 'half_widht: 0.06', 1))
+    status, out, err = check(capsys, config, '--urdf', URDF)
+    assert (status, out) == (2, '')
+    assert err.splitlines() == [
+        f'balance-monitor check-config: warning: {config}: /**: contacts.left_foot.half_widht: '
+        'no balance_monitor node has this parameter (did you mean '
+        'contacts.left_foot.half_width?): the nodes ignore it',
+        "balance-monitor check-config: parameter 'contacts.left_foot.half_length': half_length "
+        'and half_width must be both 0 (point contact) or both positive (surface contact)']
+
+
 def test_a_com_outside_one_foot_is_a_warning_with_its_distance(capsys):
     status, out, err = check(capsys, TALOS, '--urdf', URDF, '--contacts', 'left_foot')
     soles, com = pinocchio_talos()

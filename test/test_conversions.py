@@ -5,9 +5,10 @@
 import math
 import re
 
-from balance_monitor.config import (ConfigError, contact_candidates, ESTIMATOR_PARAMETERS,
-                                    ParameterFileError, read_parameter_file, SOLVER_PARAMETERS,
-                                    stage_values)
+from balance_monitor.config import (bundled_config, ConfigError, contact_candidates,
+                                    ESTIMATOR_PARAMETERS, ParameterFileError,
+                                    read_parameter_file, SOLVER_PARAMETERS, stage_values,
+                                    undeclared_parameters)
 from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import ContactSwitch
 from balance_monitor.polygon import PolygonComputer
@@ -293,6 +294,31 @@ def test_parameter_file_errors_are_one_line_naming_the_file(tmp_path, content, r
         read_parameter_file(path, 'x')
     assert str(error.value) == f'{path}: {reason}'
     assert isinstance(error.value, ConfigError)   # what the replay and the nodes catch
+
+
+def test_parameters_the_nodes_do_not_declare_are_named_with_the_likely_fix(tmp_path):
+    # rclpy drops them without a word: the default stays in place.
+    path = tmp_path / 'params.yaml'
+    path.write_text(
+        '/**:\n  ros__parameters:\n    use_sim_time: false\n    precison: 0.002\n'
+        '    qos_overrides: {/joint_states: {subscription: {depth: 10}}}\n'
+        '    contacts:\n      names: [left_foot]\n'
+        '      left_foot: {frame: sole, frition: 0.5, friction: 0.5}\n'
+        '      left_fot: {friction: 0.5}\n'
+        'contact_estimator:\n  ros__parameters:\n    mass: 90.0\n    max_rate: 250.0\n'
+        '/balance_region:\n  ros__parameters:\n    markers_hz: 10.0\n'
+        'robot_state_publisher:\n  ros__parameters:\n    publish_frequency: 10.0\n')
+    assert undeclared_parameters(path) == [
+        '/**: precison: no balance_monitor node has this parameter (did you mean precision?)',
+        '/**: contacts.left_foot.frition: no balance_monitor node has this parameter (did you '
+        'mean contacts.left_foot.friction?)',
+        '/**: contacts.left_fot.friction: left_fot is not in contacts.names (did you mean '
+        'left_foot?)',
+        'contact_estimator: mass: contact_estimator has no such parameter (chebyshev_solver '
+        'and balance_region have it: set it in /** or in their sections)',
+        '/balance_region: markers_hz: balance_region has no such parameter (did you mean '
+        'markers_rate?)']
+    assert undeclared_parameters(bundled_config('talos.yaml')) == []
 
 
 def test_dropped_inputs_are_reported_once_and_never_hide_a_worse_state():

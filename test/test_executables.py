@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+from balance_monitor.config import ParameterFileError, read_config
 from balance_monitor.latency_bench import _Feeder
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.polygon import PolygonComputer
@@ -119,6 +120,37 @@ def test_a_node_with_invalid_parameters_exits_2_with_the_reason():
     assert completed.returncode == 2
     assert "parameter 'contacts.left_foot.force_off_n': 500.0 N must be below force_on_n" in \
         completed.stderr
+
+
+@pytest.mark.parametrize('line, value, node_says, reader_says', [
+    ('force_off_n: 30.0', 'force_off_n: 30',
+     "'contacts.left_foot.force_off_n' to '30' of type 'INTEGER', expecting type 'DOUBLE' (ROS 2 "
+     'converts no type: write doubles with a decimal point, 30.0 for 30)',
+     "'contacts.left_foot.force_off_n': 30 is read as an integer, and the node takes a double "
+     'only (ROS 2 converts none): write 30.0'),
+    ('half_width: 0.06', 'half_width: [0.06]',
+     "'contacts.left_foot.half_width' to '[0.06]' of type 'DOUBLE_ARRAY', expecting type "
+     "'DOUBLE'",
+     "'contacts.left_foot.half_width': [0.06] is read as doubles, and the node takes a double "
+     'only'),
+    ('offset_xyz: [0.0, 0.0, -0.05]', 'offset_xyz: [0, 0.0, -0.05]',
+     'Sequence should be of same type',
+     "'contacts.left_hand.offset_xyz': [0, 0.0, -0.05] mixes types: rcl reads a list of one "
+     'type only (write [0.0, 0.0, -0.05])'),
+])
+def test_a_value_the_node_refuses_for_its_type_is_refused_by_the_file_reader_too(
+        tmp_path, line, value, node_says, reader_says):
+    # ROS 2 types a file's values as YAML writes them and converts none: replay and
+    # check-config took 30 for a double, where the node would not start.
+    params = tmp_path / 'params.yaml'
+    params.write_text(TALOS_CONFIG.read_text().replace(line, value, 1))
+    completed = subprocess.run([str(BIN / 'contact_estimator'), '--ros-args', '--params-file',
+                                str(params)], capture_output=True, text=True, timeout=30)
+    assert completed.returncode == 2
+    assert node_says in completed.stderr.splitlines()[-1]
+    with pytest.raises(ParameterFileError) as refused:
+        read_config(params)
+    assert str(refused.value) == f'{params}: parameter {reader_says}'
 
 
 def test_a_wrench_topic_that_is_not_a_topic_name_exits_2_with_the_reason():

@@ -814,6 +814,19 @@ def test_config_errors_are_one_line(single_support, tmp_path, capsys):
     assert error.startswith(f'balance-monitor replay: {config}: not valid YAML: ')
 
 
+def test_a_misspelt_parameter_is_a_warning_and_the_replay_runs(single_support, tmp_path,
+                                                               capsys):
+    config = tmp_path / 'typo.yaml'
+    config.write_text(CONFIG.read_text().replace('friction: 0.7', 'frition: 0.7', 1))
+    status, _, error = run_cli(capsys, 'replay', str(single_support[0]), '-o',
+                               str(tmp_path / 'out'), '--config', str(config))
+    assert status == 0
+    assert error == (f'balance-monitor replay: warning: {config}: /**: '
+                     'contacts.left_foot.frition: no balance_monitor node has this parameter '
+                     '(did you mean contacts.left_foot.friction?): the nodes and the replay '
+                     'ignore it\n')
+
+
 def test_each_stage_gets_its_own_nodes_parameters(single_support, tmp_path):
     # As with --params-file: '/**' for all, a node's section for that node only.
     config = tmp_path / 'per_node.yaml'

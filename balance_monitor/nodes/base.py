@@ -36,7 +36,8 @@ from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, Paramet
 import rclpy
 from rclpy.event_handler import (PublisherEventCallbacks, QoSPublisherMatchedInfo,
                                  QoSRequestedIncompatibleQoSInfo, SubscriptionEventCallbacks)
-from rclpy.exceptions import ParameterException, ParameterUninitializedException
+from rclpy.exceptions import (InvalidParameterTypeException, ParameterException,
+                              ParameterUninitializedException)
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -83,6 +84,14 @@ def descriptor(spec: ParameterSpec, contact: str = '') -> ParameterDescriptor:
     return result
 
 
+def _type_reason(name: str, spec: ParameterSpec, text: str) -> str:
+    """Return rclpy's text of a value of the wrong type, with the usual slip's remedy."""
+    text = text.removesuffix(f': {name}')   # rclpy appends the name it gave already
+    whole_for_double = spec.kind in ('double', 'double_array') and "of type 'INTEGER" in text
+    return text + (' (ROS 2 converts no type: write doubles with a decimal point, 30.0 for 30)'
+                   if whole_for_double else '')
+
+
 class BalanceNode(Node):
     """
     A balance_monitor node: a :class:`~balance_monitor.stages.Stage` behind DDS.
@@ -121,7 +130,10 @@ class BalanceNode(Node):
             name = spec.full_name(contact)
             default = _UNSET.get(spec.kind, spec.default) if spec.default == [] else \
                 spec.default
-            self.declare_parameter(name, default, descriptor(spec, contact))
+            try:
+                self.declare_parameter(name, default, descriptor(spec, contact))
+            except InvalidParameterTypeException as error:
+                raise ValueError(_type_reason(name, spec, str(error))) from None
             self._specs[name] = (spec, contact)
 
     def lookup(self, overrides: Optional[Dict[str, Any]] = None) -> Callable[[str], Any]:
