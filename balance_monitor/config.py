@@ -401,7 +401,9 @@ def read_parameter_file(path, node_name: str) -> Dict[str, Any]:
     Sections ``/**`` and ``<node_name>`` (with or without a leading slash) apply, the node's
     own last; nested keys are joined with dots, as ``--params-file`` does.
 
-    :raises ParameterFileError: unreadable file, not YAML or not a ROS 2 parameter file.
+    :raises ParameterFileError: unreadable file, not YAML, not a ROS 2 parameter file, or a
+        value ROS 2 types otherwise than its parameter is declared (``30`` for a double), with
+        which the node would not start.
     """
     document = _parameter_document(path)
     flat: Dict[str, Any] = {}
