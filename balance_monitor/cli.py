@@ -20,7 +20,7 @@ import math
 import os
 from pathlib import Path
 import sys
-from typing import Sequence
+from typing import Optional, Sequence
 
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
 from balance_monitor.bench import format_table, MIN_SECONDS, run_benchmarks
@@ -58,6 +58,16 @@ def _positive(text: str) -> float:
     value = _finite(text)
     if value <= 0.0:
         raise argparse.ArgumentTypeError(f'expected a positive number, got {text}')
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f'expected an integer >= 0, got {text}')
     return value
 
 
@@ -146,7 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     make_parser.add_argument('out', help='bag folder to create')
     make_parser.add_argument('--timeline', choices=('lean_on_wall', 'single_support'),
                              default='lean_on_wall')
-    make_parser.add_argument('--seed', type=int, default=1, help='noise seed (default 1)')
+    make_parser.add_argument('--seed', type=_seed, default=1, help='noise seed (default 1)')
     make_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
                              help='storage of the bag written (default: mcap)')
     make_parser.add_argument('--config', default=None, metavar='YAML',
@@ -228,6 +238,7 @@ def run_make_recording(arguments) -> int:
     if out.exists():
         raise ValueError(f'{out}: already exists')
     config = Path(arguments.config) if arguments.config else bundled_config('talos.yaml')
+    _warn_of_undeclared('make-recording', arguments.config, 'the recording ignores it')
     truth = make_recording(out, config, arguments.timeline, arguments.seed,
                            storage=arguments.storage)
     if arguments.truth:
@@ -252,10 +263,7 @@ def run_replay(arguments) -> int:
     remaps = dict(arguments.remap)
     if len(remaps) != len(arguments.remap):
         raise ValueError('--remap: a topic is remapped twice')
-    if arguments.config:   # the bundled one has none; said first: they may explain an error
-        from balance_monitor.config import undeclared_parameters
-        _warn_undeclared('replay', arguments.config, undeclared_parameters(arguments.config),
-                         'the nodes and the replay ignore it')
+    _warn_of_undeclared('replay', arguments.config, 'the nodes and the replay ignore it')
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
                     arguments.storage, namespace=arguments.namespace,
                     thin_margin_m=arguments.thin_margin, snapshot_times_s=arguments.plot_at,
@@ -280,6 +288,13 @@ def _warn_undeclared(command: str, config, undeclared: Sequence[str], consequenc
               file=sys.stderr)
 
 
+def _warn_of_undeclared(command: str, config: Optional[str], consequence: str) -> None:
+    """Warn of a ``--config`` file's undeclared parameters first: they may explain an error."""
+    if config and Path(config).is_file():   # the bundled files have none; a missing one: later
+        from balance_monitor.config import undeclared_parameters
+        _warn_undeclared(command, config, undeclared_parameters(config), consequence)
+
+
 def _check_writable(option: str, folder: Path, create: bool = False) -> None:
     """
     Raise ValueError unless files can be written into ``folder``.
@@ -300,6 +315,7 @@ def run_latency(arguments) -> int:
     config = Path(arguments.config) if arguments.config else bundled_config('talos.yaml')
     if not config.is_file():
         raise ValueError(f'{config}: no such parameter file')
+    _warn_of_undeclared('latency', arguments.config, 'the nodes ignore it')
     rows = [measure(layout, arguments.duration, arguments.rate, config)
             for layout in arguments.layouts]
     print(json.dumps(rows, indent=2) if arguments.json else format_latency(rows))

@@ -128,6 +128,16 @@ def test_missing_file_and_bad_arguments_exit_2(tmp_path):
     assert bad_com.returncode == 2 and 'finite' in bad_com.stderr
 
 
+@pytest.mark.parametrize('seed', ['-1', 'x', '1.5'])
+def test_a_recording_seed_that_is_not_one_is_a_usage_error(tmp_path, capsys, seed):
+    # numpy's own message said "expected non-negative integer", without the option.
+    with pytest.raises(SystemExit) as usage:
+        main(['make-recording', str(tmp_path / 'out'), '--seed', seed])
+    assert usage.value.code == 2
+    assert f'argument --seed: expected an integer >= 0, got {seed}' in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()
+
+
 def test_bench_prints_rows(capsys):
     cpus = os.sched_getaffinity(0)
     assert main(['bench', '--json', '--runs', '5', '--min-seconds', '0', '--contacts', '2',
