@@ -73,18 +73,45 @@ class FramePlacement:
     rotation: np.ndarray
 
 
-def mimic_joints(urdf_xml: str) -> Dict[str, Tuple[str, float, float]]:
+# The namespace of xacro's elements (<xacro:macro>, <xacro:property> ...).
+_XACRO_NAMESPACE = '{http://www.ros.org/wiki/xacro}'
+
+
+def urdf_root(urdf_xml: str) -> ElementTree.Element:
     """
-    Return a URDF's mimic joints: name -> (the joint it follows, multiplier, offset).
+    Return a URDF document's <robot> element, once it is known to be a URDF.
 
-    Its position is ``multiplier * position of the followed joint + offset`` [rad or m].
+    urdfdom says only "The XML stream does not contain a valid URDF model." of what is not
+    one: a xacro file, an SRDF, another XML document. Here each is named.
 
-    :raises RobotModelError: the URDF is not XML, or a multiplier or offset not a number.
+    :raises RobotModelError: not XML (where), a xacro file, or no <robot> with <link>s.
     """
     try:
         root = ElementTree.fromstring(urdf_xml)
     except ElementTree.ParseError as error:
         raise RobotModelError(f'the URDF does not parse: {error}') from None
+    if any(element.tag.startswith(_XACRO_NAMESPACE) for element in root.iter()):
+        raise RobotModelError('the URDF is a xacro file: expand it first (xacro FILE > '
+                              'robot.urdf), as a robot_state_publisher launch file does')
+    if root.tag != 'robot':
+        raise RobotModelError(f'the URDF is not one: its root element is <{root.tag}>, not '
+                              '<robot>')
+    if root.find('link') is None:
+        what = ' (an SRDF? it names groups of the URDF)' if root.find('group') is not None \
+            or root.find('disable_collisions') is not None else ''
+        raise RobotModelError(f'the URDF has no <link>{what}')
+    return root
+
+
+def mimic_joints(root: ElementTree.Element) -> Dict[str, Tuple[str, float, float]]:
+    """
+    Return a URDF's mimic joints: name -> (the joint it follows, multiplier, offset).
+
+    Its position is ``multiplier * position of the followed joint + offset`` [rad or m].
+
+    :param root: the URDF's <robot> element (see :func:`urdf_root`).
+    :raises RobotModelError: a multiplier or offset that is not a number.
+    """
     mimics = {}
     for joint in root.iter('joint'):
         mimic = joint.find('mimic')
@@ -119,7 +146,7 @@ class RobotModel:
         if not isinstance(urdf_xml, str) or not urdf_xml.strip():
             raise RobotModelError('the URDF is empty')
         # XML first: its error says where (line, column), where urdfdom's goes to stderr.
-        mimics = mimic_joints(urdf_xml)
+        mimics = mimic_joints(urdf_root(urdf_xml))
         try:
             if fixed_base:
                 self._model = pin.buildModelFromXML(urdf_xml)

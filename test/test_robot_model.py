@@ -242,6 +242,26 @@ def test_a_urdf_that_is_not_xml_is_refused_saying_where_and_nothing_else(capfd):
     assert capfd.readouterr().err == ''
 
 
+@pytest.mark.parametrize('document, reason', [
+    ('hector_description/robots/quadrotor_base.urdf.xacro',
+     'the URDF is a xacro file: expand it first (xacro FILE > robot.urdf), as a '
+     'robot_state_publisher launch file does'),
+    ('go1_description/srdf/go1.srdf', 'the URDF has no <link> (an SRDF? it names groups of the '
+                                      'URDF)'),
+    ('<sdf version="1.6"><model name="x"/></sdf>',
+     'the URDF is not one: its root element is <sdf>, not <robot>'),
+    ('<robot name="empty"/>', 'the URDF has no <link>'),
+])
+def test_a_document_that_is_not_a_urdf_is_named(capfd, document, reason):
+    # urdfdom said "The XML stream does not contain a valid URDF model." of each.
+    if not document.startswith('<'):
+        document = (robots_directory() / document).read_text()
+    with pytest.raises(RobotModelError) as error:
+        RobotModel(document)
+    assert str(error.value) == reason
+    assert capfd.readouterr().err == ''
+
+
 @pytest.mark.parametrize('urdf, root_link', [
     (TALOS_URDF, 'base_link'), ('g1_description/urdf/g1_29dof_rev_1_0.urdf', 'pelvis'),
     ('go2_description/urdf/go2.urdf', 'base'),
