@@ -281,7 +281,7 @@ def run_replay(arguments) -> int:
     return 0
 
 
-def _warn_undeclared(command: str, config, undeclared: Sequence[str], consequence: str) -> None:
+def _print_undeclared(command: str, config, undeclared: Sequence[str], consequence: str) -> None:
     """Print what a parameter file sets that its nodes do not declare, a line each."""
     for entry in undeclared:
         print(f'balance-monitor {command}: warning: {config}: {entry}: {consequence}',
@@ -292,7 +292,7 @@ def _warn_of_undeclared(command: str, config: Optional[str], consequence: str) -
     """Warn of a ``--config`` file's undeclared parameters first: they may explain an error."""
     if config and Path(config).is_file():   # the bundled files have none; a missing one: later
         from balance_monitor.config import undeclared_parameters
-        _warn_undeclared(command, config, undeclared_parameters(config), consequence)
+        _print_undeclared(command, config, undeclared_parameters(config), consequence)
 
 
 def _check_writable(option: str, folder: Path, create: bool = False) -> None:
@@ -369,7 +369,7 @@ def run_check_config(arguments) -> int:
     try:
         return _check_config(arguments, config, read_config(config), undeclared)
     except ValueError:   # a misspelt parameter may be why
-        _warn_undeclared('check-config', config, undeclared, 'the nodes ignore it')
+        _print_undeclared('check-config', config, undeclared, 'the nodes ignore it')
         raise
 
 
