@@ -4,6 +4,7 @@
 
 import os
 from pathlib import Path
+import select
 import signal
 import subprocess
 import sys
@@ -12,6 +13,7 @@ import time
 from balance_monitor.config import ParameterFileError, read_config
 from balance_monitor.latency_bench import _Feeder
 from balance_monitor.margin import signed_distance_m
+from balance_monitor.nodes.base import params_files
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.robot_model import RobotModel
 from balance_monitor.robots import talos_urdf
@@ -151,6 +153,31 @@ def test_a_value_the_node_refuses_for_its_type_is_refused_by_the_file_reader_too
     with pytest.raises(ParameterFileError) as refused:
         read_config(params)
     assert str(refused.value) == f'{params}: parameter {reader_says}'
+
+
+def test_a_node_logs_the_parameters_its_file_sets_that_no_node_declares(tmp_path):
+    # rclpy drops them without a word: a misspelt friction kept its default.
+    params = tmp_path / 'typo.yaml'
+    params.write_text(TALOS_CONFIG.read_text().replace('friction: 0.7', 'frition: 0.7', 1))
+    process = subprocess.Popen([str(BIN / 'contact_estimator'), '--ros-args', '--params-file',
+                                str(params)], stderr=subprocess.PIPE, text=True)
+    try:   # the node's first words, which the node before this said none of
+        line = process.stderr.readline() if select.select([process.stderr], [], [],
+                                                          20.0)[0] else ''
+    finally:
+        process.send_signal(signal.SIGINT)
+        process.communicate(timeout=30)
+    assert line.startswith('[WARN] ')
+    assert line.endswith(f'[contact_estimator]: {params}: /**: contacts.left_foot.frition: no '
+                         'balance_monitor node has this parameter (did you mean '
+                         'contacts.left_foot.friction?): the nodes ignore it\n')
+    assert process.returncode == 0
+
+
+def test_params_files_are_those_of_the_ros_args_sections():
+    assert params_files(['monitor', '--params-file', 'not_ros.yaml', '--ros-args', '-p', 'a:=1',
+                         '--params-file', 'a.yaml', '--', '--params-file', 'b.yaml',
+                         '--ros-args', '--params-file', 'c.yaml']) == ['a.yaml', 'c.yaml']
 
 
 def test_a_wrench_topic_that_is_not_a_topic_name_exits_2_with_the_reason():

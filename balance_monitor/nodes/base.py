@@ -19,9 +19,10 @@ import re
 import sys
 import time
 import traceback
-from typing import Any, Callable, Dict, Iterable, Optional, Sequence
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence
 
-from balance_monitor.config import check_value, ConfigError, ParameterSpec
+from balance_monitor.config import (check_value, ConfigError, ParameterSpec,
+                                    undeclared_parameters)
 from balance_monitor.input_error import InputError
 from balance_monitor.nodes.local_bus import LocalBus
 from balance_monitor.stages import Stage
@@ -345,6 +346,36 @@ def rcl_reason(error: Exception) -> str:
     return text.removeprefix('failed to initialize rcl: ').strip()
 
 
+def params_files(args: Sequence[str]) -> List[str]:
+    """Return the ``--params-file`` arguments of a command line's ``--ros-args`` sections."""
+    files, ros_args = [], False
+    tokens = iter(args)
+    for token in tokens:
+        if token == '--ros-args':
+            ros_args = True
+        elif token == '--':   # the end of a --ros-args section
+            ros_args = False
+        elif ros_args and token == '--params-file':
+            files.append(next(tokens, ''))
+    return [path for path in files if path]
+
+
+def warn_of_undeclared(node: Node, args: Sequence[str]) -> None:
+    """
+    Log what the parameter files set that the nodes do not declare, which rclpy drops silently.
+
+    A misspelt parameter (``frition``) otherwise leaves its default in place without a word;
+    see :func:`~balance_monitor.config.undeclared_parameters`.
+    """
+    for path in params_files(args):
+        try:
+            undeclared = undeclared_parameters(path)
+        except ConfigError:   # what rcl read, this reader cannot: rcl's reading stands
+            continue
+        for entry in undeclared:
+            node.get_logger().warning(f'{path}: {entry}: the nodes ignore it')
+
+
 def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
     """
     Spin nodes on one EventsExecutor until Ctrl-C or shutdown (the Jazzy entry-point pattern).
@@ -369,6 +400,8 @@ def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
             for node in make_nodes():
                 nodes.append(node)
                 executor.add_node(node)
+            if nodes:
+                warn_of_undeclared(nodes[0], sys.argv if args is None else args)
             while rclpy.ok() and not stop_requested():
                 executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
         except STARTUP_ERRORS as error:
