@@ -37,6 +37,7 @@ EXIT_NOT_BALANCED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130   # 128 + SIGINT, as shells report a Ctrl-C
 EXIT_TERMINATED = 143   # 128 + SIGTERM
+EXIT_BROKEN_PIPE = 141   # 128 + SIGPIPE: the output's reader closed it
 
 
 class _Parser(argparse.ArgumentParser):
@@ -418,6 +419,10 @@ def main(argv=None) -> int:
     try:
         with sigterm_as_interrupt():   # SIGTERM cleans up as Ctrl-C does
             return commands[arguments.command](arguments)
+    except BrokenPipeError:   # the reader of the output is gone (| head): end without a word
+        # Python's own flush at exit would raise it again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except (ScenarioError, ValueError, OSError) as error:
         print(f'balance-monitor {arguments.command}: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -293,8 +293,9 @@ class _Search:
         points = _without_collinear(_convex_hull(np.array([vertex.point
                                                            for vertex in vertices])))
         status = STATUS_UNBOUNDED if self.clipped else FEASIBLE
-        message = (f'the region is unbounded; clipped to +/-{self.clip_m:g} m around the '
-                   'contacts' if self.clipped else '')
+        message = (f'the region reaches the +/-{self.clip_m:g} m box around the contacts '
+                   '(it is unbounded, or the contacts lie farther apart): clipped to it'
+                   if self.clipped else '')
         return status, points, precision, message
 
     def edge_error(self, vertices: list, index: int) -> float:

@@ -138,6 +138,15 @@ def test_a_recording_seed_that_is_not_one_is_a_usage_error(tmp_path, capsys, see
     assert not (tmp_path / 'out').exists()
 
 
+def test_a_reader_that_closes_the_output_ends_the_command_without_a_word():
+    # As `balance-monitor analyze ... | head -1`: a BrokenPipeError was bad input, exit 2.
+    process = subprocess.Popen([str(Path(sys.executable).parent / 'balance-monitor'), 'analyze',
+                                str(SCENARIO_DIR / 'hand_on_wall.yaml')],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process.stdout.close()   # long before the analysis prints
+    assert (process.wait(timeout=60), process.stderr.read()) == (141, '')
+
+
 def test_bench_prints_rows(capsys):
     cpus = os.sched_getaffinity(0)
     assert main(['bench', '--json', '--runs', '5', '--min-seconds', '0', '--contacts', '2',
