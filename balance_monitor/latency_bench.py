@@ -30,7 +30,7 @@ from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
 from balance_monitor.polygon import PolygonComputer
-from balance_monitor.robot_model import RobotModel
+from balance_monitor.robot_model import RobotModel, RobotModelError
 from balance_monitor.robots import talos_urdf
 from balance_monitor.stop_signals import stop_requests
 from geometry_msgs.msg import WrenchStamped
@@ -166,15 +166,22 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
     :param rate_hz: joint-state and wrench rate [Hz].
     :param config: the parameter file of the nodes.
     :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core].
-    :raises LatencyBenchError: a node ended (its reason on its standard error), or none
-        answered within 30 s.
+    :raises LatencyBenchError: a configuration of another robot (the benchmark feeds the
+        Talos; said before any node starts), a node ended (its reason on its standard
+        error), or none answered within 30 s.
     :raises ConfigError: an invalid estimator parameter read here (before any node starts).
     :raises KeyboardInterrupt: at SIGINT or SIGTERM, once the nodes are stopped.
     """
     urdf = talos_urdf()
-    joint_names = list(RobotModel(urdf).joint_names)
-    base_pose_type = stage_values(ESTIMATOR_PARAMETERS, read_parameter_file(
-        config, 'contact_estimator').__getitem__)['base_pose_type']
+    model = RobotModel(urdf)
+    lookup = read_parameter_file(config, 'contact_estimator').__getitem__
+    base_pose_type = stage_values(ESTIMATOR_PARAMETERS, lookup)['base_pose_type']
+    try:   # now, not after the nodes waited 30 s for a model of their robot
+        ContactEstimator(model, contact_candidates(lookup), 1.0)
+    except RobotModelError as error:
+        raise LatencyBenchError(f'{config}: the benchmark feeds the Talos, and this is not a '
+                                f'Talos configuration ({error})') from None
+    joint_names = list(model.joint_names)
     bin_dir = Path(sys.executable).parent
     # Ctrl-C (the nodes get it too) or SIGTERM: stop feeding, stop the nodes, and say so.
     with stop_requests() as stop_requested:

@@ -10,6 +10,7 @@ import subprocess
 import sys
 import time
 
+from balance_monitor.cli import main
 from balance_monitor.config import ParameterFileError, read_config
 from balance_monitor.latency_bench import _Feeder
 from balance_monitor.margin import signed_distance_m
@@ -259,6 +260,16 @@ def test_a_node_that_cannot_start_ends_the_latency_benchmark_at_once(tmp_path):
         "monitor: cannot start: parameter 'contacts.left_foot.force_off_n': 90.0 N must be "
         'below force_on_n (60.0 N)',
         'balance-monitor latency: monitor (status 2) ended before answering']
+
+
+def test_another_robots_configuration_is_refused_by_the_latency_benchmark_at_once(capsys):
+    # The nodes waited 30 s for a model with the G1's frames, which the Talos feeder never sent.
+    config = TALOS_CONFIG.parent / 'g1.yaml'
+    assert main(['latency', '--layouts', 'monitor', '--config', str(config)]) == 2
+    assert capsys.readouterr().err == (
+        f'balance-monitor latency: {config}: the benchmark feeds the Talos, and this is not a '
+        'Talos configuration (contact frames not in the model: left_foot: left_ankle_roll_link, '
+        'right_foot: right_ankle_roll_link)\n')
 
 
 @pytest.mark.parametrize('base_pose_type, message_type', [('pose_stamped', PoseStamped),
