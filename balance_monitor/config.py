@@ -472,6 +472,7 @@ def undeclared_parameters(path) -> List[str]:
     for section in document:
         nodes = STAGE_NAMES if section == '/**' else [
             node for node in STAGE_NAMES if section in (node, '/' + node)]
+        unlisted: Dict[str, List[str]] = {}   # contact -> its parameters, in the file's order
         for name in _section_parameters(path, document, section) if nodes else ():
             if name in RCLPY_PARAMETERS or name.startswith('qos_overrides.'):
                 continue
@@ -479,10 +480,13 @@ def undeclared_parameters(path) -> List[str]:
             if not specs:
                 undeclared.append(f'{section}: {name}: ' + _no_such_parameter(nodes, name))
             elif '{name}' in specs[0].name and name.split('.')[1] not in contacts:
-                contact = name.split('.')[1]
-                close = difflib.get_close_matches(contact, contacts, n=1)
-                undeclared.append(f'{section}: {name}: {contact} is not in contacts.names'
-                                  + (f' (did you mean {close[0]}?)' if close else ''))
+                unlisted.setdefault(name.split('.')[1], []).append(name.split('.')[2])
+        for contact, names in unlisted.items():
+            # A whole contact (with its frame) left out of the list, or a misspelt name.
+            close = [] if 'frame' in names else difflib.get_close_matches(contact, contacts, n=1)
+            which = names[0] if len(names) == 1 else f'* ({len(names)} parameters)'
+            undeclared.append(f'{section}: contacts.{contact}.{which}: {contact} is not in '
+                              'contacts.names' + (f' (did you mean {close[0]}?)' if close else ''))
     return undeclared
 
 

@@ -110,11 +110,17 @@ class Frame:
     balanced: bool
 
 
+class SceneError(ValueError):
+    """A parameter file that does not describe the Talos scene; the message says why."""
+
+
 class TalosScene:
     """
     The Talos model with its contact frames from a parameter file.
 
-    :param config: parameter file with ``contacts.*`` (the nodes' file).
+    :param config: parameter file with ``contacts.*`` (the nodes' file): the four candidates
+        of :data:`SENSORS`, on frames of the Talos.
+    :raises SceneError: another robot's file, or one without those candidates.
     """
 
     def __init__(self, config: Path):
@@ -125,6 +131,17 @@ class TalosScene:
         self.mass_kg = float(sum(inertia.mass for inertia in self.model.inertias))
         self.candidates = {candidate.name: candidate for candidate in contact_candidates(
             read_parameter_file(config, 'contact_estimator').__getitem__)}
+        missing = [name for name in SENSORS if name not in self.candidates]
+        if missing:
+            raise SceneError(f'{config}: the recording needs the candidates '
+                             f'{", ".join(SENSORS)}; the file has no {", ".join(missing)}')
+        absent = [f'{name}: {frame}' for name, candidate in self.candidates.items()
+                  for frame in (candidate.frame, candidate.sensor_frame)
+                  if frame and not self.model.existFrame(frame)]
+        if absent:
+            raise SceneError(f'{config}: the recording is of the Talos, and this is not a Talos '
+                             f'configuration (contact frames not in the model: '
+                             f'{", ".join(absent)})')
         self.joint_names = [self.model.names[i] for i in range(2, self.model.njoints)]
         q = pin.neutral(self.model)
         for name, value in HALF_SITTING.items():

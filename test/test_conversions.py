@@ -305,6 +305,7 @@ def test_parameters_the_nodes_do_not_declare_are_named_with_the_likely_fix(tmp_p
         '    contacts:\n      names: [left_foot]\n'
         '      left_foot: {frame: sole, frition: 0.5, friction: 0.5}\n'
         '      left_fot: {friction: 0.5}\n'
+        '      right_hand: {frame: palm, friction: 0.5}\n'
         'contact_estimator:\n  ros__parameters:\n    mass: 90.0\n    max_rate: 250.0\n'
         '/balance_region:\n  ros__parameters:\n    markers_hz: 10.0\n'
         'robot_state_publisher:\n  ros__parameters:\n    publish_frequency: 10.0\n')
@@ -314,6 +315,8 @@ def test_parameters_the_nodes_do_not_declare_are_named_with_the_likely_fix(tmp_p
         'mean contacts.left_foot.friction?)',
         '/**: contacts.left_fot.friction: left_fot is not in contacts.names (did you mean '
         'left_foot?)',
+        # A whole contact left out of the list: once, and no name to suggest.
+        '/**: contacts.right_hand.* (2 parameters): right_hand is not in contacts.names',
         'contact_estimator: mass: contact_estimator has no such parameter (chebyshev_solver '
         'and balance_region have it: set it in /** or in their sections)',
         '/balance_region: markers_hz: balance_region has no such parameter (did you mean '

@@ -4,8 +4,8 @@
 
 from balance_monitor import recording
 from balance_monitor.recording import (default_timeline, generate_frames,
-                                       interpolate_waypoints, sensor_wrench, TalosScene,
-                                       write_recording)
+                                       interpolate_waypoints, SceneError, sensor_wrench,
+                                       TalosScene, write_recording)
 from conftest import REPOSITORY
 import numpy as np
 import pinocchio as pin
@@ -97,6 +97,21 @@ def test_the_same_seed_writes_the_same_bag(tmp_path):
             payloads.append([(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()])
     assert payloads[0] == payloads[1]
     assert len(payloads[0]) == 1 + 6 * len(frames)
+
+
+def test_another_robots_file_or_one_without_the_hands_is_refused_naming_why(tmp_path):
+    # The G1's file raised IndexError out of pinocchio (a traceback, exit 1).
+    g1 = REPOSITORY / 'config' / 'g1.yaml'
+    with pytest.raises(SceneError, match=f'^{g1}: the recording needs the candidates '
+                                         'left_foot, right_foot, left_hand, right_hand; the '
+                                         'file has no left_hand, right_hand$'):
+        TalosScene(g1)
+    renamed = tmp_path / 'renamed.yaml'
+    renamed.write_text(CONFIG.read_text().replace('frame: left_sole_link', 'frame: left_sole',
+                                                  1))
+    with pytest.raises(SceneError, match=r'this is not a Talos configuration \(contact frames '
+                                         r'not in the model: left_foot: left_sole\)$'):
+        TalosScene(renamed)
 
 
 def test_an_interrupted_recording_leaves_no_bag(tmp_path, monkeypatch):
