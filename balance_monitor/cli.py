@@ -239,7 +239,7 @@ def run_make_recording(arguments) -> int:
     if out.exists():
         raise ValueError(f'{out}: already exists')
     config = Path(arguments.config) if arguments.config else bundled_config('talos.yaml')
-    _warn_of_undeclared('make-recording', arguments.config, 'the recording ignores it')
+    _warn_of_file('make-recording', arguments.config)
     truth = make_recording(out, config, arguments.timeline, arguments.seed,
                            storage=arguments.storage)
     if arguments.truth:
@@ -264,7 +264,7 @@ def run_replay(arguments) -> int:
     remaps = dict(arguments.remap)
     if len(remaps) != len(arguments.remap):
         raise ValueError('--remap: a topic is remapped twice')
-    _warn_of_undeclared('replay', arguments.config, 'the nodes and the replay ignore it')
+    _warn_of_file('replay', arguments.config)
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
                     arguments.storage, namespace=arguments.namespace,
                     thin_margin_m=arguments.thin_margin, snapshot_times_s=arguments.plot_at,
@@ -282,18 +282,17 @@ def run_replay(arguments) -> int:
     return 0
 
 
-def _print_undeclared(command: str, config, undeclared: Sequence[str], consequence: str) -> None:
-    """Print what a parameter file sets that its nodes do not declare, a line each."""
-    for entry in undeclared:
-        print(f'balance-monitor {command}: warning: {config}: {entry}: {consequence}',
-              file=sys.stderr)
+def _print_warnings(command: str, config, warnings: Sequence[str]) -> None:
+    """Print a parameter file's warnings, a line each."""
+    for warning in warnings:
+        print(f'balance-monitor {command}: warning: {config}: {warning}', file=sys.stderr)
 
 
-def _warn_of_undeclared(command: str, config: Optional[str], consequence: str) -> None:
-    """Warn of a ``--config`` file's undeclared parameters first: they may explain an error."""
+def _warn_of_file(command: str, config: Optional[str]) -> None:
+    """Warn of what looks wrong in a ``--config`` file first: it may explain an error."""
     if config and Path(config).is_file():   # the bundled files have none; a missing one: later
-        from balance_monitor.config import undeclared_parameters
-        _print_undeclared(command, config, undeclared_parameters(config), consequence)
+        from balance_monitor.config import parameter_file_warnings
+        _print_warnings(command, config, parameter_file_warnings(config))
 
 
 def _check_writable(option: str, folder: Path, create: bool = False) -> None:
@@ -316,7 +315,7 @@ def run_latency(arguments) -> int:
     config = Path(arguments.config) if arguments.config else bundled_config('talos.yaml')
     if not config.is_file():
         raise ValueError(f'{config}: no such parameter file')
-    _warn_of_undeclared('latency', arguments.config, 'the nodes ignore it')
+    _warn_of_file('latency', arguments.config)
     rows = [measure(layout, arguments.duration, arguments.rate, config)
             for layout in arguments.layouts]
     print(json.dumps(rows, indent=2) if arguments.json else format_latency(rows))
@@ -362,19 +361,19 @@ def _finish(command: str, source, analysis, plot, measured_xy, text: str) -> int
 
 def run_check_config(arguments) -> int:
     """Run ``check-config``; return the exit status."""
-    from balance_monitor.config import read_config, undeclared_parameters
+    from balance_monitor.config import parameter_file_warnings, read_config
     config = Path(arguments.config)
     if not config.is_file():
         raise ValueError(f'{config}: no such parameter file')
-    undeclared = undeclared_parameters(config)
+    warnings = parameter_file_warnings(config)
     try:
-        return _check_config(arguments, config, read_config(config), undeclared)
+        return _check_config(arguments, config, read_config(config), warnings)
     except ValueError:   # a misspelt parameter may be why
-        _print_undeclared('check-config', config, undeclared, 'the nodes ignore it')
+        _print_warnings('check-config', config, warnings)
         raise
 
 
-def _check_config(arguments, config: Path, parameters: dict, undeclared: Sequence[str]) -> int:
+def _check_config(arguments, config: Path, parameters: dict, warnings: Sequence[str]) -> int:
     """Check the file's contacts on the URDF; print the report; return the exit status."""
     from balance_monitor.config import ESTIMATOR_PARAMETERS, stage_values
     from balance_monitor.config_check import (check_config, config_check_summary,
@@ -392,7 +391,7 @@ def _check_config(arguments, config: Path, parameters: dict, undeclared: Sequenc
     if len(joints) != len(arguments.joints):
         raise ValueError('--joints: a joint is given twice')
     check = check_config(parameters, urdf, joints, arguments.contacts, config.name,
-                         arguments.base_pose[:3], arguments.base_pose[3:], undeclared)
+                         arguments.base_pose[:3], arguments.base_pose[3:], warnings)
     return _finish('check-config', config, check.analysis, arguments.plot, check.com_m,
                    json.dumps(config_check_to_dict(check), indent=2) if arguments.json
                    else config_check_summary(check))

@@ -183,6 +183,12 @@ REGION_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (
 NODE_PARAMETERS = {'contact_estimator': ESTIMATOR_PARAMETERS,
                    'chebyshev_solver': SOLVER_PARAMETERS,
                    'balance_region': REGION_PARAMETERS}
+# Parameters of several nodes that must agree, and why.
+SHARED_PARAMETERS = {
+    'world_frame': 'each node refuses the contacts and points the others publish',
+    'mass': "the solver's radius and the region's polygon are then of different robots",
+    'gravity': "the solver's radius and the region's polygon are then of different robots",
+}
 # What rclpy declares on every node itself (qos_overrides.* too): not the package's to check.
 RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
 # The ROS type a parameter file's value gets (rcl's YAML reader), by Python type of the value.
@@ -488,6 +494,48 @@ def undeclared_parameters(path) -> List[str]:
             undeclared.append(f'{section}: contacts.{contact}.{which}: {contact} is not in '
                               'contacts.names' + (f' (did you mean {close[0]}?)' if close else ''))
     return undeclared
+
+
+def disagreeing_parameters(path) -> List[str]:
+    """
+    Say which parameters that several nodes declare a file sets differently for them.
+
+    A node refuses the contacts and points the others publish in another ``world_frame``, and
+    the solver's radius and the region's polygon describe one robot only with one m g.
+
+    :raises ConfigError: as :func:`read_config` (an invalid value is left to the nodes' own
+        check, which names it).
+    """
+    parameters = read_config(path)
+    disagreeing = []
+    for name, why in SHARED_PARAMETERS.items():
+        values = {}
+        for node in STAGE_NAMES:
+            spec = declared_spec(node, name)
+            if spec is None:
+                continue
+            try:
+                values[node] = check_value(spec, _get(parameters[node].__getitem__, spec))
+            except ConfigError:   # the node's own check names it
+                continue
+        if len(set(values.values())) > 1:
+            disagreeing.append(f'{name} differs between the nodes ('
+                               + ', '.join(f'{node}: {value!r}' for node, value in values.items())
+                               + f'): {why}')
+    return disagreeing
+
+
+def parameter_file_warnings(path) -> List[str]:
+    """
+    Return what looks wrong in a parameter file that the nodes would still start with.
+
+    What they ignore (:func:`undeclared_parameters`) and what they do not agree on
+    (:func:`disagreeing_parameters`), a line each.
+
+    :raises ConfigError: as :func:`read_config`.
+    """
+    return [f'{entry}: ignored' for entry in undeclared_parameters(path)] + \
+        disagreeing_parameters(path)
 
 
 def _no_such_parameter(nodes: Sequence[str], name: str) -> str:

@@ -77,7 +77,7 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
                  contacts: Optional[Sequence[str]] = None, name: str = '',
                  base_xyz_m: Sequence[float] = (0.0, 0.0, 0.0),
                  base_rpy_rad: Sequence[float] = (0.0, 0.0, 0.0),
-                 undeclared: Sequence[str] = ()) -> ConfigCheck:
+                 file_warnings: Sequence[str] = ()) -> ConfigCheck:
     """
     Place a parameter file's candidate contacts on a robot and analyse the chosen ones.
 
@@ -91,8 +91,8 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
     :param base_xyz_m: the base's origin in the world frame [m].
     :param base_rpy_rad: the base's orientation in the world frame, URDF roll, pitch, yaw
         [rad] (R = Rz(yaw) Ry(pitch) Rx(roll)).
-    :param undeclared: what the file sets that its nodes do not declare (see
-        :func:`~balance_monitor.config.undeclared_parameters`): each is a warning.
+    :param file_warnings: what looks wrong in the parameter file (see
+        :func:`~balance_monitor.config.parameter_file_warnings`): the first warnings.
     :raises ConfigError: an invalid parameter.
     :raises RobotModelError: the URDF does not parse or has no mass, a contact frame it lacks,
         an unknown joint or NaN among ``joint_positions``, or a base pose for a model with a
@@ -143,8 +143,7 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
     analysis = analyze(scenario, com_m[:2], region_values['precision'], solver_values['solver'])
     return ConfigCheck(name, mass_kg, not solver_values['mass'], given, base_xyz_m,
                        base_rpy_rad, com_m, placed, analysis,
-                       tuple([f'{entry}: the nodes ignore it' for entry in undeclared]
-                             + _beyond_limits(model, given)
+                       tuple(list(file_warnings) + _beyond_limits(model, given)
                              + _warnings(placed, chosen, analysis)))
 
 

@@ -161,7 +161,7 @@ def test_a_misspelt_parameter_is_a_warning(tmp_path, capsys):
     status, out, err = check(capsys, config, '--urdf', URDF)
     assert status == 0, err
     assert ('warning: /**: contacts.left_foot.frition: no balance_monitor node has this '
-            'parameter (did you mean contacts.left_foot.friction?): the nodes ignore it\n'
+            'parameter (did you mean contacts.left_foot.friction?): ignored\n'
             in out)
     # Where the misspelling makes the file invalid, the warning comes with the error.
     config.write_text(TALOS.read_text().replace('half_width: 0.06', 'half_widht: 0.06', 1))
@@ -170,7 +170,7 @@ def test_a_misspelt_parameter_is_a_warning(tmp_path, capsys):
     assert err.splitlines() == [
         f'balance-monitor check-config: warning: {config}: /**: contacts.left_foot.half_widht: '
         'no balance_monitor node has this parameter (did you mean '
-        'contacts.left_foot.half_width?): the nodes ignore it',
+        'contacts.left_foot.half_width?): ignored',
         "balance-monitor check-config: parameter 'contacts.left_foot.half_length': half_length "
         'and half_width must be both 0 (point contact) or both positive (surface contact)']
 

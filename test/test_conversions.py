@@ -6,7 +6,8 @@ import math
 import re
 
 from balance_monitor.config import (bundled_config, ConfigError, contact_candidates,
-                                    ESTIMATOR_PARAMETERS, ParameterFileError,
+                                    disagreeing_parameters, ESTIMATOR_PARAMETERS,
+                                    parameter_file_warnings, ParameterFileError,
                                     read_parameter_file, SOLVER_PARAMETERS, stage_values,
                                     undeclared_parameters)
 from balance_monitor.contact import Contact
@@ -322,6 +323,22 @@ def test_parameters_the_nodes_do_not_declare_are_named_with_the_likely_fix(tmp_p
         '/balance_region: markers_hz: balance_region has no such parameter (did you mean '
         'markers_rate?)']
     assert undeclared_parameters(bundled_config('talos.yaml')) == []
+
+
+def test_parameters_the_nodes_must_agree_on_are_named_where_a_file_sets_them_apart(tmp_path):
+    path = tmp_path / 'params.yaml'
+    path.write_text(bundled_config('talos.yaml').read_text() + (
+        'chebyshev_solver:\n  ros__parameters:\n    mass: 80.0\n    world_frame: odom\n'
+        'balance_region:\n  ros__parameters:\n    mass: 90.0\n    gravity: -1.0\n'))
+    assert disagreeing_parameters(path) == [
+        "world_frame differs between the nodes (contact_estimator: 'world', chebyshev_solver: "
+        "'odom', balance_region: 'world'): each node refuses the contacts and points the "
+        'others publish',
+        'mass differs between the nodes (chebyshev_solver: 80.0, balance_region: 90.0): the '
+        "solver's radius and the region's polygon are then of different robots"]
+    # The invalid gravity is the region's own check's to name (read_config, then the node).
+    assert parameter_file_warnings(path) == disagreeing_parameters(path)
+    assert disagreeing_parameters(bundled_config('talos.yaml')) == []
 
 
 def test_dropped_inputs_are_reported_once_and_never_hide_a_worse_state():

@@ -171,7 +171,7 @@ def test_a_node_logs_the_parameters_its_file_sets_that_no_node_declares(tmp_path
     assert line.startswith('[WARN] ')
     assert line.endswith(f'[contact_estimator]: {params}: /**: contacts.left_foot.frition: no '
                          'balance_monitor node has this parameter (did you mean '
-                         'contacts.left_foot.friction?): the nodes ignore it\n')
+                         'contacts.left_foot.friction?): ignored\n')
     assert process.returncode == 0
 
 
@@ -246,10 +246,11 @@ def test_a_signal_ends_the_latency_benchmark_and_its_nodes_with_130(signal_numbe
 
 
 def test_a_node_that_cannot_start_ends_the_latency_benchmark_at_once(tmp_path):
-    # It waited 30 s for answers from a node that had exited, then raised a traceback.
+    # It waited 30 s for answers from a node that had exited, then raised a traceback. The
+    # solver's parameters are checked by the node alone (the benchmark reads the estimator's).
     config = tmp_path / 'bad.yaml'
-    config.write_text(TALOS_CONFIG.read_text().replace('force_off_n: 30.0', 'force_off_n: 90.0',
-                                                       1))
+    config.write_text(TALOS_CONFIG.read_text()
+                      + 'chebyshev_solver:\n  ros__parameters:\n    radius_tolerance: 0.5\n')
     started = time.monotonic()
     completed = subprocess.run([str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor',
                                 '--config', str(config)], capture_output=True, text=True,
@@ -257,9 +258,19 @@ def test_a_node_that_cannot_start_ends_the_latency_benchmark_at_once(tmp_path):
     assert time.monotonic() - started < 20.0
     assert completed.returncode == 2
     assert completed.stderr.splitlines()[-2:] == [
-        "monitor: cannot start: parameter 'contacts.left_foot.force_off_n': 90.0 N must be "
-        'below force_on_n (60.0 N)',
+        'monitor: cannot start: Invalid parameter value (0.5) for parameter. Reason: Parameter '
+        'radius_tolerance out of range Min: 0.0, Max: 0.000999, value: 0.5: radius_tolerance',
         'balance-monitor latency: monitor (status 2) ended before answering']
+
+
+def test_an_invalid_estimator_parameter_ends_the_latency_benchmark_first(capsys, tmp_path):
+    config = tmp_path / 'bad.yaml'
+    config.write_text(TALOS_CONFIG.read_text().replace('force_off_n: 30.0', 'force_off_n: 90.0',
+                                                       1))
+    assert main(['latency', '--layouts', 'monitor', '--config', str(config)]) == 2
+    assert capsys.readouterr().err == (
+        "balance-monitor latency: parameter 'contacts.left_foot.force_off_n': 90.0 N must be "
+        'below force_on_n (60.0 N)\n')
 
 
 def test_another_robots_configuration_is_refused_by_the_latency_benchmark_at_once(capsys):

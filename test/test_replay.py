@@ -823,8 +823,7 @@ def test_a_misspelt_parameter_is_a_warning_and_the_replay_runs(single_support, t
     assert status == 0
     assert error == (f'balance-monitor replay: warning: {config}: /**: '
                      'contacts.left_foot.frition: no balance_monitor node has this parameter '
-                     '(did you mean contacts.left_foot.friction?): the nodes and the replay '
-                     'ignore it\n')
+                     '(did you mean contacts.left_foot.friction?): ignored\n')
 
 
 def test_each_stage_gets_its_own_nodes_parameters(single_support, tmp_path):

@@ -21,8 +21,8 @@ import time
 import traceback
 from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence
 
-from balance_monitor.config import (check_value, ConfigError, ParameterSpec,
-                                    undeclared_parameters)
+from balance_monitor.config import (check_value, ConfigError, parameter_file_warnings,
+                                    ParameterSpec)
 from balance_monitor.input_error import InputError
 from balance_monitor.nodes.local_bus import LocalBus
 from balance_monitor.stages import Stage
@@ -360,20 +360,20 @@ def params_files(args: Sequence[str]) -> List[str]:
     return [path for path in files if path]
 
 
-def warn_of_undeclared(node: Node, args: Sequence[str]) -> None:
+def warn_of_parameter_files(node: Node, args: Sequence[str]) -> None:
     """
-    Log what the parameter files set that the nodes do not declare, which rclpy drops silently.
+    Log what looks wrong in the parameter files, which the nodes still start with.
 
-    A misspelt parameter (``frition``) otherwise leaves its default in place without a word;
-    see :func:`~balance_monitor.config.undeclared_parameters`.
+    A misspelt parameter (``frition``) is dropped by rclpy without a word, and leaves its
+    default in place; see :func:`~balance_monitor.config.parameter_file_warnings`.
     """
     for path in params_files(args):
         try:
-            undeclared = undeclared_parameters(path)
+            warnings = parameter_file_warnings(path)
         except ConfigError:   # what rcl read, this reader cannot: rcl's reading stands
             continue
-        for entry in undeclared:
-            node.get_logger().warning(f'{path}: {entry}: the nodes ignore it')
+        for warning in warnings:
+            node.get_logger().warning(f'{path}: {warning}')
 
 
 def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
@@ -401,7 +401,7 @@ def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
                 nodes.append(node)
                 executor.add_node(node)
             if nodes:
-                warn_of_undeclared(nodes[0], sys.argv if args is None else args)
+                warn_of_parameter_files(nodes[0], sys.argv if args is None else args)
             while rclpy.ok() and not stop_requested():
                 executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
         except STARTUP_ERRORS as error:
