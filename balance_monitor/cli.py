@@ -127,6 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
                               metavar=('X', 'Y', 'Z', 'ROLL', 'PITCH', 'YAW'),
                               help="the base's pose in the world frame [m, rad] (default: "
                                    'at the origin, level)')
+    check_parser.add_argument('--namespace', default='/', metavar='NS',
+                              help="the nodes' namespace (default /): the file's sections "
+                                   'apply as they do to nodes in it')
     check_parser.add_argument('--json', action='store_true', help='print one JSON object')
     check_parser.add_argument('--plot', metavar='FILE.png', help='write a top view')
     bench_parser = commands.add_parser('bench', help='time the solvers (p50, p99)')
@@ -264,7 +267,7 @@ def run_replay(arguments) -> int:
     remaps = dict(arguments.remap)
     if len(remaps) != len(arguments.remap):
         raise ValueError('--remap: a topic is remapped twice')
-    _warn_of_file('replay', arguments.config)
+    _warn_of_file('replay', arguments.config, arguments.namespace)
     replay = Replay(Path(arguments.bag), Path(arguments.out), arguments.config,
                     arguments.storage, namespace=arguments.namespace,
                     thin_margin_m=arguments.thin_margin, snapshot_times_s=arguments.plot_at,
@@ -288,11 +291,16 @@ def _print_warnings(command: str, config, warnings: Sequence[str]) -> None:
         print(f'balance-monitor {command}: warning: {config}: {warning}', file=sys.stderr)
 
 
-def _warn_of_file(command: str, config: Optional[str]) -> None:
+def _warn_of_file(command: str, config: Optional[str], namespace: str = '/') -> None:
     """Warn of what looks wrong in a ``--config`` file first: it may explain an error."""
     if config and Path(config).is_file():   # the bundled files have none; a missing one: later
         from balance_monitor.config import parameter_file_warnings
-        _print_warnings(command, config, parameter_file_warnings(config))
+        from balance_monitor.topic_names import namespace_name
+        try:
+            namespace = namespace_name(namespace)
+        except ValueError:   # the command refuses it, with the option's name
+            return
+        _print_warnings(command, config, parameter_file_warnings(config, namespace))
 
 
 def _check_writable(option: str, folder: Path, create: bool = False) -> None:
@@ -362,12 +370,17 @@ def _finish(command: str, source, analysis, plot, measured_xy, text: str) -> int
 def run_check_config(arguments) -> int:
     """Run ``check-config``; return the exit status."""
     from balance_monitor.config import parameter_file_warnings, read_config
+    from balance_monitor.topic_names import namespace_name
     config = Path(arguments.config)
     if not config.is_file():
         raise ValueError(f'{config}: no such parameter file')
-    warnings = parameter_file_warnings(config)
     try:
-        return _check_config(arguments, config, read_config(config), warnings)
+        namespace = namespace_name(arguments.namespace)
+    except ValueError as error:
+        raise ValueError(f'--namespace: {error}') from None
+    warnings = parameter_file_warnings(config, namespace)
+    try:
+        return _check_config(arguments, config, read_config(config, namespace), warnings)
     except ValueError:   # a misspelt parameter may be why
         _print_warnings('check-config', config, warnings)
         raise

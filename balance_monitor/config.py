@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import difflib
 import math
 from pathlib import Path
+import re
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 from balance_monitor.topic_names import INPUT_TOPICS, is_topic_name, OUTPUT_TOPICS
@@ -400,27 +401,60 @@ def bundled_config(file_name: str) -> Path:
         return source
 
 
-def read_parameter_file(path, node_name: str) -> Dict[str, Any]:
+def read_parameter_file(path, node_name: str, namespace: str = '/') -> Dict[str, Any]:
     """
     Read a ROS 2 parameter file into a flat ``name -> value`` dict for one node.
 
-    Sections ``/**`` and ``<node_name>`` (with or without a leading slash) apply, the node's
-    own last; nested keys are joined with dots, as ``--params-file`` does.
+    The sections apply as rcl applies them to the node ``<namespace>/<node_name>``: each whose
+    key matches its full name, in the file's order (a later one wins). A key is a full name
+    (``/robot1/contact_estimator``; a bare ``contact_estimator`` is in the root namespace),
+    may hold wildcards (``*`` one name, ``**`` any: ``/**``, ``/**/contact_estimator``) and may
+    nest under namespace keys (``robot1: {contact_estimator: ...}``). Nested parameter keys
+    are joined with dots, as ``--params-file`` does.
 
+    :param namespace: the node's namespace, full form (``/`` or ``/robot1``).
     :raises ParameterFileError: unreadable file, not YAML, not a ROS 2 parameter file, or a
         value ROS 2 types otherwise than its parameter is declared (``30`` for a double), with
         which the node would not start.
     """
-    document = _parameter_document(path)
+    full_name = node_full_name(namespace, node_name)
     flat: Dict[str, Any] = {}
-    for section in ('/**', node_name, '/' + node_name):
-        flat.update(_section_parameters(path, document, section))
+    for section in _node_sections(path, _parameter_document(path), namespace):
+        if _addresses(section.pattern, full_name):
+            flat.update(section.parameters)
     for name, value in flat.items():
         spec = declared_spec(node_name, name)
         problem = '' if spec is None else _rcl_type_problem(spec, value)
         if problem:
             raise ParameterFileError(str(path), f'parameter {name!r}: {problem}')
     return flat
+
+
+def node_full_name(namespace: str, node_name: str) -> str:
+    """Return a node's full name: ``/contact_estimator``, ``/robot1/contact_estimator``."""
+    return f'{namespace.rstrip("/")}/{node_name}'
+
+
+@dataclass(frozen=True)
+class _Section:
+    """
+    One node section of a parameter file.
+
+    :ivar label: its key as the file writes it (nested keys joined with slashes).
+    :ivar pattern: the node names it addresses, a full name with wildcards.
+    :ivar parameters: its parameters, flat.
+    """
+
+    label: str
+    pattern: str
+    parameters: Dict[str, Any]
+
+
+def _addresses(pattern: str, full_name: str) -> bool:
+    """Whether a section's key addresses a node: ``*`` matches one name, ``**`` any number."""
+    regex = ''.join('(/[^/]+)*' if token == '**' else '/[^/]+' if token == '*' else
+                    '/' + re.escape(token) for token in pattern.strip('/').split('/'))
+    return re.fullmatch(regex, full_name) is not None
 
 
 def _parameter_document(path) -> dict:
@@ -433,16 +467,33 @@ def _parameter_document(path) -> dict:
     return document
 
 
-def _section_parameters(path, document: dict, section: str) -> Dict[str, Any]:
-    """Return a section's parameters, flat (none when the file has no such section)."""
-    body = document.get(section)
-    if body is None:
-        return {}
-    if not isinstance(body, dict) or not isinstance(body.get('ros__parameters'), dict):
-        raise ParameterFileError(str(path), f'section {section!r} has no ros__parameters mapping')
-    flat: Dict[str, Any] = {}
-    _flatten(body['ros__parameters'], '', flat)
-    return flat
+def _node_sections(path, document: dict, namespace: str) -> List[_Section]:
+    """
+    Return a parameter file's node sections, in the file's order.
+
+    :param namespace: the nodes' namespace: a malformed section that may address them is an
+        error (the nodes would not start), another one is not this package's.
+    :raises ParameterFileError: a section that may address the nodes without a
+        ``ros__parameters`` mapping.
+    """
+    sections: List[_Section] = []
+    ours = [node_full_name(namespace, node) for node in STAGE_NAMES]
+
+    def walk(top: str, label: str, body) -> None:
+        if isinstance(body, dict) and isinstance(body.get('ros__parameters'), dict):
+            parameters: Dict[str, Any] = {}
+            _flatten(body['ros__parameters'], '', parameters)
+            sections.append(_Section(label, '/' + label.strip('/'), parameters))
+        elif isinstance(body, dict) and body and 'ros__parameters' not in body and all(
+                isinstance(inner, dict) for inner in body.values()):   # a namespace's nodes
+            for key, inner in body.items():
+                walk(top, f'{label.rstrip("/")}/{str(key).strip("/")}', inner)
+        elif any(_addresses(top, name) or _addresses(f'{top}/**', name) for name in ours):
+            raise ParameterFileError(str(path), f'section {top!r} has no ros__parameters mapping')
+
+    for key, body in document.items():
+        walk(str(key), str(key), body)
+    return sections
 
 
 def declared_spec(node_name: str, name: str) -> Optional[ParameterSpec]:
@@ -460,53 +511,57 @@ def declared_spec(node_name: str, name: str) -> Optional[ParameterSpec]:
                 None)
 
 
-def undeclared_parameters(path) -> List[str]:
+def undeclared_parameters(path, namespace: str = '/') -> List[str]:
     """
     Say what a parameter file sets that the nodes it addresses do not declare.
 
     rclpy drops a parameter its node does not declare without a word, so a misspelt one
     (``frition``) leaves the default in place. Each is ``'<section>: <name>: <why>'``: a
-    ``/**`` parameter when none of the three nodes declares it, a node's when that node does
-    not, a per-contact one also when its contact is not in ``contacts.names``. Other nodes'
-    sections, and what rclpy declares on every node, are not looked at.
+    parameter of a section for several nodes (``/**``) when none of them declares it, of a
+    node's section when that node does not, a per-contact one also when its contact is not in
+    ``contacts.names``. Sections of other nodes, and what rclpy declares on every node, are
+    not looked at.
 
+    :param namespace: the nodes' namespace (see :func:`read_parameter_file`).
     :raises ParameterFileError: as :func:`read_parameter_file`.
     """
-    document = _parameter_document(path)
-    contacts = read_parameter_file(path, 'contact_estimator').get('contacts.names', [])
+    contacts = read_parameter_file(path, 'contact_estimator', namespace).get('contacts.names',
+                                                                             [])
     undeclared = []
-    for section in document:
-        nodes = STAGE_NAMES if section == '/**' else [
-            node for node in STAGE_NAMES if section in (node, '/' + node)]
+    for section in _node_sections(path, _parameter_document(path), namespace):
+        nodes = [node for node in STAGE_NAMES
+                 if _addresses(section.pattern, node_full_name(namespace, node))]
         unlisted: Dict[str, List[str]] = {}   # contact -> its parameters, in the file's order
-        for name in _section_parameters(path, document, section) if nodes else ():
+        for name in section.parameters if nodes else ():
             if name in RCLPY_PARAMETERS or name.startswith('qos_overrides.'):
                 continue
             specs = [spec for spec in (declared_spec(node, name) for node in nodes) if spec]
             if not specs:
-                undeclared.append(f'{section}: {name}: ' + _no_such_parameter(nodes, name))
+                undeclared.append(f'{section.label}: {name}: ' + _no_such_parameter(nodes, name))
             elif '{name}' in specs[0].name and name.split('.')[1] not in contacts:
                 unlisted.setdefault(name.split('.')[1], []).append(name.split('.')[2])
         for contact, names in unlisted.items():
             # A whole contact (with its frame) left out of the list, or a misspelt name.
             close = [] if 'frame' in names else difflib.get_close_matches(contact, contacts, n=1)
             which = names[0] if len(names) == 1 else f'* ({len(names)} parameters)'
-            undeclared.append(f'{section}: contacts.{contact}.{which}: {contact} is not in '
-                              'contacts.names' + (f' (did you mean {close[0]}?)' if close else ''))
+            undeclared.append(f'{section.label}: contacts.{contact}.{which}: {contact} is not '
+                              'in contacts.names' + (f' (did you mean {close[0]}?)' if close
+                                                     else ''))
     return undeclared
 
 
-def disagreeing_parameters(path) -> List[str]:
+def disagreeing_parameters(path, namespace: str = '/') -> List[str]:
     """
     Say which parameters that several nodes declare a file sets differently for them.
 
     A node refuses the contacts and points the others publish in another ``world_frame``, and
     the solver's radius and the region's polygon describe one robot only with one m g.
 
+    :param namespace: the nodes' namespace (see :func:`read_parameter_file`).
     :raises ConfigError: as :func:`read_config` (an invalid value is left to the nodes' own
         check, which names it).
     """
-    parameters = read_config(path)
+    parameters = read_config(path, namespace)
     disagreeing = []
     for name, why in SHARED_PARAMETERS.items():
         values = {}
@@ -525,17 +580,18 @@ def disagreeing_parameters(path) -> List[str]:
     return disagreeing
 
 
-def parameter_file_warnings(path) -> List[str]:
+def parameter_file_warnings(path, namespace: str = '/') -> List[str]:
     """
     Return what looks wrong in a parameter file that the nodes would still start with.
 
     What they ignore (:func:`undeclared_parameters`) and what they do not agree on
     (:func:`disagreeing_parameters`), a line each.
 
+    :param namespace: the nodes' namespace (see :func:`read_parameter_file`).
     :raises ConfigError: as :func:`read_config`.
     """
-    return [f'{entry}: ignored' for entry in undeclared_parameters(path)] + \
-        disagreeing_parameters(path)
+    return [f'{entry}: ignored' for entry in undeclared_parameters(path, namespace)] + \
+        disagreeing_parameters(path, namespace)
 
 
 def _no_such_parameter(nodes: Sequence[str], name: str) -> str:
@@ -598,12 +654,15 @@ def _flatten(mapping: dict, prefix: str, flat: Dict[str, Any]) -> None:
             flat[f'{prefix}{key}'] = value
 
 
-def read_config(path: Optional[Path]) -> Dict[str, Dict[str, Any]]:
+def read_config(path: Optional[Path], namespace: str = '/') -> Dict[str, Dict[str, Any]]:
     """
     Return each node's parameters, by node name, from one parameter file (default talos.yaml).
 
-    Each node gets ``/**`` and its own section, as ``--params-file`` gives them: a value set
-    for one node (its ``solver``, its ``input_timeout_s``) is not the others'.
+    Each node gets the sections that address it, as ``--params-file`` gives them (see
+    :func:`read_parameter_file`): a value set for one node (its ``solver``, its
+    ``input_timeout_s``) is not the others'.
+
+    :param namespace: the nodes' namespace, full form (``/`` or ``/robot1``).
     """
     path = Path(path) if path else bundled_config('talos.yaml')
-    return {node: read_parameter_file(path, node) for node in STAGE_NAMES}
+    return {node: read_parameter_file(path, node, namespace) for node in STAGE_NAMES}

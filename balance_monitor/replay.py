@@ -247,7 +247,7 @@ class Replay:
         if self.out.exists():
             raise ReplayError(f'{self.out}: already exists (the replay never overwrites)')
         try:
-            self.parameters = read_config(config)
+            self.parameters = read_config(config, self.namespace)
         except ConfigError as error:
             raise ReplayError(str(error)) from None
         self.typestore = get_typestore(Stores.ROS2_JAZZY)

@@ -24,6 +24,8 @@ from msg_conversions.diagnostics import DroppedInputs, ERROR, Health, OK, STALE,
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np
 import pytest
+import rclpy
+from rclpy.context import Context
 from rclpy.serialization import deserialize_message, serialize_message
 from ros_harness import TALOS_CONFIG
 from rosbags.typesys import get_typestore, Stores
@@ -339,6 +341,43 @@ def test_parameters_the_nodes_must_agree_on_are_named_where_a_file_sets_them_apa
     # The invalid gravity is the region's own check's to name (read_config, then the node).
     assert parameter_file_warnings(path) == disagreeing_parameters(path)
     assert disagreeing_parameters(bundled_config('talos.yaml')) == []
+
+
+SECTION_FORMS = [
+    '/robot1/contact_estimator', '/**/contact_estimator', '/*/contact_estimator',
+    'robot1/contact_estimator', 'contact_estimator', '/contact_estimator', '/**', '/*',
+    '/robot1/*', '/robot1/**', '/robot2/contact_estimator', '/**/chebyshev_solver']
+
+
+@pytest.mark.parametrize('namespace', ['/', '/robot1'])
+@pytest.mark.parametrize('form', SECTION_FORMS + ['nested'])
+def test_the_sections_a_node_gets_from_a_file_are_those_rclpy_gives_it(tmp_path, namespace,
+                                                                       form):
+    # The replay and check-config read the file themselves: they took /** and the bare node
+    # name whatever the namespace, the node's own section last whatever the order.
+    path = tmp_path / 'params.yaml'
+    section = '\n'.join(['robot1:', '  contact_estimator:', '    ros__parameters:',
+                         '      friction_x: 1.0']) if form == 'nested' else \
+        f'{form}:\n  ros__parameters:\n    friction_x: 1.0'
+    # A later section wins: one for every node first, then the section tried.
+    path.write_text('/**:\n  ros__parameters:\n    friction_x: 0.5\n' + section + '\n')
+    context = Context()
+    rclpy.init(context=context, args=['--ros-args', '--params-file', str(path)])
+    try:
+        node = rclpy.create_node('contact_estimator', namespace=namespace, context=context)
+        given = node.declare_parameter('friction_x', 0.0).value
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert read_parameter_file(path, 'contact_estimator', namespace)['friction_x'] == given
+
+
+def test_a_later_section_wins_as_with_rclpy(tmp_path):
+    path = tmp_path / 'params.yaml'
+    path.write_text('contact_estimator:\n  ros__parameters:\n    max_rate: 100.0\n'
+                    '/**:\n  ros__parameters:\n    max_rate: 200.0\n')
+    assert read_parameter_file(path, 'contact_estimator')['max_rate'] == 200.0
+    assert read_parameter_file(path, 'contact_estimator', '/robot1')['max_rate'] == 200.0
 
 
 def test_dropped_inputs_are_reported_once_and_never_hide_a_worse_state():

@@ -826,6 +826,19 @@ def test_a_misspelt_parameter_is_a_warning_and_the_replay_runs(single_support, t
                      '(did you mean contacts.left_foot.friction?): ignored\n')
 
 
+def test_a_namespaced_replay_takes_the_sections_of_nodes_in_that_namespace(single_support,
+                                                                           tmp_path):
+    # As rclpy: /talos/chebyshev_solver for the solver in /talos, the bare name only in /.
+    config = tmp_path / 'namespaced.yaml'
+    config.write_text(CONFIG.read_text() + (
+        '/talos/chebyshev_solver:\n  ros__parameters:\n    solver: highs\n'
+        'balance_region:\n  ros__parameters:\n    input_timeout_s: 2.0\n'))
+    talos = Replay(single_support[0], tmp_path / 'out', config, namespace='talos').pipeline
+    root = Replay(single_support[0], tmp_path / 'out', config).pipeline
+    assert (talos.solver.solver.solver, root.solver.solver.solver) == ('highs', 'daqp')
+    assert (talos.region.input_timeout_s, root.region.input_timeout_s) == (0.5, 2.0)
+
+
 def test_each_stage_gets_its_own_nodes_parameters(single_support, tmp_path):
     # As with --params-file: '/**' for all, a node's section for that node only.
     config = tmp_path / 'per_node.yaml'

@@ -369,7 +369,7 @@ def warn_of_parameter_files(node: Node, args: Sequence[str]) -> None:
     """
     for path in params_files(args):
         try:
-            warnings = parameter_file_warnings(path)
+            warnings = parameter_file_warnings(path, node.get_namespace())
         except ConfigError:   # what rcl read, this reader cannot: rcl's reading stands
             continue
         for warning in warnings:
