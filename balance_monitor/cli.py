@@ -24,7 +24,7 @@ from typing import Optional, Sequence
 
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
 from balance_monitor.bench import format_table, MIN_SECONDS, run_benchmarks
-from balance_monitor.config import bundled_config
+from balance_monitor.config import bundled_config, STAGE_NAMES
 from balance_monitor.input_error import InputError
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M
 from balance_monitor.polygon import DEFAULT_PRECISION_M
@@ -294,13 +294,13 @@ def _print_warnings(command: str, config, warnings: Sequence[str]) -> None:
 def _warn_of_file(command: str, config: Optional[str], namespace: str = '/') -> None:
     """Warn of what looks wrong in a ``--config`` file first: it may explain an error."""
     if config and Path(config).is_file():   # the bundled files have none; a missing one: later
-        from balance_monitor.config import parameter_file_warnings
+        from balance_monitor.parameter_file import ParameterFile
         from balance_monitor.topic_names import namespace_name
         try:
             namespace = namespace_name(namespace)
         except ValueError:   # the command refuses it, with the option's name
             return
-        _print_warnings(command, config, parameter_file_warnings(config, namespace))
+        _print_warnings(command, config, ParameterFile(config).warnings(namespace))
 
 
 def _check_writable(option: str, folder: Path, create: bool = False) -> None:
@@ -369,7 +369,7 @@ def _finish(command: str, source, analysis, plot, measured_xy, text: str) -> int
 
 def run_check_config(arguments) -> int:
     """Run ``check-config``; return the exit status."""
-    from balance_monitor.config import parameter_file_warnings, read_config
+    from balance_monitor.parameter_file import ParameterFile
     from balance_monitor.topic_names import namespace_name
     config = Path(arguments.config)
     if not config.is_file():
@@ -378,9 +378,11 @@ def run_check_config(arguments) -> int:
         namespace = namespace_name(arguments.namespace)
     except ValueError as error:
         raise ValueError(f'--namespace: {error}') from None
-    warnings = parameter_file_warnings(config, namespace)
+    parameter_file = ParameterFile(config)
+    warnings = parameter_file.warnings(namespace)
     try:
-        return _check_config(arguments, config, read_config(config, namespace), warnings)
+        return _check_config(arguments, config, {node: parameter_file.parameters(node, namespace)
+                                                 for node in STAGE_NAMES}, warnings)
     except ValueError:   # a misspelt parameter may be why
         _print_warnings('check-config', config, warnings)
         raise

@@ -92,7 +92,7 @@ def check_config(parameters: Mapping[str, Mapping], urdf: str,
     :param base_rpy_rad: the base's orientation in the world frame, URDF roll, pitch, yaw
         [rad] (R = Rz(yaw) Ry(pitch) Rx(roll)).
     :param file_warnings: what looks wrong in the parameter file (see
-        :func:`~balance_monitor.config.parameter_file_warnings`): the first warnings.
+        :meth:`~balance_monitor.parameter_file.ParameterFile.warnings`): the first warnings.
     :raises ConfigError: an invalid parameter.
     :raises RobotModelError: the URDF does not parse or has no mass, a contact frame it lacks,
         an unknown joint or NaN among ``joint_positions``, or a base pose for a model with a

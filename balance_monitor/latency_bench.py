@@ -24,11 +24,11 @@ import sys
 import time
 from typing import Callable, Dict, List
 
-from balance_monitor.config import (ALWAYS, contact_candidates, ESTIMATOR_PARAMETERS,
-                                    read_parameter_file, stage_values)
+from balance_monitor.config import ALWAYS, contact_candidates, ESTIMATOR_PARAMETERS, stage_values
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
+from balance_monitor.parameter_file import read_parameter_file
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.robot_model import RobotModel, RobotModelError
 from balance_monitor.robots import talos_urdf

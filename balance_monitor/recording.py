@@ -23,12 +23,13 @@ import math
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from balance_monitor.config import contact_candidates, ContactCandidate, read_parameter_file
+from balance_monitor.config import contact_candidates, ContactCandidate
 from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import rotation_from_rpy
 from balance_monitor.equilibrium import build_equilibrium, least_norm_solution
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.output_folder import written_whole
+from balance_monitor.parameter_file import read_parameter_file
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.qp_backends import DaqpBackend, INFINITY, OPTIMAL, QpProblem
 from balance_monitor.region_tracker import RegionTracker

@@ -20,9 +20,10 @@ import sys
 import time
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
-from balance_monitor.config import BASE_POSE_TYPES, ConfigError, read_config, STAGE_NAMES
+from balance_monitor.config import BASE_POSE_TYPES, ConfigError, STAGE_NAMES
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M, Margin
 from balance_monitor.output_folder import written_whole
+from balance_monitor.parameter_file import read_config
 from balance_monitor.pipeline import Pipeline, Rejection
 from balance_monitor.replay_source import (corrupt_recording, ESTIMATOR, open_bag,
                                            ReplayError, run_estimator)

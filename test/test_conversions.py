@@ -6,12 +6,11 @@ import math
 import re
 
 from balance_monitor.config import (bundled_config, ConfigError, contact_candidates,
-                                    disagreeing_parameters, ESTIMATOR_PARAMETERS,
-                                    parameter_file_warnings, ParameterFileError,
-                                    read_parameter_file, SOLVER_PARAMETERS, stage_values,
-                                    undeclared_parameters)
+                                    ESTIMATOR_PARAMETERS, ParameterFileError, SOLVER_PARAMETERS,
+                                    stage_values)
 from balance_monitor.contact import Contact
 from balance_monitor.contact_estimator import ContactSwitch
+from balance_monitor.parameter_file import ParameterFile, read_parameter_file
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.region_tracker import RegionTracker
 from balance_monitor.topic_names import namespace_name, resolve_topic
@@ -312,7 +311,7 @@ def test_parameters_the_nodes_do_not_declare_are_named_with_the_likely_fix(tmp_p
         'contact_estimator:\n  ros__parameters:\n    mass: 90.0\n    max_rate: 250.0\n'
         '/balance_region:\n  ros__parameters:\n    markers_hz: 10.0\n'
         'robot_state_publisher:\n  ros__parameters:\n    publish_frequency: 10.0\n')
-    assert undeclared_parameters(path) == [
+    assert ParameterFile(path).undeclared() == [
         '/**: precison: no balance_monitor node has this parameter (did you mean precision?)',
         '/**: contacts.left_foot.frition: no balance_monitor node has this parameter (did you '
         'mean contacts.left_foot.friction?)',
@@ -324,7 +323,7 @@ def test_parameters_the_nodes_do_not_declare_are_named_with_the_likely_fix(tmp_p
         'and balance_region have it: set it in /** or in their sections)',
         '/balance_region: markers_hz: balance_region has no such parameter (did you mean '
         'markers_rate?)']
-    assert undeclared_parameters(bundled_config('talos.yaml')) == []
+    assert ParameterFile(bundled_config('talos.yaml')).undeclared() == []
 
 
 def test_parameters_the_nodes_must_agree_on_are_named_where_a_file_sets_them_apart(tmp_path):
@@ -332,15 +331,15 @@ def test_parameters_the_nodes_must_agree_on_are_named_where_a_file_sets_them_apa
     path.write_text(bundled_config('talos.yaml').read_text() + (
         'chebyshev_solver:\n  ros__parameters:\n    mass: 80.0\n    world_frame: odom\n'
         'balance_region:\n  ros__parameters:\n    mass: 90.0\n    gravity: -1.0\n'))
-    assert disagreeing_parameters(path) == [
+    assert ParameterFile(path).disagreeing() == [
         "world_frame differs between the nodes (contact_estimator: 'world', chebyshev_solver: "
         "'odom', balance_region: 'world'): each node refuses the contacts and points the "
         'others publish',
         'mass differs between the nodes (chebyshev_solver: 80.0, balance_region: 90.0): the '
         "solver's radius and the region's polygon are then of different robots"]
     # The invalid gravity is the region's own check's to name (read_config, then the node).
-    assert parameter_file_warnings(path) == disagreeing_parameters(path)
-    assert disagreeing_parameters(bundled_config('talos.yaml')) == []
+    assert ParameterFile(path).warnings() == ParameterFile(path).disagreeing()
+    assert ParameterFile(bundled_config('talos.yaml')).disagreeing() == []
 
 
 SECTION_FORMS = [

@@ -11,10 +11,11 @@ import sys
 import time
 
 from balance_monitor.cli import main
-from balance_monitor.config import ParameterFileError, read_config
+from balance_monitor.config import ParameterFileError
 from balance_monitor.latency_bench import _Feeder
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.base import params_files
+from balance_monitor.parameter_file import read_config
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.robot_model import RobotModel
 from balance_monitor.robots import talos_urdf

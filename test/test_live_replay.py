@@ -15,8 +15,8 @@ from balance_monitor import bag_tools
 from balance_monitor.bag_tools import BagToolError, play, PlayStopped
 from balance_monitor.cli import main
 from balance_monitor.compare import compare_margins
-from balance_monitor.config import read_parameter_file
 from balance_monitor.demo import AGREEMENT_TOLERANCE_M, RECORDED
+from balance_monitor.parameter_file import read_parameter_file
 from balance_monitor.recording import make_recording
 from balance_monitor.replay import Replay
 from conftest import REPOSITORY

@@ -10,7 +10,8 @@ and checked against the hull of what touches the ground (scipy): contacts, regio
 import math
 from xml.etree import ElementTree
 
-from balance_monitor.config import bundled_config, read_config
+from balance_monitor.config import bundled_config
+from balance_monitor.parameter_file import read_config
 from balance_monitor.pipeline import Pipeline
 from balance_monitor.robots import robots_directory
 from msg_conversions.common import header, Stamp

@@ -11,9 +11,9 @@ region without a mass; the region's health with the CoM outside; the region's ma
 import math
 import re
 
-from balance_monitor.config import read_parameter_file
 from balance_monitor.contact import Contact, ContactError
 from balance_monitor.input_error import InputError
+from balance_monitor.parameter_file import read_parameter_file
 from balance_monitor.robot_model import RobotModelError
 from balance_monitor.robots import talos_urdf
 from balance_monitor.stages import build_estimator_stage, build_region_stage, build_solver_stage

@@ -21,10 +21,10 @@ import time
 import traceback
 from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence
 
-from balance_monitor.config import (check_value, ConfigError, parameter_file_warnings,
-                                    ParameterSpec)
+from balance_monitor.config import check_value, ConfigError, ParameterSpec
 from balance_monitor.input_error import InputError
 from balance_monitor.nodes.local_bus import LocalBus
+from balance_monitor.parameter_file import ParameterFile
 from balance_monitor.stages import Stage
 from balance_monitor.stop_signals import stop_requests
 from diagnostic_msgs.msg import DiagnosticArray
@@ -365,11 +365,11 @@ def warn_of_parameter_files(node: Node, args: Sequence[str]) -> None:
     Log what looks wrong in the parameter files, which the nodes still start with.
 
     A misspelt parameter (``frition``) is dropped by rclpy without a word, and leaves its
-    default in place; see :func:`~balance_monitor.config.parameter_file_warnings`.
+    default in place; see :meth:`~balance_monitor.parameter_file.ParameterFile.warnings`.
     """
     for path in params_files(args):
         try:
-            warnings = parameter_file_warnings(path, node.get_namespace())
+            warnings = ParameterFile(path).warnings(node.get_namespace())
         except ConfigError:   # what rcl read, this reader cannot: rcl's reading stands
             continue
         for warning in warnings:
