@@ -156,8 +156,8 @@ class ParameterFile:
                     continue
                 specs = [spec for spec in (declared_spec(node, name) for node in nodes) if spec]
                 if not specs:
-                    undeclared.append(f'{section.label}: {name}: '
-                                      + _no_such_parameter(nodes, name))
+                    undeclared.append(f'{section.label}: {name}: ' + no_such_parameter(
+                        nodes, name, ': set it in /** or in their sections'))
                 elif '{name}' in specs[0].name and name.split('.')[1] not in contacts:
                     unlisted.setdefault(name.split('.')[1], []).append(name.split('.')[2])
             for contact, names in unlisted.items():
@@ -231,12 +231,16 @@ def read_config(path: Optional[Path], namespace: str = '/') -> Dict[str, Dict[st
     return {node: parameter_file.parameters(node, namespace) for node in STAGE_NAMES}
 
 
-def _no_such_parameter(nodes: Sequence[str], name: str) -> str:
-    """Say that no node of ``nodes`` declares ``name``, with the likely fix."""
+def no_such_parameter(nodes: Sequence[str], name: str, remedy: str = '') -> str:
+    """
+    Say that no node of ``nodes`` declares ``name``, with the likely fix.
+
+    :param nodes: the nodes given the parameter, by stage name.
+    :param remedy: what to do when the other nodes have it (where to set it instead).
+    """
     others = [node for node in STAGE_NAMES if node not in nodes and declared_spec(node, name)]
-    if others:   # in one node's section, a parameter of the others
-        return (f'{nodes[0]} has no such parameter ({" and ".join(others)} have it: set it '
-                'in /** or in their sections)')
+    if others:   # given to one node, a parameter of the others
+        return f'{nodes[0]} has no such parameter ({" and ".join(others)} have it{remedy})'
     known = [spec.name for node in nodes for spec in NODE_PARAMETERS[node]]
     if name.startswith('contacts.') and name.count('.') == 2:
         known += [spec.full_name(name.split('.')[1]) for spec in CONTACT_PARAMETERS]

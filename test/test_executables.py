@@ -14,7 +14,7 @@ from balance_monitor.cli import main
 from balance_monitor.config import ParameterFileError
 from balance_monitor.latency_bench import _Feeder
 from balance_monitor.margin import signed_distance_m
-from balance_monitor.nodes.base import params_files
+from balance_monitor.nodes.base import ros_arguments
 from balance_monitor.parameter_file import read_config
 from balance_monitor.polygon import PolygonComputer
 from balance_monitor.robot_model import RobotModel
@@ -176,10 +176,32 @@ def test_a_node_logs_the_parameters_its_file_sets_that_no_node_declares(tmp_path
     assert process.returncode == 0
 
 
-def test_params_files_are_those_of_the_ros_args_sections():
-    assert params_files(['monitor', '--params-file', 'not_ros.yaml', '--ros-args', '-p', 'a:=1',
-                         '--params-file', 'a.yaml', '--', '--params-file', 'b.yaml',
-                         '--ros-args', '--params-file', 'c.yaml']) == ['a.yaml', 'c.yaml']
+def test_a_node_logs_a_parameter_override_no_node_of_its_process_declares():
+    process = subprocess.Popen([str(BIN / 'contact_estimator'), '--ros-args', '--params-file',
+                                str(TALOS_CONFIG), '-p', 'contacts.left_foot.frition:=0.5',
+                                '-p', 'mass:=90.0', '-p', 'contact_estimator:max_rate:=100.0',
+                                '-p', 'chebyshev_solver:mass:=1.0'],
+                               stderr=subprocess.PIPE, text=True)
+    lines = []
+    try:   # the node's first words: two warnings, the overrides it has or another node's none
+        while len(lines) < 2 and select.select([process.stderr], [], [], 20.0)[0]:
+            lines.append(process.stderr.readline())
+    finally:
+        process.send_signal(signal.SIGINT)
+        process.communicate(timeout=30)
+    assert [line.split('] ', 2)[-1] for line in lines] == [
+        '[contact_estimator]: -p contacts.left_foot.frition: contact_estimator has no such '
+        'parameter (did you mean contacts.left_foot.friction?): ignored\n',
+        '[contact_estimator]: -p mass: contact_estimator has no such parameter '
+        '(chebyshev_solver and balance_region have it): ignored\n']
+
+
+def test_the_parameters_of_a_command_line_are_those_of_its_ros_args_sections():
+    assert ros_arguments(['monitor', '--params-file', 'not_ros.yaml', '-p', 'b:=1',
+                          '--ros-args', '-p', 'a:=1', '--params-file', 'a.yaml',
+                          '--param', 'monitor:c.d:=x', '--', '--params-file', 'b.yaml',
+                          '--ros-args', '--params-file', 'c.yaml']) == (
+        ['a.yaml', 'c.yaml'], [('', 'a'), ('monitor', 'c.d')])
 
 
 def test_a_wrench_topic_that_is_not_a_topic_name_exits_2_with_the_reason():

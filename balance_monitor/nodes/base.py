@@ -19,12 +19,13 @@ import re
 import sys
 import time
 import traceback
-from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence
+from typing import Any, Callable, Dict, Iterable, List, NamedTuple, Optional, Sequence, Tuple
 
-from balance_monitor.config import check_value, ConfigError, ParameterSpec
+from balance_monitor.config import check_value, ConfigError, declared_spec, ParameterSpec
 from balance_monitor.input_error import InputError
 from balance_monitor.nodes.local_bus import LocalBus
-from balance_monitor.parameter_file import ParameterFile
+from balance_monitor.parameter_file import (no_such_parameter, ParameterFile,
+                                            RCLPY_PARAMETERS)
 from balance_monitor.stages import Stage
 from balance_monitor.stop_signals import stop_requests
 from diagnostic_msgs.msg import DiagnosticArray
@@ -105,6 +106,7 @@ class BalanceNode(Node):
     def __init__(self, node_name: str, bus: Optional[LocalBus] = None, **kwargs):
         """Create the health publisher and its timer."""
         super().__init__(node_name, **kwargs)
+        self.stage_name = node_name   # get_name() is what a remapping makes of it
         self.bus = bus
         self.factory = RclpyFactory()
         self.stage: Optional[Stage] = None
@@ -346,9 +348,21 @@ def rcl_reason(error: Exception) -> str:
     return text.removeprefix('failed to initialize rcl: ').strip()
 
 
-def params_files(args: Sequence[str]) -> List[str]:
-    """Return the ``--params-file`` arguments of a command line's ``--ros-args`` sections."""
-    files, ros_args = [], False
+class RosArguments(NamedTuple):
+    """
+    The parameters a command line gives in its ``--ros-args`` sections.
+
+    :ivar params_files: the ``--params-file`` paths.
+    :ivar overrides: each ``-p [node:]name:=value``, as (node name or '', parameter name).
+    """
+
+    params_files: List[str]
+    overrides: List[Tuple[str, str]]
+
+
+def ros_arguments(args: Sequence[str]) -> RosArguments:
+    """Return the parameters of a command line's ``--ros-args`` sections."""
+    arguments, ros_args = RosArguments([], []), False
     tokens = iter(args)
     for token in tokens:
         if token == '--ros-args':
@@ -356,24 +370,36 @@ def params_files(args: Sequence[str]) -> List[str]:
         elif token == '--':   # the end of a --ros-args section
             ros_args = False
         elif ros_args and token == '--params-file':
-            files.append(next(tokens, ''))
-    return [path for path in files if path]
+            arguments.params_files.append(next(tokens, ''))
+        elif ros_args and token in ('-p', '--param'):
+            target, _, name = next(tokens, '').partition(':=')[0].rpartition(':')
+            arguments.overrides.append((target, name))
+    return RosArguments([path for path in arguments.params_files if path],
+                        [override for override in arguments.overrides if override[1]])
 
 
-def warn_of_parameter_files(node: Node, args: Sequence[str]) -> None:
+def warn_of_parameters(nodes: Sequence['BalanceNode'], args: Sequence[str]) -> None:
     """
-    Log what looks wrong in the parameter files, which the nodes still start with.
+    Log what in the command line's parameters looks wrong, which the nodes still start with.
 
     A misspelt parameter (``frition``) is dropped by rclpy without a word, and leaves its
-    default in place; see :meth:`~balance_monitor.parameter_file.ParameterFile.warnings`.
+    default in place: in a parameter file (see
+    :meth:`~balance_monitor.parameter_file.ParameterFile.warnings`) or a ``-p`` override.
     """
-    for path in params_files(args):
+    logger = nodes[0].get_logger()
+    arguments = ros_arguments(args)
+    for path in arguments.params_files:
         try:
-            warnings = ParameterFile(path).warnings(node.get_namespace())
+            warnings = ParameterFile(path).warnings(nodes[0].get_namespace())
         except ConfigError:   # what rcl read, this reader cannot: rcl's reading stands
             continue
         for warning in warnings:
-            node.get_logger().warning(f'{path}: {warning}')
+            logger.warning(f'{path}: {warning}')
+    for target, name in arguments.overrides:
+        given = [node.stage_name for node in nodes if target in ('', node.get_name())]
+        if given and name not in RCLPY_PARAMETERS and not name.startswith('qos_overrides.') \
+                and not any(declared_spec(stage, name) for stage in given):
+            logger.warning(f'-p {name}: {no_such_parameter(given, name)}: ignored')
 
 
 def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
@@ -401,7 +427,7 @@ def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
                 nodes.append(node)
                 executor.add_node(node)
             if nodes:
-                warn_of_parameter_files(nodes[0], sys.argv if args is None else args)
+                warn_of_parameters(nodes, sys.argv if args is None else args)
             while rclpy.ok() and not stop_requested():
                 executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
         except STARTUP_ERRORS as error:
