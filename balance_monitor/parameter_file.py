@@ -31,7 +31,7 @@ SHARED_PARAMETERS = {
     'mass': "the solver's radius and the region's polygon are then of different robots",
     'gravity': "the solver's radius and the region's polygon are then of different robots",
 }
-# What rclpy declares on every node itself (qos_overrides.* too): not the package's to check.
+# What rclpy declares on every node itself, besides the qos_overrides.* of its topics.
 RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
 # The ROS type a parameter file's value gets (rcl's YAML reader), by Python type of the value.
 _RCL_KINDS = ((bool, 'bool'), (int, 'int'), (float, 'double'), (str, 'string'))
@@ -52,6 +52,11 @@ class Section(NamedTuple):
     label: str
     pattern: str
     parameters: Dict[str, Any]
+
+
+def declared_by_rclpy(name: str) -> bool:
+    """Whether rclpy declares a parameter on every node itself (not this package's to check)."""
+    return name in RCLPY_PARAMETERS or name.startswith('qos_overrides.')
 
 
 def node_full_name(namespace: str, node_name: str) -> str:
@@ -152,7 +157,7 @@ class ParameterFile:
                      if addresses(section.pattern, node_full_name(namespace, node))]
             unlisted: Dict[str, List[str]] = {}   # contact -> its parameters, in file order
             for name in section.parameters if nodes else ():
-                if name in RCLPY_PARAMETERS or name.startswith('qos_overrides.'):
+                if declared_by_rclpy(name):
                     continue
                 specs = [spec for spec in (declared_spec(node, name) for node in nodes) if spec]
                 if not specs:

@@ -24,8 +24,7 @@ from typing import Any, Callable, Dict, Iterable, List, NamedTuple, Optional, Se
 from balance_monitor.config import check_value, ConfigError, declared_spec, ParameterSpec
 from balance_monitor.input_error import InputError
 from balance_monitor.nodes.local_bus import LocalBus
-from balance_monitor.parameter_file import (no_such_parameter, ParameterFile,
-                                            RCLPY_PARAMETERS)
+from balance_monitor.parameter_file import declared_by_rclpy, no_such_parameter, ParameterFile
 from balance_monitor.stages import Stage
 from balance_monitor.stop_signals import stop_requests
 from diagnostic_msgs.msg import DiagnosticArray
@@ -362,7 +361,7 @@ class RosArguments(NamedTuple):
 
 def ros_arguments(args: Sequence[str]) -> RosArguments:
     """Return the parameters of a command line's ``--ros-args`` sections."""
-    arguments, ros_args = RosArguments([], []), False
+    params_files, overrides, ros_args = [], [], False
     tokens = iter(args)
     for token in tokens:
         if token == '--ros-args':
@@ -370,15 +369,15 @@ def ros_arguments(args: Sequence[str]) -> RosArguments:
         elif token == '--':   # the end of a --ros-args section
             ros_args = False
         elif ros_args and token == '--params-file':
-            arguments.params_files.append(next(tokens, ''))
+            params_files.append(next(tokens, ''))
         elif ros_args and token in ('-p', '--param'):
             target, _, name = next(tokens, '').partition(':=')[0].rpartition(':')
-            arguments.overrides.append((target, name))
-    return RosArguments([path for path in arguments.params_files if path],
-                        [override for override in arguments.overrides if override[1]])
+            overrides.append((target, name))
+    return RosArguments([path for path in params_files if path],
+                        [(target, name) for target, name in overrides if name])
 
 
-def warn_of_parameters(nodes: Sequence['BalanceNode'], args: Sequence[str]) -> None:
+def warn_of_parameters(nodes: Sequence[BalanceNode], args: Sequence[str]) -> None:
     """
     Log what in the command line's parameters looks wrong, which the nodes still start with.
 
@@ -397,8 +396,8 @@ def warn_of_parameters(nodes: Sequence['BalanceNode'], args: Sequence[str]) -> N
             logger.warning(f'{path}: {warning}')
     for target, name in arguments.overrides:
         given = [node.stage_name for node in nodes if target in ('', node.get_name())]
-        if given and name not in RCLPY_PARAMETERS and not name.startswith('qos_overrides.') \
-                and not any(declared_spec(stage, name) for stage in given):
+        if given and not declared_by_rclpy(name) and not any(declared_spec(stage, name)
+                                                             for stage in given):
             logger.warning(f'-p {name}: {no_such_parameter(given, name)}: ignored')
 
 
