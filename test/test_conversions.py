@@ -371,6 +371,36 @@ def test_the_sections_a_node_gets_from_a_file_are_those_rclpy_gives_it(tmp_path,
     assert read_parameter_file(path, 'contact_estimator', namespace)['friction_x'] == given
 
 
+RCL_SCALARS = [
+    '1e-3', '1.0e-3', '1E3', '.5', '+1.5', '5.', '1_000.0', '0x10', '-0x10', '0X1F', '010', '08',
+    '+5', '9223372036854775808', '-9223372036854775809', '1e400', '1e-400', '1e-310', '0e5',
+    '-0.0', '0x1p3', '-0x1.8p-2', '0x1p-1080', 'inf', '-inf', 'Infinity', 'nan', 'NaN', '.inf',
+    '-.inf', '+.inf', '.Inf', '.nan', '.NAN', 'true', 'True', 'TRUE', 'tRue', 'yes', 'on', 'y',
+    'N', 'off', 'NO', "'1.0'", '"true"', '~', 'abc', 'deadbeef', '0x', '0b101', '0o17', '1,5']
+
+
+def test_a_parameter_files_scalars_are_typed_as_rcl_types_them(tmp_path):
+    # PyYAML read 1e-3 as the string '1e-3' (YAML 1.1 wants a dot): precision: 1e-3, valid for
+    # the node, was refused by the replay and check-config.
+    path = tmp_path / 'params.yaml'
+    path.write_text('/**:\n  ros__parameters:\n' + ''.join(
+        f'    v{index}: {text}\n' for index, text in enumerate(RCL_SCALARS)))
+    context = Context()
+    rclpy.init(context=context, args=['--ros-args', '--params-file', str(path)])
+    try:
+        node = rclpy.create_node('reader', context=context,
+                                 automatically_declare_parameters_from_overrides=True)
+        given = [node.get_parameter(f'v{index}').value for index in range(len(RCL_SCALARS))]
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    read = read_parameter_file(path, 'reader')
+    for index, text in enumerate(RCL_SCALARS):
+        value = read[f'v{index}']
+        assert type(value) is type(given[index]), (text, value, given[index])
+        assert value == given[index] or math.isnan(value) and math.isnan(given[index]), text
+
+
 def test_a_later_section_wins_as_with_rclpy(tmp_path):
     path = tmp_path / 'params.yaml'
     path.write_text('contact_estimator:\n  ros__parameters:\n    max_rate: 100.0\n'
