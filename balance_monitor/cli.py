@@ -24,7 +24,7 @@ from typing import Optional, Sequence
 
 from balance_monitor.analysis import analysis_summary, analysis_to_dict, analyze
 from balance_monitor.bench import format_table, MIN_SECONDS, run_benchmarks
-from balance_monitor.config import bundled_config, STAGE_NAMES
+from balance_monitor.config import bundled_config
 from balance_monitor.input_error import InputError
 from balance_monitor.margin import DEFAULT_THIN_MARGIN_M
 from balance_monitor.polygon import DEFAULT_PRECISION_M
@@ -381,8 +381,7 @@ def run_check_config(arguments) -> int:
     parameter_file = ParameterFile(config)
     warnings = parameter_file.warnings(namespace)
     try:
-        return _check_config(arguments, config, {node: parameter_file.parameters(node, namespace)
-                                                 for node in STAGE_NAMES}, warnings)
+        return _check_config(arguments, config, parameter_file.by_node(namespace), warnings)
     except ValueError:   # a misspelt parameter may be why
         _print_warnings('check-config', config, warnings)
         raise

@@ -137,6 +137,14 @@ class ParameterFile:
                 raise ParameterFileError(str(self.path), f'parameter {name!r}: {problem}')
         return flat
 
+    def by_node(self, namespace: str = '/') -> Dict[str, Dict[str, Any]]:
+        """
+        Return each node's parameters, by node name (see :meth:`parameters`).
+
+        :raises ParameterFileError: as :meth:`parameters`.
+        """
+        return {node: self.parameters(node, namespace) for node in STAGE_NAMES}
+
     def undeclared(self, namespace: str = '/') -> List[str]:
         """
         Say what the file sets that the nodes it addresses do not declare.
@@ -185,7 +193,7 @@ class ParameterFile:
 
         :raises ParameterFileError: as :meth:`parameters`.
         """
-        parameters = {node: self.parameters(node, namespace) for node in STAGE_NAMES}
+        parameters = self.by_node(namespace)
         disagreeing = []
         for name, why in SHARED_PARAMETERS.items():
             values = {}
@@ -232,8 +240,7 @@ def read_config(path: Optional[Path], namespace: str = '/') -> Dict[str, Dict[st
     :param namespace: the nodes' namespace, full form (``/`` or ``/robot1``).
     :raises ParameterFileError: as :meth:`ParameterFile.parameters`.
     """
-    parameter_file = ParameterFile(Path(path) if path else bundled_config('talos.yaml'))
-    return {node: parameter_file.parameters(node, namespace) for node in STAGE_NAMES}
+    return ParameterFile(Path(path) if path else bundled_config('talos.yaml')).by_node(namespace)
 
 
 def no_such_parameter(nodes: Sequence[str], name: str, remedy: str = '') -> str:
