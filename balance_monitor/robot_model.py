@@ -237,17 +237,24 @@ class RobotModel:
 
         :param names: joint names (continuous joints included: their angle, unwrapped or not).
         :param positions_rad: positions [rad or m], same length as ``names``.
-        :raises RobotModelError: no name, unequal lengths, NaN/Inf, a repeated joint name or
-            (unless ``ignore_unknown_joints``) an unknown one; nothing is changed then.
+        :raises RobotModelError: no name, unequal lengths, NaN/Inf (but in a joint skipped as
+            unknown), a repeated joint name or (unless ``ignore_unknown_joints``) an unknown
+            one; nothing is changed then.
         """
         if not len(names):
             raise RobotModelError('no joint named')
         positions = np.asarray(positions_rad, dtype=float)
         if len(names) != len(positions):
             raise RobotModelError(f'{len(names)} joint names but {len(positions)} positions')
-        if not np.isfinite(positions).all():
-            bad = [name for name, value in zip(names, positions) if not math.isfinite(value)]
-            raise RobotModelError(f'joint positions contain NaN or Inf: {", ".join(bad)}')
+        finite = np.isfinite(positions)
+        if not finite.all():
+            # A joint the model skips may hold anything (a driver's NaN for a gripper the
+            # reduced URDF lacks): it would reject every joint state.
+            bad = [name for name, ok in zip(names, finite.tolist()) if not ok and (
+                not self.ignore_unknown_joints or name in self._joint_index
+                or name in self._continuous_index)]
+            if bad:
+                raise RobotModelError(f'joint positions contain NaN or Inf: {", ".join(bad)}')
         names = tuple(names)
         if names != self._indexed_names:   # joint_states name the same joints every time
             self._index_joints(names)

@@ -231,6 +231,23 @@ def test_unknown_joints_are_skipped_only_when_asked():
     assert not np.allclose(lenient.com_m(), RobotModel(talos_urdf()).com_m())
 
 
+def test_a_nan_in_a_skipped_joint_does_not_reject_the_joint_state():
+    # A driver's NaN for a gripper the reduced URDF lacks rejected every joint state.
+    lenient = RobotModel(talos_urdf(), ignore_unknown_joints=True)
+    lenient.set_joint_positions(['leg_left_4_joint', 'finger_joint'], [0.3, math.nan])
+    reference = RobotModel(talos_urdf())
+    reference.set_joint_positions(['leg_left_4_joint'], [0.3])
+    np.testing.assert_allclose(lenient.com_m(), reference.com_m(), atol=0.0)
+    with pytest.raises(RobotModelError, match='^joint positions contain NaN or Inf: '
+                                              'leg_left_4_joint$'):
+        lenient.set_joint_positions(['leg_left_4_joint', 'finger_joint'], [math.inf, math.nan])
+    with pytest.raises(RobotModelError, match='^joint positions contain NaN or Inf: '
+                                              'finger_joint$'):
+        RobotModel(talos_urdf()).set_joint_positions(['leg_left_4_joint', 'finger_joint'],
+                                                     [0.3, math.nan])
+    np.testing.assert_allclose(lenient.com_m(), reference.com_m(), atol=0.0)   # unchanged
+
+
 def test_a_urdf_that_is_not_xml_is_refused_saying_where_and_nothing_else(capfd):
     # pinocchio took it first: urdfdom printed its own lines on stderr, and the error said
     # only "The XML stream does not contain a valid URDF model."
