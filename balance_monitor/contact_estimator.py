@@ -223,8 +223,9 @@ class ContactEstimator:
             raise EstimatorInputError(f'wrench of {contact}: force must be 3 finite numbers, '
                                       f'got {force.tolist()}')
         if not self.model.has_frame(frame_id):
-            raise EstimatorInputError(f'wrench of {contact}: frame {frame_id!r} is not in the '
-                                      'model')
+            raise EstimatorInputError(
+                f'wrench of {contact}: frame {frame_id!r} is not in the model (a name of the '
+                f'driver? set contacts.{contact}.sensor_frame to the URDF frame it stands for)')
         if not self._has_joint_state:
             raise EstimatorInputError(f'wrench of {contact}: no joint state yet')
         normal = self.candidates[index].surface_normal

@@ -192,7 +192,9 @@ def test_hand_contact_switches_with_hysteresis(harness):
     ('unknown_joint', 'unknown joint names: no_such_joint'),
     ('repeated_joint', 'joint_states: joint names repeat: leg_left_1_joint'),
     ('zero_quaternion', 'quaternion of zero norm'),
-    ('wrench_unknown_frame', "frame 'no_such_frame' is not in the model"),
+    ('wrench_unknown_frame', "wrench of left_foot: frame 'no_such_frame' is not in the model "
+                             '(a name of the driver? set contacts.left_foot.sensor_frame to the '
+                             'URDF frame it stands for)'),
     ('nan_wrench', 'left_foot wrench: wrench contains NaN or Inf'),
 ])
 def test_bad_input_is_dropped_with_a_diagnostic(harness, bad_input, expected):
