@@ -4,10 +4,11 @@
 
 import os
 from pathlib import Path
-import select
+import queue
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 from balance_monitor.cli import main
@@ -157,38 +158,48 @@ def test_a_value_the_node_refuses_for_its_type_is_refused_by_the_file_reader_too
     assert str(refused.value) == f'{params}: parameter {reader_says}'
 
 
+def first_words(arguments: list, count: int, timeout_s: float = 20.0) -> list:
+    """
+    Start an executable; return the first ``count`` lines of its standard error, then stop it.
+
+    Fewer lines when it says less within ``timeout_s``. Read by a thread: a select on the pipe
+    misses lines that the reader has already buffered.
+    """
+    process = subprocess.Popen(arguments, stderr=subprocess.PIPE, text=True)
+    lines: queue.Queue = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(line) for line in process.stderr],
+                     daemon=True).start()
+    words, deadline = [], time.monotonic() + timeout_s
+    try:
+        while len(words) < count and deadline > time.monotonic():
+            try:
+                words.append(lines.get(timeout=deadline - time.monotonic()))
+            except queue.Empty:
+                break
+    finally:
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=30) == 0
+    return words
+
+
 def test_a_node_logs_the_parameters_its_file_sets_that_no_node_declares(tmp_path):
     # rclpy drops them without a word: a misspelt friction kept its default.
     params = tmp_path / 'typo.yaml'
     params.write_text(TALOS_CONFIG.read_text().replace('friction: 0.7', 'frition: 0.7', 1))
-    process = subprocess.Popen([str(BIN / 'contact_estimator'), '--ros-args', '--params-file',
-                                str(params)], stderr=subprocess.PIPE, text=True)
-    try:   # the node's first words, which the node before this said none of
-        line = process.stderr.readline() if select.select([process.stderr], [], [],
-                                                          20.0)[0] else ''
-    finally:
-        process.send_signal(signal.SIGINT)
-        process.communicate(timeout=30)
+    line, = first_words([str(BIN / 'contact_estimator'), '--ros-args', '--params-file',
+                         str(params)], 1)
     assert line.startswith('[WARN] ')
     assert line.endswith(f'[contact_estimator]: {params}: /**: contacts.left_foot.frition: no '
                          'balance_monitor node has this parameter (did you mean '
                          'contacts.left_foot.friction?): ignored\n')
-    assert process.returncode == 0
 
 
 def test_a_node_logs_a_parameter_override_no_node_of_its_process_declares():
-    process = subprocess.Popen([str(BIN / 'contact_estimator'), '--ros-args', '--params-file',
-                                str(TALOS_CONFIG), '-p', 'contacts.left_foot.frition:=0.5',
-                                '-p', 'mass:=90.0', '-p', 'contact_estimator:max_rate:=100.0',
-                                '-p', 'chebyshev_solver:mass:=1.0'],
-                               stderr=subprocess.PIPE, text=True)
-    lines = []
-    try:   # the node's first words: two warnings, the overrides it has or another node's none
-        while len(lines) < 2 and select.select([process.stderr], [], [], 20.0)[0]:
-            lines.append(process.stderr.readline())
-    finally:
-        process.send_signal(signal.SIGINT)
-        process.communicate(timeout=30)
+    # The overrides it has, and another node's, come first: a warning of them would too.
+    lines = first_words([str(BIN / 'contact_estimator'), '--ros-args', '--params-file',
+                         str(TALOS_CONFIG), '-p', 'contact_estimator:max_rate:=100.0', '-p',
+                         'chebyshev_solver:mass:=1.0', '-p', 'contacts.left_foot.frition:=0.5',
+                         '-p', 'mass:=90.0'], 2)
     assert [line.split('] ', 2)[-1] for line in lines] == [
         '[contact_estimator]: -p contacts.left_foot.frition: contact_estimator has no such '
         'parameter (did you mean contacts.left_foot.friction?): ignored\n',
