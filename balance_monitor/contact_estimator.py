@@ -56,6 +56,18 @@ def surface_aligned(rotation: np.ndarray, normal) -> np.ndarray:
     return np.column_stack([x_axis, np.cross(normal, x_axis), normal])
 
 
+def missing_frames(candidates: Sequence[ContactCandidate], has_frame) -> str:
+    """
+    Return the candidates' frames (contact and sensor) a model lacks, ``name: frame, ...``.
+
+    :param has_frame: whether the model has a frame, by name.
+    :return: '' when it has them all.
+    """
+    return ', '.join(f'{candidate.name}: {frame}' for candidate in candidates
+                     for frame in (candidate.frame, candidate.sensor_frame)
+                     if frame and not has_frame(frame))
+
+
 def _fixed_offsets(candidates: Sequence[ContactCandidate]) -> List[tuple]:
     """Return each candidate's (offset [m], offset rotation), None where there is none."""
     offsets = []
@@ -138,11 +150,9 @@ class ContactEstimator:
         """Check the model's mass and frames, and precompute the fixed offsets."""
         if not model.mass_kg > 0.0:
             raise RobotModelError(MASSLESS_URDF)
-        missing = [f'{candidate.name}: {frame}' for candidate in candidates
-                   for frame in (candidate.frame, candidate.sensor_frame)
-                   if frame and not model.has_frame(frame)]
+        missing = missing_frames(candidates, model.has_frame)
         if missing:
-            raise RobotModelError(f'contact frames not in the model: {", ".join(missing)}')
+            raise RobotModelError(f'contact frames not in the model: {missing}')
         self.model = model
         self.candidates = tuple(candidates)
         self.input_timeout_s = input_timeout_s

@@ -25,7 +25,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from balance_monitor.config import contact_candidates, ContactCandidate
 from balance_monitor.contact import Contact
-from balance_monitor.contact_estimator import rotation_from_rpy
+from balance_monitor.contact_estimator import missing_frames, rotation_from_rpy
 from balance_monitor.equilibrium import build_equilibrium, least_norm_solution
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.output_folder import written_whole
@@ -136,13 +136,10 @@ class TalosScene:
         if missing:
             raise SceneError(f'{config}: the recording needs the candidates '
                              f'{", ".join(SENSORS)}; the file has no {", ".join(missing)}')
-        absent = [f'{name}: {frame}' for name, candidate in self.candidates.items()
-                  for frame in (candidate.frame, candidate.sensor_frame)
-                  if frame and not self.model.existFrame(frame)]
+        absent = missing_frames(self.candidates.values(), self.model.existFrame)
         if absent:
             raise SceneError(f'{config}: the recording is of the Talos, and this is not a Talos '
-                             f'configuration (contact frames not in the model: '
-                             f'{", ".join(absent)})')
+                             f'configuration (contact frames not in the model: {absent})')
         self.joint_names = [self.model.names[i] for i in range(2, self.model.njoints)]
         q = pin.neutral(self.model)
         for name, value in HALF_SITTING.items():
