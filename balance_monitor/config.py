@@ -148,7 +148,8 @@ CONTACT_PARAMETERS = (
           'WrenchStamped topic of the force sensor (activation: force)', read_only=True),
     _spec('contacts.{name}.sensor_frame', '', 'string',
           "URDF frame the sensor's wrench is expressed in, whatever the message's frame_id "
-          "says (a driver's own frame name); empty: the message's frame_id", read_only=True),
+          "says (a driver's own frame name; universe: the world frame); empty: the message's "
+          'frame_id', read_only=True),
     _spec('contacts.{name}.wrench_on_robot', True, 'bool',
           "the sensor's wrench is the environment's on the robot; false: the robot's on the "
           'environment (negated)'),

@@ -159,6 +159,12 @@ class RobotModel:
         self.ignore_unknown_joints = ignore_unknown_joints
         self.root_link = next(frame.name for frame in self._model.frames
                               if frame.type == pin.FrameType.BODY)
+        # Frames fixed in the world (pinocchio's `universe`): with a floating base they stay
+        # where they are while the base pose moves the robot, world from frame.
+        self._world_frames: Dict[str, FramePlacement] = {} if fixed_base else {
+            frame.name: FramePlacement(frame.placement.translation.copy(),
+                                       frame.placement.rotation.copy())
+            for frame in self._model.frames if frame.parentJoint == 0}
         self._data = self._model.createData()
         self._q = pin.neutral(self._model)
         # Joints with one degree of freedom, by name: where their coordinate lies in q. A
@@ -330,10 +336,16 @@ class RobotModel:
         """
         Return a frame's pose in the base frame (the world frame with a fixed base).
 
-        It depends on the joint positions only: a new base pose leaves it as it is.
+        It depends on the joint positions only: a new base pose leaves it as it is, but for a
+        frame fixed in the world (pinocchio's ``universe``), which the base pose moves.
 
         :raises RobotModelError: unknown frame.
         """
+        in_world = self._world_frames.get(frame)
+        if in_world is not None:   # base from world, then world from frame
+            to_base = self._base_rotation.T
+            return FramePlacement(to_base @ (in_world.position_m - self._base_position_m),
+                                  to_base @ in_world.rotation)
         self._update()
         cached = self._base_placements.get(frame)
         if cached is None:
@@ -353,6 +365,9 @@ class RobotModel:
 
         :raises RobotModelError: unknown frame.
         """
+        in_world = self._world_frames.get(frame)
+        if in_world is not None:
+            return in_world
         self._update()
         cached = self._placements.get(frame)
         if cached is None:

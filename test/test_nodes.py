@@ -194,7 +194,8 @@ def test_hand_contact_switches_with_hysteresis(harness):
     ('zero_quaternion', 'quaternion of zero norm'),
     ('wrench_unknown_frame', "wrench of left_foot: frame 'no_such_frame' is not in the model "
                              '(a name of the driver? set contacts.left_foot.sensor_frame to the '
-                             'URDF frame it stands for)'),
+                             'URDF frame it stands for, or to universe, the world frame, for a '
+                             'force given in the world)'),
     ('nan_wrench', 'left_foot wrench: wrench contains NaN or Inf'),
 ])
 def test_bad_input_is_dropped_with_a_diagnostic(harness, bad_input, expected):

@@ -105,6 +105,35 @@ def test_a_surface_normal_replaces_the_frames_z_axis_for_pose_and_normal_force()
                                model.frame_placement('left_sole_link').position_m, atol=1e-12)
 
 
+def test_pinocchios_universe_is_the_world_frame_wherever_the_base_is():
+    # pinocchio names the world `universe`. The model runs its kinematics with the base at the
+    # origin, which placed `universe` at the base pose, so a wrench given in it (a
+    # simulator's world-frame force) was read in the base frame.
+    model = RobotModel(talos_urdf())
+    estimator = ContactEstimator(model, [candidate('foot', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                                                   FORCE)], 1.0)
+    rng = np.random.default_rng(6)
+    estimator.set_joint_state(model.joint_names,
+                              rng.uniform(-0.3, 0.3, size=len(model.joint_names)))
+    for roll_pitch_yaw in ((0.0, 0.0, 0.0), (0.3, 0.0, 0.0), (0.4, -0.6, 1.0)):
+        position_m = rng.uniform(-1.0, 1.0, size=3)
+        rotation = pin.utils.rpyToMatrix(*roll_pitch_yaw)
+        estimator.set_base_pose(position_m, pin.Quaternion(rotation).coeffs(), 0.0)
+        world = model.frame_placement('universe')
+        np.testing.assert_array_equal(world.position_m, np.zeros(3))
+        np.testing.assert_array_equal(world.rotation, np.eye(3))
+        in_base = model.placement_in_base('universe')
+        np.testing.assert_allclose(in_base.rotation, rotation.T, atol=1e-15)
+        np.testing.assert_allclose(in_base.position_m, -rotation.T @ position_m, atol=1e-15)
+        # 600 N straight up in the world: along the sole's normal, its z component in the world.
+        estimator.add_wrench('foot', 'universe', (0.0, 0.0, 600.0), 0.0)
+        sole_normal = model.frame_placement('left_sole_link').rotation[:, 2]
+        assert estimator.normal_forces_n['foot'] == pytest.approx(600.0 * sole_normal[2],
+                                                                  abs=1e-9)
+    # Read in the base frame, as before, the last reading would have been tens of N off.
+    assert abs((rotation.T @ sole_normal)[2] - sole_normal[2]) * 600.0 > 50.0
+
+
 def test_a_fixed_base_model_is_placed_as_pinocchio_places_it_and_takes_no_base_pose():
     model = RobotModel(talos_urdf(), fixed_base=True)
     estimator = ContactEstimator(model, [candidate('foot', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))],
