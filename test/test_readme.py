@@ -7,6 +7,7 @@ import re
 
 from balance_monitor.cli import main
 from balance_monitor.robots import robots_directory, TALOS_URDF
+import pytest
 
 README = Path(__file__).resolve().parents[1] / 'README.md'
 
@@ -19,12 +20,14 @@ def section(title: str) -> str:
     return text[start:end if end >= 0 else len(text)]
 
 
-def test_the_python_example_prints_what_the_readme_shows(capsys):
+@pytest.mark.parametrize('example', [0, 1])   # contacts by hand; a robot model's
+def test_the_python_examples_print_what_the_readme_shows(capsys, example):
     text = section('The core from Python')
-    code = re.search(r'```python\n(.*?)```', text, re.DOTALL).group(1)
-    shown = re.search(r'```text\n(.*?)```', text, re.DOTALL).group(1)
-    exec(compile(code, str(README), 'exec'), {})
-    assert capsys.readouterr().out == shown
+    codes = re.findall(r'```python\n(.*?)```', text, re.DOTALL)
+    shown = re.findall(r'```text\n(.*?)```', text, re.DOTALL)
+    assert len(codes) == len(shown) == 2
+    exec(compile(codes[example], str(README), 'exec'), {})
+    assert capsys.readouterr().out == shown[example]
 
 
 def test_the_check_config_example_prints_what_the_readme_shows(capsys):
