@@ -236,7 +236,7 @@ class ContactEstimator:
             raise EstimatorInputError(
                 f'wrench of {contact}: frame {frame_id!r} is not in the model (a name of the '
                 f'driver? set contacts.{contact}.sensor_frame to the URDF frame it stands for, '
-                f'or to universe, the world frame, for a force given in the world)')
+                'or to universe, the world frame, for a force given in the world)')
         if not self._has_joint_state:
             raise EstimatorInputError(f'wrench of {contact}: no joint state yet')
         normal = self.candidates[index].surface_normal
