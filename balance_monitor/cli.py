@@ -7,8 +7,8 @@ The ``balance-monitor`` command.
 [--plot FILE.png]``, ``balance-monitor check-config CONFIG.yaml [--urdf FILE] [--joints
 NAME=VALUE ...] [--contacts NAME ...] [--base-pose X Y Z ROLL PITCH YAW] [--json] [--plot
 FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
-``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML]`` (the
-live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
+``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML] [--pin]``
+(the live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
 OUT``, ``balance-monitor play BAG`` and ``balance-monitor record OUT --topics ...``.
 Bad input exits with status 2 and one line on standard error.
 """
@@ -154,6 +154,8 @@ def build_parser() -> argparse.ArgumentParser:
                                 help='joint-state rate [Hz] (default 500)')
     latency_parser.add_argument('--config', default=None, metavar='YAML',
                                 help='parameter file (default: the bundled talos.yaml)')
+    latency_parser.add_argument('--pin', action='store_true',
+                                help='run the feeder on the first CPU and the nodes on the others')
     latency_parser.add_argument('--json', action='store_true', help='print a JSON list')
     make_parser = commands.add_parser('make-recording',
                                       help='generate the Talos multi-contact recording')
@@ -324,7 +326,7 @@ def run_latency(arguments) -> int:
     if not config.is_file():
         raise ValueError(f'{config}: no such parameter file')
     _warn_of_file('latency', arguments.config)
-    rows = [measure(layout, arguments.duration, arguments.rate, config)
+    rows = [measure(layout, arguments.duration, arguments.rate, config, arguments.pin)
             for layout in arguments.layouts]
     print(json.dumps(rows, indent=2) if arguments.json else format_latency(rows))
     return 0

@@ -13,6 +13,10 @@ with rclpy's SingleThreadedExecutor, its own dispatch added ~1 ms to the measure
 rises monotonically, so the margin falls monotonically: each received margin is matched to its
 joint state by value (the margins are precomputed with the core), and a joint state without a
 margin counts as dropped. Also printed: the CPU time of the node processes, in % of one core.
+
+With ``pin``, the feeder keeps the first CPU this process may use and the nodes get the others,
+as a robot's computer keeps a core for them: the nodes then share no core's caches with the
+feeder's publishing and DDS threads, and take less CPU for the same work.
 """
 
 import dataclasses
@@ -22,7 +26,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Callable, Dict, List
+from typing import Callable, Dict, Iterable, List, Set, Tuple
 
 from balance_monitor.config import ALWAYS, contact_candidates, ESTIMATOR_PARAMETERS, stage_values
 from balance_monitor.contact_estimator import ContactEstimator
@@ -66,6 +70,19 @@ class LatencyBenchError(ValueError):
 def _cpu_seconds(pid: int) -> float:
     fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def split_cpus(cpus: Iterable[int]) -> Tuple[Set[int], Set[int]]:
+    """
+    Return (the feeder's CPUs, the nodes' CPUs) for a pinned run: the first CPU, the others.
+
+    :raises LatencyBenchError: fewer than two CPUs.
+    """
+    available = sorted(cpus)
+    if len(available) < 2:
+        raise LatencyBenchError(f'--pin needs two CPUs, one for the feeder and the others for '
+                                f'the nodes; this process may use only CPU {available}')
+    return {available[0]}, set(available[1:])
 
 
 def _percentiles_ms(latencies_s: List[float]) -> Dict[str, float]:
@@ -157,7 +174,8 @@ def expected_margins_m(urdf: str, config: Path, swings_rad: np.ndarray) -> np.nd
     return np.array(margins)
 
 
-def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) -> dict:
+def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
+                pin: bool = False) -> dict:
     """
     Run one latency measurement.
 
@@ -165,10 +183,12 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
     :param duration_s: measured feeding time [s].
     :param rate_hz: joint-state and wrench rate [Hz].
     :param config: the parameter file of the nodes.
-    :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core].
+    :param pin: the feeder on one CPU, the nodes on the others (see the module).
+    :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core], and the
+        CPUs the feeder and the nodes ran on (``feeder_cpus``, ``node_cpus``: None unpinned).
     :raises LatencyBenchError: a configuration of another robot (the benchmark feeds the
         Talos; said before any node starts), a node ended (its reason on its standard
-        error), or none answered within 30 s.
+        error), none answered within 30 s, or ``pin`` with fewer than two CPUs.
     :raises ConfigError: an invalid estimator parameter read here (before any node starts).
     :raises KeyboardInterrupt: at SIGINT or SIGTERM, once the nodes are stopped.
     """
@@ -183,11 +203,17 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
                                 f'Talos configuration ({error})') from None
     joint_names = list(model.joint_names)
     bin_dir = Path(sys.executable).parent
+    own_cpus = os.sched_getaffinity(0)
+    feeder_cpus, node_cpus = split_cpus(own_cpus) if pin else (None, None)
     # Ctrl-C (the nodes get it too) or SIGTERM: stop feeding, stop the nodes, and say so.
     with stop_requests() as stop_requested:
+        if pin:   # the nodes inherit this process's CPUs, and every thread they make theirs
+            os.sched_setaffinity(0, node_cpus)
         processes = [subprocess.Popen([str(bin_dir / name), '--ros-args', '--params-file',
                                        str(config), '--log-level', 'warn'])
                      for name in LAYOUTS[layout]]
+        if pin:   # before rclpy makes the feeder's DDS threads
+            os.sched_setaffinity(0, feeder_cpus)
         context = Context()
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
         feeder = _Feeder(context, joint_names, stop_requested, base_pose_type)
@@ -217,9 +243,11 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
             feeder.spin(1.0)
             wall_s = (time.monotonic_ns() - start) * 1e-9 - 1.0
             cpu_s = sum(_cpu_seconds(process.pid) for process in processes) - cpu_before
+            ran_on = set().union(*(os.sched_getaffinity(process.pid) for process in processes))
         finally:
             feeder.node.destroy_node()
             rclpy.try_shutdown(context=context)
+            os.sched_setaffinity(0, own_cpus)
             for process in processes:
                 process.send_signal(signal.SIGINT)
             for process in processes:
@@ -233,15 +261,19 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path) ->
             latencies.append((arrival_ns - sent_ns[count - 1 - nearest]) * 1e-9)
     return {'layout': layout, 'rate_hz': rate_hz, 'duration_s': duration_s,
             'sent': count, 'dropped': count - len(latencies),
-            'cpu_percent_of_one_core': 100.0 * cpu_s / wall_s, **_percentiles_ms(latencies)}
+            'cpu_percent_of_one_core': 100.0 * cpu_s / wall_s, **_percentiles_ms(latencies),
+            'feeder_cpus': sorted(feeder_cpus) if pin else None,
+            'node_cpus': sorted(ran_on) if pin else None}
 
 
 def format_latency(rows: List[dict]) -> str:
     """Return the figures as a table."""
-    lines = [f'{"layout":<16} {"p50 ms":>8} {"p99 ms":>8} {"max ms":>8} {"sent":>6} '
+    lines = [f'{"layout":<24} {"p50 ms":>8} {"p99 ms":>8} {"max ms":>8} {"sent":>6} '
              f'{"dropped":>7} {"CPU %":>6}']
     for row in rows:
-        lines.append(f'{row["layout"]:<16} {row["p50_ms"]:>8.2f} {row["p99_ms"]:>8.2f} '
+        layout = row['layout'] if row['node_cpus'] is None else \
+            f'{row["layout"]}, CPU {",".join(map(str, row["node_cpus"]))}'
+        lines.append(f'{layout:<24} {row["p50_ms"]:>8.2f} {row["p99_ms"]:>8.2f} '
                      f'{row["max_ms"]:>8.2f} {row["sent"]:>6} {row["dropped"]:>7} '
                      f'{row["cpu_percent_of_one_core"]:>6.1f}')
     return '\n'.join(lines)

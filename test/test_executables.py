@@ -2,6 +2,7 @@
 # Copyright 2026 The balance_monitor authors
 """The node executables as separate processes: same outputs, clean shutdown, clear start errors."""
 
+import json
 import os
 from pathlib import Path
 import queue
@@ -277,6 +278,26 @@ def test_a_signal_ends_the_latency_benchmark_and_its_nodes_with_130(signal_numbe
     assert (process.returncode, out, err) == (130, '', 'balance-monitor latency: interrupted\n')
     with pytest.raises(ProcessLookupError):   # nothing is left of its process group
         os.killpg(process.pid, 0)
+
+
+def test_a_pinned_latency_run_keeps_the_nodes_off_the_feeders_cpu():
+    cpus = sorted(os.sched_getaffinity(0))
+    command = [str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor', '--duration',
+               '1', '--pin', '--json']
+    # With one CPU to use, there is none to keep for the nodes.
+    alone = subprocess.run(command, capture_output=True, text=True, timeout=60,
+                           preexec_fn=lambda: os.sched_setaffinity(0, cpus[:1]))
+    assert (alone.returncode, alone.stdout, alone.stderr) == (
+        2, '', f'balance-monitor latency: --pin needs two CPUs, one for the feeder and the '
+               f'others for the nodes; this process may use only CPU {cpus[:1]}\n')
+    if len(cpus) < 2:
+        pytest.skip(f'one CPU ({cpus}): a pinned run needs two')
+    completed = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    row, = json.loads(completed.stdout)
+    # What the kernel says the node process may use, read back at the end of the run.
+    assert (row['feeder_cpus'], row['node_cpus']) == (cpus[:1], cpus[1:])
+    assert row['sent'] == 500 and row['dropped'] < 500   # the margins came back
 
 
 def test_a_node_that_cannot_start_ends_the_latency_benchmark_at_once(tmp_path):
