@@ -284,9 +284,12 @@ def test_a_pinned_latency_run_keeps_the_nodes_off_the_feeders_cpu():
     cpus = sorted(os.sched_getaffinity(0))
     command = [str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor', '--duration',
                '1', '--pin', '--json']
-    # With one CPU to use, there is none to keep for the nodes.
-    alone = subprocess.run(command, capture_output=True, text=True, timeout=60,
-                           preexec_fn=lambda: os.sched_setaffinity(0, cpus[:1]))
+    # With one CPU to use (inherited from this thread), there is none to keep for the nodes.
+    os.sched_setaffinity(0, cpus[:1])
+    try:
+        alone = subprocess.run(command, capture_output=True, text=True, timeout=60)
+    finally:
+        os.sched_setaffinity(0, cpus)
     assert (alone.returncode, alone.stdout, alone.stderr) == (
         2, '', f'balance-monitor latency: --pin needs two CPUs, one for the feeder and the '
                f'others for the nodes; this process may use only CPU {cpus[:1]}\n')
