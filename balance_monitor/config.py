@@ -95,6 +95,10 @@ COMMON_PARAMETERS = (
     _spec('world_frame', 'world', 'string', 'frame_id of every output', read_only=True),
     _spec('input_timeout_s', 0.5, 'double', 'inputs older than this make the node STALE', 's',
           1e-3, 3600.0),
+    _spec('input_queue_depth', 50, 'int',
+          'messages each input subscription keeps while the node is busy (sensor-data QoS, '
+          'best effort and volatile, this deep): a stall shorter than depth / rate loses none; '
+          '1 keeps only the newest', '', 1, 10000, read_only=True),
 )
 
 MASS_PARAMETERS = (
@@ -248,10 +252,11 @@ def check_value(spec: ParameterSpec, value, contact: str = ''):
         value = float(value)
         if not math.isfinite(value):
             raise ConfigError(name, f'must be finite, got {value}')
-        if spec.minimum is not None and value < spec.minimum or \
-                spec.maximum is not None and value > spec.maximum:
-            raise ConfigError(name, f'{value} is outside [{spec.minimum}, {spec.maximum}]'
-                              + (f' {spec.unit}' if spec.unit else ''))
+        _check_range(spec, name, value)
+    elif spec.kind == 'int':
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(name, f'expected an integer, got {value!r}')
+        _check_range(spec, name, value)
     elif spec.kind == 'double_array':
         items = list(value) if isinstance(value, (list, tuple)) else None
         if items is None or len(items) != 3 or not all(
@@ -270,6 +275,13 @@ def check_value(spec: ParameterSpec, value, contact: str = ''):
     elif not isinstance(value, str):
         raise ConfigError(name, f'expected a string, got {value!r}')
     return value
+
+
+def _check_range(spec: ParameterSpec, name: str, value) -> None:
+    if spec.minimum is not None and value < spec.minimum or \
+            spec.maximum is not None and value > spec.maximum:
+        raise ConfigError(name, f'{value} is outside [{spec.minimum}, {spec.maximum}]'
+                          + (f' {spec.unit}' if spec.unit else ''))
 
 
 def contact_names(lookup: Lookup) -> list:

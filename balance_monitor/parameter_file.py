@@ -295,8 +295,9 @@ def _rcl_type_problem(spec: ParameterSpec, value) -> str:
         written = [float(item) for item in value] if isinstance(value, list) else float(value)
         return (f'{value} is read as {_KIND_WORDS[kind]}, and the node takes '
                 f'{_KIND_WORDS[spec.kind]} only (ROS 2 converts none): write {written}')
+    whole = (kind, spec.kind) == ('double', 'int') and value.is_integer()
     return (f'{value!r} is read as {_KIND_WORDS[kind]}, and the node takes '
-            f'{_KIND_WORDS[spec.kind]} only')
+            f'{_KIND_WORDS[spec.kind]} only' + (f': write {int(value)}' if whole else ''))
 
 
 def _flatten(mapping: dict, prefix: str, flat: Dict[str, Any]) -> None:

@@ -245,6 +245,18 @@ def test_solver_name_and_base_pose_type_are_checked():
         stage_values(ESTIMATOR_PARAMETERS, {'base_pose_type': 'tf'}.__getitem__)
 
 
+@pytest.mark.parametrize('depth, message', [
+    (0, r"'input_queue_depth': 0 is outside \[1, 10000\]"),
+    (2.0, "'input_queue_depth': expected an integer, got 2.0"),
+    (True, "'input_queue_depth': expected an integer, got True"),
+])
+def test_the_input_queue_depth_is_a_positive_integer(depth, message):
+    with pytest.raises(ConfigError, match=message):
+        stage_values(SOLVER_PARAMETERS, {'input_queue_depth': depth}.__getitem__)
+    assert stage_values(SOLVER_PARAMETERS, {'input_queue_depth': 7}.__getitem__)[
+        'input_queue_depth'] == 7
+
+
 def test_wrench_topics_of_every_ros_form_are_taken():
     for topic in ('left_ankle_ft', '/robot/ft/left_ankle', '~/ft', 'ft_6'):
         values = {**read_parameter_file(TALOS_CONFIG, 'x'),

@@ -134,6 +134,11 @@ def test_a_node_with_invalid_parameters_exits_2_with_the_reason():
      'converts no type: write doubles with a decimal point, 30.0 for 30)',
      "'contacts.left_foot.force_off_n': 30 is read as an integer, and the node takes a double "
      'only (ROS 2 converts none): write 30.0'),
+    ('input_queue_depth: 50 ', 'input_queue_depth: 50.0 ',
+     "'input_queue_depth' to '50.0' of type 'DOUBLE', expecting type 'INTEGER' (ROS 2 converts "
+     'no type: write integers without a decimal point)',
+     "'input_queue_depth': 50.0 is read as a double, and the node takes an integer only: write "
+     '50'),
     ('half_width: 0.06', 'half_width: [0.06]',
      "'contacts.left_foot.half_width' to '[0.06]' of type 'DOUBLE_ARRAY', expecting type "
      "'DOUBLE'",

@@ -15,7 +15,7 @@ from msg_conversions.sensor_inputs import JointStateReader
 import numpy as np
 import pinocchio as pin
 import pytest
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from rclpy.time import Time
@@ -387,6 +387,30 @@ def test_a_joint_the_urdf_lacks_is_skipped_when_asked():
         live.close()
 
 
+@pytest.mark.parametrize('depth', [5, 20])
+def test_a_busy_estimator_keeps_the_newest_input_queue_depth_joint_states(depth):
+    # 12 joint states come while the node is not spun (held up): it then estimates the newest
+    # `depth` of them, in order; a queue deep enough loses none.
+    overrides = talos_parameters(input_queue_depth=depth)
+    live = Harness([lambda context: NODE_CLASSES[0](context=context,
+                                                    parameter_overrides=overrides)])
+    try:
+        live.publish_description()
+        assert live.spin_until(lambda: live.nodes[0].stage.estimator is not None)
+        q = live.configuration()
+        assert publish_until(live, lambda: live.publish_state(q, STANDING_LOAD_N),
+                             lambda: live.last('com') is not None)
+        live.spin_for(0.05)
+        live.clear()
+        stamps = [live.stamp() for _ in range(12)]
+        for stamp in stamps:
+            live.publish_state(q, STANDING_LOAD_N, stamp)
+        live.spin_until(lambda: len(live.received['com']) >= 12, timeout_s=1.0)
+        assert [message.header.stamp for message in live.received['com']] == stamps[-depth:]
+    finally:
+        live.close()
+
+
 def test_a_base_pose_that_is_an_odometry_moves_the_robot():
     overrides = talos_parameters(base_pose_type='odometry')
     live = Harness([lambda context: NODE_CLASSES[0](context=context,
@@ -471,6 +495,9 @@ def test_parameters_have_descriptors_with_units_and_ranges(harness):
     assert '[m]' in described.description
     assert described.floating_point_range[0].from_value > 0.0
     assert harness.nodes[0].describe_parameter('contacts.names').read_only
+    depth: ParameterDescriptor = harness.nodes[1].describe_parameter('input_queue_depth')
+    assert depth.read_only and depth.type == ParameterType.PARAMETER_INTEGER
+    assert (depth.integer_range[0].from_value, depth.integer_range[0].to_value) == (1, 10000)
 
 
 def test_markers_follow_fig_2_and_never_carry_nan(harness):

@@ -14,7 +14,7 @@ Subscribes ``contacts`` (the polygon is recomputed only when the set changes bey
 """
 
 from balance_monitor.config import REGION_PARAMETERS, stage_values
-from balance_monitor.nodes.base import BalanceNode, LATCHED_QOS, OUTPUT_QOS, run, SENSOR_QOS
+from balance_monitor.nodes.base import BalanceNode, LATCHED_QOS, OUTPUT_QOS, run
 from balance_monitor.stages import build_region_stage, build_region_tracker
 from geometry_msgs.msg import PointStamped, PolygonStamped
 from sensor_msgs.msg import PointCloud2
@@ -41,12 +41,12 @@ class BalanceRegionNode(BalanceNode):
                         'region/markers': (MarkerArray, OUTPUT_QOS)})
         self.subscribe_description()   # its mass counts whenever the mass parameter is 0
         stage = self.stage
-        self.subscribe(PointCloud2, 'contacts', stage.on_contacts, SENSOR_QOS, serialized=True)
-        self.subscribe(PointStamped, 'com', stage.on_com, SENSOR_QOS, serialized=True)
-        self.subscribe(PointStamped, 'com_target', stage.on_target, SENSOR_QOS, serialized=True)
-        self.subscribe(Float64, 'chebyshev/com_radius', stage.on_com_radius, SENSOR_QOS,
+        self.subscribe(PointCloud2, 'contacts', stage.on_contacts, serialized=True)
+        self.subscribe(PointStamped, 'com', stage.on_com, serialized=True)
+        self.subscribe(PointStamped, 'com_target', stage.on_target, serialized=True)
+        self.subscribe(Float64, 'chebyshev/com_radius', stage.on_com_radius,
                        serialized=True)
-        self.subscribe(PointStamped, 'com_commanded', stage.on_commanded, SENSOR_QOS)
+        self.subscribe(PointStamped, 'com_commanded', stage.on_commanded)
         self.watch_parameters()
 
     def check_parameters(self, lookup) -> None:

@@ -32,8 +32,8 @@ from msg_conversions.common import Stamp
 from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR, Health,
                                          STALE)
 from msg_conversions.factory import RclpyFactory
-from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
-                                SetParametersResult)
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
 import rclpy
 from rclpy.event_handler import (PublisherEventCallbacks, QoSPublisherMatchedInfo,
                                  QoSRequestedIncompatibleQoSInfo, SubscriptionEventCallbacks)
@@ -44,12 +44,11 @@ from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSPolicyKind,
-                       QoSProfile, ReliabilityPolicy)
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSPolicyKind, QoSProfile,
+                       ReliabilityPolicy)
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import String
 
-SENSOR_QOS = qos_profile_sensor_data
 OUTPUT_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -82,15 +81,20 @@ def descriptor(spec: ParameterSpec, contact: str = '') -> ParameterDescriptor:
     if spec.kind == 'double' and spec.minimum is not None:
         result.floating_point_range = [FloatingPointRange(
             from_value=float(spec.minimum), to_value=float(spec.maximum), step=0.0)]
+    elif spec.kind == 'int' and spec.minimum is not None:
+        result.integer_range = [IntegerRange(from_value=int(spec.minimum),
+                                             to_value=int(spec.maximum), step=1)]
     return result
 
 
 def _type_reason(name: str, spec: ParameterSpec, text: str) -> str:
     """Return rclpy's text of a value of the wrong type, with the usual slip's remedy."""
     text = text.removesuffix(f': {name}')   # rclpy appends the name it gave already
-    whole_for_double = spec.kind in ('double', 'double_array') and "of type 'INTEGER" in text
-    return text + (' (ROS 2 converts no type: write doubles with a decimal point, 30.0 for 30)'
-                   if whole_for_double else '')
+    if spec.kind in ('double', 'double_array') and "of type 'INTEGER" in text:
+        return text + ' (ROS 2 converts no type: write doubles with a decimal point, 30.0 for 30)'
+    if spec.kind == 'int' and "of type 'DOUBLE'" in text:
+        return text + ' (ROS 2 converts no type: write integers without a decimal point)'
+    return text
 
 
 class BalanceNode(Node):
@@ -188,11 +192,25 @@ class BalanceNode(Node):
         return self._matched[topic] > 0 or (
             self.bus is not None and self.bus.has_subscribers(self._outputs[topic][1]))
 
-    def subscribe(self, message_type, topic: str, handler, qos, *args,
-                  serialized: bool = False) -> None:
+    def input_qos(self) -> QoSProfile:
+        """
+        Return the QoS of the inputs but robot_description: sensor data's, not 5 deep.
+
+        Best effort (it takes reliable and best-effort publishers) and volatile, as
+        ``qos_profile_sensor_data``, but ``input_queue_depth`` deep: the 5 messages that one
+        keeps are 10 ms at 500 Hz, and a longer stall of the node would lose joint states.
+        """
+        return QoSProfile(depth=self.value('input_queue_depth'),
+                          history=HistoryPolicy.KEEP_LAST,
+                          reliability=ReliabilityPolicy.BEST_EFFORT,
+                          durability=DurabilityPolicy.VOLATILE)
+
+    def subscribe(self, message_type, topic: str, handler, *args,
+                  qos: Optional[QoSProfile] = None, serialized: bool = False) -> None:
         """
         Feed a topic's messages to a stage handler (``handler(*args, message)``).
 
+        :param qos: the subscription's QoS; None: :meth:`input_qos`.
         :param serialized: the handler takes the message's CDR bytes (a sensor input, or a
             per-frame topic of the stages: taken from DDS without building a Python message).
         """
@@ -202,6 +220,7 @@ class BalanceNode(Node):
         def deliver_latched(message):
             self._incompatible_qos.pop(topic, None)   # a publisher's QoS fits: its message came
             deliver(message)
+        qos = qos or self.input_qos()
         resolved = self.resolve_topic_name(topic)
         if self.bus is not None and self.bus.carries(resolved):
             self.bus.subscribe(resolved, deliver)
@@ -261,7 +280,7 @@ class BalanceNode(Node):
     def subscribe_description(self) -> None:
         """Feed robot_description (transient-local) to the stage."""
         self.subscribe(String, 'robot_description', self.stage.on_robot_description,
-                       LATCHED_QOS)
+                       qos=LATCHED_QOS)
 
     def watch_parameters(self) -> None:
         """Start validating and applying updates (call once every parameter is declared)."""

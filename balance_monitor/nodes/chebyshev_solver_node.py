@@ -13,7 +13,7 @@ holds). An infeasible set publishes both radii as 0 and no target. The work is
 
 from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.config import SOLVER_PARAMETERS, stage_values
-from balance_monitor.nodes.base import BalanceNode, OUTPUT_QOS, run, SENSOR_QOS
+from balance_monitor.nodes.base import BalanceNode, OUTPUT_QOS, run
 from balance_monitor.stages import build_solver_stage
 from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import PointCloud2
@@ -36,8 +36,8 @@ class ChebyshevSolverNode(BalanceNode):
                         'chebyshev/radius': (Float64, OUTPUT_QOS),
                         'chebyshev/com_radius': (Float64, OUTPUT_QOS)})
         self.subscribe_description()   # its mass counts whenever the mass parameter is 0
-        self.subscribe(PointStamped, 'com', self.stage.on_com, SENSOR_QOS, serialized=True)
-        self.subscribe(PointCloud2, 'contacts', self.stage.on_contacts, SENSOR_QOS,
+        self.subscribe(PointStamped, 'com', self.stage.on_com, serialized=True)
+        self.subscribe(PointCloud2, 'contacts', self.stage.on_contacts,
                        serialized=True)
         self.watch_parameters()
 

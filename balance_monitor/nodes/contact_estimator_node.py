@@ -15,7 +15,7 @@ from pathlib import Path
 
 from balance_monitor.config import (contact_candidates, contact_names, CONTACT_PARAMETERS,
                                     ESTIMATOR_PARAMETERS, FORCE)
-from balance_monitor.nodes.base import BalanceNode, OUTPUT_QOS, run, SENSOR_QOS
+from balance_monitor.nodes.base import BalanceNode, OUTPUT_QOS, run
 from balance_monitor.robot_model import RobotModelError
 from balance_monitor.stages import build_estimator_stage
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, WrenchStamped
@@ -54,15 +54,15 @@ class ContactEstimatorNode(BalanceNode):
                 raise RobotModelError(f'urdf_path {urdf_path}: {error}') from None
         else:
             self.subscribe_description()
-        self.subscribe(JointState, 'joint_states', self.stage.on_joint_state, SENSOR_QOS,
+        self.subscribe(JointState, 'joint_states', self.stage.on_joint_state,
                        serialized=True)
         if not self.value('fixed_base'):
             self.subscribe(BASE_POSE_CLASSES[self.stage.base_pose_type], 'base_pose',
-                           self.stage.on_base_pose, SENSOR_QOS, serialized=True)
+                           self.stage.on_base_pose, serialized=True)
         for candidate in self.stage.candidates:
             if candidate.activation == FORCE:
                 self.subscribe(WrenchStamped, candidate.wrench_topic, self.stage.on_wrench,
-                               SENSOR_QOS, candidate.name, serialized=True)
+                               candidate.name, serialized=True)
         self.watch_parameters()
 
     def check_parameters(self, lookup) -> None:
