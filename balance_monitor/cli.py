@@ -7,7 +7,8 @@ The ``balance-monitor`` command.
 [--plot FILE.png]``, ``balance-monitor check-config CONFIG.yaml [--urdf FILE] [--joints
 NAME=VALUE ...] [--contacts NAME ...] [--base-pose X Y Z ROLL PITCH YAW] [--json] [--plot
 FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
-``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML] [--pin]``
+``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML] [--pin]
+[--stall-ms MS]``
 (the live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
 OUT``, ``balance-monitor play BAG`` and ``balance-monitor record OUT --topics ...``.
 Bad input exits with status 2 and one line on standard error.
@@ -59,6 +60,13 @@ def _positive(text: str) -> float:
     value = _finite(text)
     if value <= 0.0:
         raise argparse.ArgumentTypeError(f'expected a positive number, got {text}')
+    return value
+
+
+def _not_negative(text: str) -> float:
+    value = _finite(text)
+    if value < 0.0:
+        raise argparse.ArgumentTypeError(f'expected a number not below 0, got {text}')
     return value
 
 
@@ -156,6 +164,8 @@ def build_parser() -> argparse.ArgumentParser:
                                 help='parameter file (default: the bundled talos.yaml)')
     latency_parser.add_argument('--pin', action='store_true',
                                 help='run the feeder on the first CPU and the nodes on the others')
+    latency_parser.add_argument('--stall-ms', type=_not_negative, default=0.0, metavar='MS',
+                                help='stop the nodes this long once a second (default 0: never)')
     latency_parser.add_argument('--json', action='store_true', help='print a JSON list')
     make_parser = commands.add_parser('make-recording',
                                       help='generate the Talos multi-contact recording')
@@ -325,9 +335,12 @@ def run_latency(arguments) -> int:
     config = Path(arguments.config) if arguments.config else bundled_config('talos.yaml')
     if not config.is_file():
         raise ValueError(f'{config}: no such parameter file')
+    if arguments.stall_ms >= 1000.0:
+        raise ValueError(f'--stall-ms: the nodes are stopped once a second, so a stop must be '
+                         f'shorter than 1000 ms, got {arguments.stall_ms:g}')
     _warn_of_file('latency', arguments.config)
-    rows = [measure(layout, arguments.duration, arguments.rate, config, arguments.pin)
-            for layout in arguments.layouts]
+    rows = [measure(layout, arguments.duration, arguments.rate, config, arguments.pin,
+                    arguments.stall_ms) for layout in arguments.layouts]
     print(json.dumps(rows, indent=2) if arguments.json else format_latency(rows))
     return 0
 

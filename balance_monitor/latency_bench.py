@@ -17,6 +17,10 @@ margin counts as dropped. Also printed: the CPU time of the node processes, in %
 With ``pin``, the feeder keeps the first CPU this process may use and the nodes get the others,
 as a robot's computer keeps a core for them: the nodes then share no core's caches with the
 feeder's publishing and DDS threads, and take less CPU for the same work.
+
+With ``stall_ms``, the node processes are stopped (SIGSTOP) for that long once a second, half
+a second into each second of feeding, while the feeder goes on: what a node held up by the
+machine, longer than its input queue lasts, loses, and how late its backlog comes.
 """
 
 import dataclasses
@@ -25,6 +29,7 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import threading
 import time
 from typing import Callable, Dict, Iterable, List, Set, Tuple
 
@@ -174,8 +179,43 @@ def expected_margins_m(urdf: str, config: Path, swings_rad: np.ndarray) -> np.nd
     return np.array(margins)
 
 
+def _signal_all(processes: List[subprocess.Popen], signal_number: int) -> None:
+    for process in processes:
+        process.send_signal(signal_number)
+
+
+class _Staller(threading.Thread):
+    """
+    Stops the node processes for ``stall_ms`` once a second, half a second into each second.
+
+    A thread of its own: a publish of the feeder's can wait for the stopped nodes (Fast DDS
+    held one for seconds), so the feeding loop cannot be the one that lets them go on.
+    """
+
+    def __init__(self, processes: List[subprocess.Popen], stall_ms: float):
+        super().__init__(daemon=True)
+        self.processes = processes
+        self.stall_s = stall_ms * 1e-3
+        self.stalls = 0
+        self._done = threading.Event()
+
+    def run(self) -> None:
+        next_s = time.monotonic() + 0.5
+        while not self._done.wait(max(next_s - time.monotonic(), 0.0)):
+            _signal_all(self.processes, signal.SIGSTOP)
+            self.stalls += 1
+            time.sleep(self.stall_s)
+            _signal_all(self.processes, signal.SIGCONT)
+            next_s += 1.0
+
+    def finish(self) -> None:
+        """Stop stalling; the nodes run on."""
+        self._done.set()
+        self.join()
+
+
 def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
-                pin: bool = False) -> dict:
+                pin: bool = False, stall_ms: float = 0.0) -> dict:
     """
     Run one latency measurement.
 
@@ -184,8 +224,10 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
     :param rate_hz: joint-state and wrench rate [Hz].
     :param config: the parameter file of the nodes.
     :param pin: the feeder on one CPU, the nodes on the others (see the module).
-    :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core], and the
-        CPUs the feeder and the nodes ran on (``feeder_cpus``, ``node_cpus``: None unpinned).
+    :param stall_ms: stop the nodes this long once a second [ms] (0: never; see the module).
+    :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core], the
+        CPUs the feeder and the nodes ran on (``feeder_cpus``, ``node_cpus``: None unpinned),
+        and the stalls made (``stalls``, each ``stall_ms`` long).
     :raises LatencyBenchError: a configuration of another robot (the benchmark feeds the
         Talos; said before any node starts), a node ended (its reason on its standard
         error), none answered within 30 s, or ``pin`` with fewer than two CPUs.
@@ -217,6 +259,7 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
         context = Context()
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
         feeder = _Feeder(context, joint_names, stop_requested, base_pose_type)
+        staller = _Staller(processes, stall_ms)
         try:
             feeder.description.publish(String(data=urdf))
             warm_until = time.monotonic() + 30.0
@@ -237,9 +280,13 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
             swings = np.linspace(SWING_RAD / count, SWING_RAD, count)
             sent_ns = []
             start = time.monotonic_ns()
+            if stall_ms:
+                staller.start()
             for index in range(count):
                 feeder.spin_until(start + index * period_ns)
                 sent_ns.append(feeder.publish(swings[index]))
+            if stall_ms:
+                staller.finish()
             feeder.spin(1.0)
             wall_s = (time.monotonic_ns() - start) * 1e-9 - 1.0
             cpu_s = sum(_cpu_seconds(process.pid) for process in processes) - cpu_before
@@ -248,8 +295,9 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
             feeder.node.destroy_node()
             rclpy.try_shutdown(context=context)
             os.sched_setaffinity(0, own_cpus)
-            for process in processes:
-                process.send_signal(signal.SIGINT)
+            if staller.is_alive():   # interrupted: the nodes may be stopped, deaf to SIGINT
+                staller.finish()
+            _signal_all(processes, signal.SIGINT)
             for process in processes:
                 process.wait(timeout=10)
     expected = expected_margins_m(urdf, config, swings)[::-1]   # increasing
@@ -263,17 +311,19 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
             'sent': count, 'dropped': count - len(latencies),
             'cpu_percent_of_one_core': 100.0 * cpu_s / wall_s, **_percentiles_ms(latencies),
             'feeder_cpus': sorted(feeder_cpus) if pin else None,
-            'node_cpus': sorted(ran_on) if pin else None}
+            'node_cpus': sorted(ran_on) if pin else None, 'stall_ms': stall_ms,
+            'stalls': staller.stalls}
 
 
 def format_latency(rows: List[dict]) -> str:
     """Return the figures as a table."""
-    lines = [f'{"layout":<24} {"p50 ms":>8} {"p99 ms":>8} {"max ms":>8} {"sent":>6} '
+    lines = [f'{"layout":<32} {"p50 ms":>8} {"p99 ms":>8} {"max ms":>8} {"sent":>6} '
              f'{"dropped":>7} {"CPU %":>6}']
     for row in rows:
-        layout = row['layout'] if row['node_cpus'] is None else \
-            f'{row["layout"]}, CPU {",".join(map(str, row["node_cpus"]))}'
-        lines.append(f'{layout:<24} {row["p50_ms"]:>8.2f} {row["p99_ms"]:>8.2f} '
+        layout = ', '.join([row['layout']] + (
+            [f'CPU {",".join(map(str, row["node_cpus"]))}'] if row['node_cpus'] else []) + (
+            [f'{row["stalls"]} x {row["stall_ms"]:g} ms stop'] if row['stalls'] else []))
+        lines.append(f'{layout:<32} {row["p50_ms"]:>8.2f} {row["p99_ms"]:>8.2f} '
                      f'{row["max_ms"]:>8.2f} {row["sent"]:>6} {row["dropped"]:>7} '
                      f'{row["cpu_percent_of_one_core"]:>6.1f}')
     return '\n'.join(lines)

@@ -308,6 +308,34 @@ def test_a_pinned_latency_run_keeps_the_nodes_off_the_feeders_cpu():
     assert row['sent'] == 500 and row['dropped'] < 500   # the margins came back
 
 
+def test_nodes_stopped_longer_than_a_shallow_queue_lasts_lose_joint_states_with_it_only(
+        tmp_path):
+    # Stopped for 30 ms twice (15 joint states each at 500 Hz), as a busy machine stops them:
+    # the default 50-deep queues keep every input, 1-deep ones only each topic's newest.
+    shallow = tmp_path / 'shallow.yaml'
+    shallow.write_text(TALOS_CONFIG.read_text().replace('input_queue_depth: 50 ',
+                                                        'input_queue_depth: 1 ', 1))
+    dropped = {}
+    for config in (TALOS_CONFIG, shallow):
+        completed = subprocess.run(
+            [str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor', '--duration',
+             '2.2', '--stall-ms', '30', '--config', str(config), '--json'],
+            capture_output=True, text=True, timeout=120)
+        assert completed.returncode == 0, completed.stderr
+        row, = json.loads(completed.stdout)
+        assert (row['sent'], row['stalls'], row['stall_ms']) == (1100, 2, 30.0)
+        dropped[config.name] = row['dropped']
+    assert dropped['talos.yaml'] == 0
+    assert dropped['shallow.yaml'] >= 20
+
+
+def test_a_stop_of_a_second_or_more_is_refused(capsys):
+    assert main(['latency', '--layouts', 'monitor', '--stall-ms', '1000']) == 2
+    assert capsys.readouterr().err == (
+        'balance-monitor latency: --stall-ms: the nodes are stopped once a second, so a stop '
+        'must be shorter than 1000 ms, got 1000\n')
+
+
 def test_a_node_that_cannot_start_ends_the_latency_benchmark_at_once(tmp_path):
     # It waited 30 s for answers from a node that had exited, then raised a traceback. The
     # solver's parameters are checked by the node alone (the benchmark reads the estimator's).
