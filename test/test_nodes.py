@@ -2,6 +2,7 @@
 # Copyright 2026 The balance_monitor authors
 """The three nodes, live over rclpy and Fast DDS, checked by subscribing to their outputs."""
 
+import contextlib
 import math
 import time
 
@@ -371,32 +372,35 @@ def test_lifted_off_the_ground_the_region_is_empty_and_the_margin_stops(harness)
     assert len(harness.last('region/polygon').polygon.points) >= 3
 
 
-def test_a_joint_the_urdf_lacks_is_skipped_when_asked():
-    overrides = talos_parameters(ignore_unknown_joints=True)
+@contextlib.contextmanager
+def lone_estimator(base_pose_type: str = 'pose_stamped', **changes):
+    """Run the estimator alone, with talos.yaml and changes, once its model is loaded."""
+    overrides = talos_parameters(base_pose_type=base_pose_type, **changes)
     live = Harness([lambda context: NODE_CLASSES[0](context=context,
-                                                    parameter_overrides=overrides)])
+                                                    parameter_overrides=overrides)],
+                   base_pose_type=base_pose_type)
     try:
         live.publish_description()
         assert live.spin_until(lambda: live.nodes[0].stage.estimator is not None)
+        yield live
+    finally:
+        live.close()
+
+
+def test_a_joint_the_urdf_lacks_is_skipped_when_asked():
+    with lone_estimator(ignore_unknown_joints=True) as live:
         names = list(live.joint_names) + ['gripper_finger_joint']
         positions = [0.0] * len(names)
         assert publish_until(live, lambda: live.publish_state(
             live.configuration(), STANDING_LOAD_N, joint_names=names, positions=positions),
             lambda: live.last('contacts') is not None and live.last('contacts').width == 2)
-    finally:
-        live.close()
 
 
 @pytest.mark.parametrize('depth', [5, 20])
 def test_a_busy_estimator_keeps_the_newest_input_queue_depth_joint_states(depth):
     # 12 joint states come while the node is not spun (held up): it then estimates the newest
     # `depth` of them, in order; a queue deep enough loses none.
-    overrides = talos_parameters(input_queue_depth=depth)
-    live = Harness([lambda context: NODE_CLASSES[0](context=context,
-                                                    parameter_overrides=overrides)])
-    try:
-        live.publish_description()
-        assert live.spin_until(lambda: live.nodes[0].stage.estimator is not None)
+    with lone_estimator(input_queue_depth=depth) as live:
         q = live.configuration()
         assert publish_until(live, lambda: live.publish_state(q, STANDING_LOAD_N),
                              lambda: live.last('com') is not None)
@@ -407,18 +411,10 @@ def test_a_busy_estimator_keeps_the_newest_input_queue_depth_joint_states(depth)
             live.publish_state(q, STANDING_LOAD_N, stamp)
         live.spin_until(lambda: len(live.received['com']) >= 12, timeout_s=1.0)
         assert [message.header.stamp for message in live.received['com']] == stamps[-depth:]
-    finally:
-        live.close()
 
 
 def test_a_base_pose_that_is_an_odometry_moves_the_robot():
-    overrides = talos_parameters(base_pose_type='odometry')
-    live = Harness([lambda context: NODE_CLASSES[0](context=context,
-                                                    parameter_overrides=overrides)],
-                   base_pose_type='odometry')
-    try:
-        live.publish_description()
-        assert live.spin_until(lambda: live.nodes[0].stage.estimator is not None)
+    with lone_estimator('odometry') as live:
         q = live.configuration(base_xyz=(0.4, -0.3, STANDING_BASE_HEIGHT_M),
                                base_xyzw=(0.0, 0.0, math.sin(0.2), math.cos(0.2)))
         assert publish_until(live, lambda: live.publish_state(q, STANDING_LOAD_N),
@@ -426,8 +422,6 @@ def test_a_base_pose_that_is_an_odometry_moves_the_robot():
         com = live.last('com').point
         expected = pin.centerOfMass(live.model, live.model.createData(), q)
         assert [com.x, com.y, com.z] == pytest.approx(expected, abs=1e-9)
-    finally:
-        live.close()
 
 
 def test_a_namespaced_node_names_its_namespace_in_diagnostics():
