@@ -220,7 +220,7 @@ class BalanceNode(Node):
         def deliver_latched(message):
             self._incompatible_qos.pop(topic, None)   # a publisher's QoS fits: its message came
             deliver(message)
-        qos = qos or self.input_qos()
+        qos = self.input_qos() if qos is None else qos
         resolved = self.resolve_topic_name(topic)
         if self.bus is not None and self.bus.carries(resolved):
             self.bus.subscribe(resolved, deliver)
