@@ -14,6 +14,7 @@ from pathlib import Path
 import time
 from typing import Dict, List, Optional, Sequence
 
+from balance_monitor.qos import sensor_data_qos
 from balance_monitor.rosbag_files import open_rosbag2, UnreadableRecording
 from balance_monitor.stop_signals import stop_requests
 from balance_monitor.topic_names import is_topic_name
@@ -22,14 +23,16 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
-                       ReliabilityPolicy)
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
 LATCHED_TOPICS = ('robot_description', 'region/polygon')
 DISCOVERY_TIMEOUT_S = 10.0
+# Messages record keeps a topic while it writes (2 s of a 500 Hz topic; sensor data's 5 are
+# 10 ms): a recorder that falls behind for a moment loses none.
+RECORD_QUEUE_DEPTH = 1000
 # How often a wait for the next message's time looks for a stop request [s].
 STOP_POLL_S = 0.1
 
@@ -224,7 +227,7 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
                     latched = name.lstrip('/') in LATCHED_TOPICS
                     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                      durability=DurabilityPolicy.TRANSIENT_LOCAL) if latched \
-                        else qos_profile_sensor_data
+                        else sensor_data_qos(RECORD_QUEUE_DEPTH)
 
                     def write(raw, name=name):
                         writer.write(connections[name], time.time_ns(), raw)

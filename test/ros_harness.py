@@ -11,9 +11,9 @@ feet loaded through their ankle force-torque sensors.
 
 import time
 
-from balance_monitor.nodes.base import LATCHED_QOS
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
 from balance_monitor.parameter_file import read_parameter_file
+from balance_monitor.qos import LATCHED_QOS
 from balance_monitor.robots import talos_urdf
 from conftest import REPOSITORY
 from diagnostic_msgs.msg import DiagnosticArray

@@ -49,8 +49,9 @@ def test_live_nodes_and_offline_replay_agree(tmp_path):
     Replay(bag, tmp_path / 'offline').run()
     agreement = compare_margins(tmp_path / 'live', tmp_path / 'offline', AGREEMENT_TOLERANCE_M)
     # At 100 Hz on a quiet machine the live graph keeps up (400 of 400 margins); on a loaded
-    # one a tenth or more may be missing (CI: 347 of 400). How many it drops is the latency
-    # benchmark's business; here, that the margins it gives are the replay's.
+    # one a tenth or more were missing (CI: 347 of 400, when the nodes and the recorder
+    # queued 5 inputs a topic). How many it drops is the latency benchmark's business; here,
+    # that the margins it gives are the replay's.
     assert agreement.live_count >= 0.5 * agreement.offline_count, agreement
     # The same inputs give the same margins. But DDS does not order two topics: where the
     # live graph took a wrench after its frame's joint state (a contact switch one frame

@@ -14,7 +14,8 @@ Subscribes ``contacts`` (the polygon is recomputed only when the set changes bey
 """
 
 from balance_monitor.config import REGION_PARAMETERS, stage_values
-from balance_monitor.nodes.base import BalanceNode, LATCHED_QOS, OUTPUT_QOS, run
+from balance_monitor.nodes.base import BalanceNode, run
+from balance_monitor.qos import LATCHED_QOS, OUTPUT_QOS
 from balance_monitor.stages import build_region_stage, build_region_tracker
 from geometry_msgs.msg import PointStamped, PolygonStamped
 from sensor_msgs.msg import PointCloud2

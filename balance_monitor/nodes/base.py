@@ -25,6 +25,7 @@ from balance_monitor.config import check_value, ConfigError, declared_spec, Para
 from balance_monitor.input_error import InputError
 from balance_monitor.nodes.local_bus import LocalBus
 from balance_monitor.parameter_file import declared_by_rclpy, no_such_parameter, ParameterFile
+from balance_monitor.qos import LATCHED_QOS, sensor_data_qos
 from balance_monitor.stages import Stage
 from balance_monitor.stop_signals import stop_requests
 from diagnostic_msgs.msg import DiagnosticArray
@@ -44,16 +45,10 @@ from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSPolicyKind, QoSProfile,
-                       ReliabilityPolicy)
+from rclpy.qos import DurabilityPolicy, QoSPolicyKind, QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import String
 
-OUTPUT_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                        history=HistoryPolicy.KEEP_LAST)
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_LAST,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 _TYPES = {
     'bool': ParameterType.PARAMETER_BOOL,
     'int': ParameterType.PARAMETER_INTEGER,
@@ -193,17 +188,8 @@ class BalanceNode(Node):
             self.bus is not None and self.bus.has_subscribers(self._outputs[topic][1]))
 
     def input_qos(self) -> QoSProfile:
-        """
-        Return the QoS of the inputs but robot_description: sensor data's, not 5 deep.
-
-        Best effort (it takes reliable and best-effort publishers) and volatile, as
-        ``qos_profile_sensor_data``, but ``input_queue_depth`` deep: the 5 messages that one
-        keeps are 10 ms at 500 Hz, and a longer stall of the node would lose joint states.
-        """
-        return QoSProfile(depth=self.value('input_queue_depth'),
-                          history=HistoryPolicy.KEEP_LAST,
-                          reliability=ReliabilityPolicy.BEST_EFFORT,
-                          durability=DurabilityPolicy.VOLATILE)
+        """Return the QoS of the inputs but robot_description: sensor data's, as deep as set."""
+        return sensor_data_qos(self.value('input_queue_depth'))
 
     def subscribe(self, message_type, topic: str, handler, *args,
                   qos: Optional[QoSProfile] = None, serialized: bool = False) -> None:

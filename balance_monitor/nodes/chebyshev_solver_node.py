@@ -13,7 +13,8 @@ holds). An infeasible set publishes both radii as 0 and no target. The work is
 
 from balance_monitor.chebyshev import ChebyshevSolver
 from balance_monitor.config import SOLVER_PARAMETERS, stage_values
-from balance_monitor.nodes.base import BalanceNode, OUTPUT_QOS, run
+from balance_monitor.nodes.base import BalanceNode, run
+from balance_monitor.qos import OUTPUT_QOS
 from balance_monitor.stages import build_solver_stage
 from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import PointCloud2

@@ -15,7 +15,8 @@ from pathlib import Path
 
 from balance_monitor.config import (contact_candidates, contact_names, CONTACT_PARAMETERS,
                                     ESTIMATOR_PARAMETERS, FORCE)
-from balance_monitor.nodes.base import BalanceNode, OUTPUT_QOS, run
+from balance_monitor.nodes.base import BalanceNode, run
+from balance_monitor.qos import OUTPUT_QOS
 from balance_monitor.robot_model import RobotModelError
 from balance_monitor.stages import build_estimator_stage
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, WrenchStamped
