@@ -317,13 +317,13 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
 
 def format_latency(rows: List[dict]) -> str:
     """Return the figures as a table."""
-    lines = [f'{"layout":<32} {"p50 ms":>8} {"p99 ms":>8} {"max ms":>8} {"sent":>6} '
+    lines = [f'{"layout":<40} {"p50 ms":>8} {"p99 ms":>8} {"max ms":>8} {"sent":>6} '
              f'{"dropped":>7} {"CPU %":>6}']
     for row in rows:
         layout = ', '.join([row['layout']] + (
             [f'CPU {",".join(map(str, row["node_cpus"]))}'] if row['node_cpus'] else []) + (
             [f'{row["stalls"]} x {row["stall_ms"]:g} ms stop'] if row['stalls'] else []))
-        lines.append(f'{layout:<32} {row["p50_ms"]:>8.2f} {row["p99_ms"]:>8.2f} '
+        lines.append(f'{layout:<40} {row["p50_ms"]:>8.2f} {row["p99_ms"]:>8.2f} '
                      f'{row["max_ms"]:>8.2f} {row["sent"]:>6} {row["dropped"]:>7} '
                      f'{row["cpu_percent_of_one_core"]:>6.1f}')
     return '\n'.join(lines)
