@@ -50,7 +50,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _finite(text: str) -> float:
-    value = float(text)
+    try:
+        value = float(text)
+    except ValueError:   # argparse would say "invalid _finite value"
+        raise argparse.ArgumentTypeError(f'expected a number, got {text!r}') from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f'expected a finite number, got {text}')
     return value
@@ -86,7 +89,7 @@ def _joint_position(text: str) -> tuple:
         raise argparse.ArgumentTypeError(f'expected NAME=VALUE, got {text!r}')
     try:
         return name, _finite(value)
-    except (ValueError, argparse.ArgumentTypeError):
+    except argparse.ArgumentTypeError:
         raise argparse.ArgumentTypeError(f'{name}: expected a finite number, got {value!r}'
                                          ) from None
 

@@ -220,6 +220,9 @@ def test_play_and_record_errors_exit_2(tmp_path, capsys):
         main(['play', str(tmp_path / 'nothing'), '--rate', '0'])
     assert usage.value.code == 2
     assert 'expected a positive number' in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(['play', str(tmp_path / 'nothing'), '--rate', 'fast'])
+    assert capsys.readouterr().err.endswith("argument --rate: expected a number, got 'fast'\n")
     assert main(['play', str(tmp_path / 'nothing')]) == 2
     assert capsys.readouterr().err == (f'balance-monitor play: {tmp_path}/nothing: no such '
                                        'bag\n')
