@@ -4,8 +4,8 @@
 ``make demo``: the whole pipeline on the bundled Talos recording, live and offline.
 
 1. Makes the recording (``OUT/recording``, with its ground truth) unless it is there.
-2. Live: starts the three node executables, records their outputs (``OUT/live``) while
-   ``play`` feeds them the recording over DDS.
+2. Live: starts the three node executables and a recorder of their outputs (``OUT/live``),
+   waits until all of them are in the DDS graph, and ``play`` feeds them the recording.
 3. Offline: replays the recording (``OUT/replay``, ``OUT/report.json``, ``OUT/plots``).
 4. Checks that the live and offline margins agree, and prints a short summary.
 
@@ -25,14 +25,22 @@ from balance_monitor.bag_tools import play
 from balance_monitor.cli import EXIT_INTERRUPTED
 from balance_monitor.compare import compare_margins
 from balance_monitor.config import bundled_config
+from balance_monitor.graph_wait import (await_subscriptions, expected_subscriptions,
+                                        GraphNotReady)
 from balance_monitor.recording import make_recording
 from balance_monitor.replay import Replay
 from balance_monitor.replay_plots import save_replay_plots
 from balance_monitor.stop_signals import sigterm_as_interrupt
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
 
 NODES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 RECORDED = ('com', 'contacts', 'com_target', 'chebyshev/com_radius', 'region/margin',
             'region/target_margin', 'region/polygon')
+# The longest the nodes and the recorder may take to be in the graph [s] (3.5-4 s on this
+# 2-core machine, five processes starting at once).
+GRAPH_TIMEOUT_S = 60.0
 # Live and offline polygons may come from different noisy samples when the live graph drops
 # messages: margins then differ by the sensor noise, far below the polygon's 1 mm precision.
 AGREEMENT_TOLERANCE_M = 2e-4
@@ -57,17 +65,28 @@ def _live(bag: Path, live: Path, config: Path) -> None:
                                '--log-level', 'warn']) for name in NODES]
     recorder = subprocess.Popen([str(binaries / 'balance-monitor'), 'record', str(live),
                                  '--topics', *RECORDED], stdout=subprocess.DEVNULL)
+    processes = dict(zip(NODES, nodes), record=recorder)
+    context = Context()
+    rclpy.init(context=context)
+    node = Node('balance_monitor_demo', context=context)
     try:
-        time.sleep(3.0)   # nodes up and discovered
+        waited_s = await_subscriptions(
+            node, expected_subscriptions(config, RECORDED, one_process=False), GRAPH_TIMEOUT_S,
+            lambda: next((f'{name} ended with status {process.returncode}'
+                          for name, process in processes.items()
+                          if process.poll() is not None), None))
+        print(f'live: the three nodes and the recorder in the graph after {waited_s:.1f} s')
         started = time.perf_counter()
-        sent = play(bag)
+        sent = play(bag, context=context)
         time.sleep(1.0)   # the last outputs
         print(f'live: played {sent} messages in {time.perf_counter() - started:.1f} s into '
               'the three nodes')
     finally:
-        for process in [recorder] + nodes:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        for process in processes.values():
             process.send_signal(signal.SIGINT)
-        for process in [recorder] + nodes:
+        for process in processes.values():
             process.wait(timeout=20)
 
 
@@ -82,6 +101,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print('demo: interrupted', file=sys.stderr)
         return EXIT_INTERRUPTED
+    except GraphNotReady as error:
+        print(f'demo: the live nodes did not start: {error}', file=sys.stderr)
+        return 1
 
 
 def _demo(out: Path) -> int:

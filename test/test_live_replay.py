@@ -16,11 +16,15 @@ from balance_monitor.bag_tools import BagToolError, play, PlayStopped
 from balance_monitor.cli import main
 from balance_monitor.compare import compare_margins
 from balance_monitor.demo import AGREEMENT_TOLERANCE_M, RECORDED
+from balance_monitor.graph_wait import await_subscriptions, expected_subscriptions
 from balance_monitor.parameter_file import read_parameter_file
 from balance_monitor.recording import make_recording
 from balance_monitor.replay import Replay
 from conftest import REPOSITORY
 import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
@@ -36,11 +40,17 @@ def test_live_nodes_and_offline_replay_agree(tmp_path):
                               '--log-level', 'warn'])
     recorder = subprocess.Popen([str(BIN / 'balance-monitor'), 'record', str(tmp_path / 'live'),
                                  '--topics', *RECORDED], stdout=subprocess.PIPE, text=True)
+    context = Context()
+    rclpy.init(context=context)
+    node = Node('live_replay_test', context=context)
     try:
-        time.sleep(3.0)
-        assert play(bag) == 6 * 400 + 1
+        await_subscriptions(node, expected_subscriptions(CONFIG, RECORDED, one_process=True),
+                            60.0)
+        assert play(bag, context=context) == 6 * 400 + 1
         time.sleep(1.0)
     finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
         for process in (recorder, nodes):
             process.send_signal(signal.SIGINT)
         codes = [process.wait(timeout=20) for process in (recorder, nodes)]
@@ -197,8 +207,8 @@ def test_a_stopped_demo_stops_its_nodes_with_130(tmp_path):
     process = subprocess.Popen([sys.executable, '-m', 'balance_monitor.demo', '--out', str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
-    # The recorder writes once it found the nodes' topics, near when play starts (3 s after
-    # them); play then takes up to 3 s to find subscribers and 4 s for the recording.
+    # The recorder writes once it found the nodes' topics, ~1 s before play starts (the
+    # demo waits that long once the graph is complete); the recording lasts 4 s.
     deadline = time.monotonic() + 60.0
     while not (out / 'live').exists() and time.monotonic() < deadline:
         time.sleep(0.05)
