@@ -157,8 +157,11 @@ def build_parser() -> argparse.ArgumentParser:
     bench_parser.add_argument('--contacts', nargs='+', type=int, choices=(1, 2, 3, 4),
                               default=[1, 2, 3, 4], help='numbers of surface contacts')
     latency_parser = commands.add_parser('latency', help='latency of the live nodes over DDS')
-    latency_parser.add_argument('--layouts', nargs='+', choices=('monitor', 'three_processes'),
-                                default=['monitor', 'three_processes'])
+    latency_parser.add_argument('--layouts', nargs='+',
+                                choices=('monitor', 'three_processes', 'traffic_only'),
+                                default=['monitor', 'three_processes'],
+                                help='traffic_only: a node with the same traffic and no work, '
+                                     'the baseline (default: monitor three_processes)')
     latency_parser.add_argument('--duration', type=_positive, default=20.0, metavar='S',
                                 help='feeding time per layout [s] (default 20)')
     latency_parser.add_argument('--rate', type=_positive, default=500.0, metavar='HZ',

@@ -18,6 +18,11 @@ With ``pin``, the feeder keeps the first CPU this process may use and the nodes 
 as a robot's computer keeps a core for them: the nodes then share no core's caches with the
 feeder's publishing and DDS threads, and take less CPU for the same work.
 
+The ``traffic_only`` layout is the baseline: a node that takes the same messages and publishes
+a ``region/margin`` for each joint state without doing any of the work
+(:mod:`balance_monitor.traffic_baseline`); it answers with the joint state's stamp, by which
+it is matched. Its CPU is rclpy's and Fast DDS's share of a layout's.
+
 With ``stall_ms``, the node processes are stopped (SIGSTOP) for that long once a second, half
 a second into each second of feeding, while the feeder goes on: what a node held up by the
 machine, longer than its input queue lasts, loses, and how late its backlog comes.
@@ -55,7 +60,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
 
 LAYOUTS = {'monitor': ['monitor'],
-           'three_processes': ['contact_estimator', 'chebyshev_solver', 'balance_region']}
+           'three_processes': ['contact_estimator', 'chebyshev_solver', 'balance_region'],
+           'traffic_only': ['traffic_baseline']}
 STANDING_BASE_HEIGHT_M = 1.08305
 FEET = {'left_ankle_ft': 'leg_left_6_link', 'right_ankle_ft': 'leg_right_6_link'}
 HANDS = {'left_wrist_ft': 'wrist_left_ft_link', 'right_wrist_ft': 'wrist_right_ft_link'}
@@ -64,6 +70,9 @@ GRAVITY = 9.81
 SWING_JOINT = 'arm_left_1_joint'
 SWING_RAD = 0.6      # raised from 0 to this over the run: the margin falls by ~8 mm
 MATCH_TOLERANCE_M = 1e-10
+# The baseline answers with the joint state's stamp [s]: the nearest double to sec + ns 1e-9
+# is ~2.4e-7 s apart at today's times, the joint states 2 ms.
+STAMP_MATCH_TOLERANCE_S = 1e-6
 # The longest the feeder spins without looking for a stop request [s].
 STOP_POLL_S = 0.1
 
@@ -121,7 +130,8 @@ class _Feeder:
             lambda message: self.arrivals.append((time.monotonic_ns(), message.data)),
             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
 
-    def publish(self, swing_rad: float) -> int:
+    def publish(self, swing_rad: float) -> Tuple[int, float]:
+        """Publish a frame's inputs; return when the joint state went [ns] and its stamp [s]."""
         stamp = self.node.get_clock().now().to_msg()
         message = self.base_pose_class()
         message.header.stamp, message.header.frame_id = stamp, 'world'
@@ -142,7 +152,7 @@ class _Feeder:
         state.position = positions
         sent = time.monotonic_ns()
         self.joint_states.publish(state)
-        return sent
+        return sent, stamp.sec + stamp.nanosec * 1e-9
 
     def spin(self, seconds: float) -> None:
         """Spin for ``seconds``."""
@@ -177,6 +187,15 @@ def expected_margins_m(urdf: str, config: Path, swings_rad: np.ndarray) -> np.nd
         model.set_joint_positions(names, positions)
         margins.append(signed_distance_m(polygon, model.com_m()))
     return np.array(margins)
+
+
+def _command(bin_dir: Path, name: str, config: Path) -> List[str]:
+    """Return the command line of a node executable, or of the baseline node, with a config."""
+    arguments = ['--ros-args', '--log-level', 'warn']
+    if name == 'traffic_baseline':
+        return [sys.executable, '-m', 'balance_monitor.traffic_baseline', str(config),
+                *arguments]
+    return [str(bin_dir / name), '--ros-args', '--params-file', str(config), *arguments[1:]]
 
 
 def _signal_all(processes: List[subprocess.Popen], signal_number: int) -> None:
@@ -251,8 +270,7 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
     with stop_requests() as stop_requested:
         if pin:   # the nodes inherit this process's CPUs, and every thread they make theirs
             os.sched_setaffinity(0, node_cpus)
-        processes = [subprocess.Popen([str(bin_dir / name), '--ros-args', '--params-file',
-                                       str(config), '--log-level', 'warn'])
+        processes = [subprocess.Popen(_command(bin_dir, name, config))
                      for name in LAYOUTS[layout]]
         if pin:   # before rclpy makes the feeder's DDS threads
             os.sched_setaffinity(0, feeder_cpus)
@@ -278,13 +296,15 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
             period_ns = int(1e9 / rate_hz)
             count = int(duration_s * rate_hz)
             swings = np.linspace(SWING_RAD / count, SWING_RAD, count)
-            sent_ns = []
+            sent_ns, stamps_s = [], []
             start = time.monotonic_ns()
             if stall_ms:
                 staller.start()
             for index in range(count):
                 feeder.spin_until(start + index * period_ns)
-                sent_ns.append(feeder.publish(swings[index]))
+                sent, stamp_s = feeder.publish(swings[index])
+                sent_ns.append(sent)
+                stamps_s.append(stamp_s)
             if stall_ms:
                 staller.finish()
             feeder.spin(1.0)
@@ -300,19 +320,40 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
             _signal_all(processes, signal.SIGINT)
             for process in processes:
                 process.wait(timeout=10)
-    expected = expected_margins_m(urdf, config, swings)[::-1]   # increasing
-    latencies = []
-    for arrival_ns, margin_m in feeder.arrivals:
-        position = int(np.clip(np.searchsorted(expected, margin_m), 1, count - 1))
-        nearest = min((position - 1, position), key=lambda i: abs(expected[i] - margin_m))
-        if abs(expected[nearest] - margin_m) <= MATCH_TOLERANCE_M:
-            latencies.append((arrival_ns - sent_ns[count - 1 - nearest]) * 1e-9)
+    if layout == 'traffic_only':   # it answers with the stamp
+        latencies = _matched_latencies_s(feeder.arrivals, sent_ns, np.array(stamps_s),
+                                         STAMP_MATCH_TOLERANCE_S)
+    else:
+        latencies = _matched_latencies_s(feeder.arrivals, sent_ns,
+                                         expected_margins_m(urdf, config, swings),
+                                         MATCH_TOLERANCE_M)
     return {'layout': layout, 'rate_hz': rate_hz, 'duration_s': duration_s,
             'sent': count, 'dropped': count - len(latencies),
             'cpu_percent_of_one_core': 100.0 * cpu_s / wall_s, **_percentiles_ms(latencies),
             'feeder_cpus': sorted(feeder_cpus) if pin else None,
             'node_cpus': sorted(ran_on) if pin else None, 'stall_ms': stall_ms,
             'stalls': staller.stalls}
+
+
+def _matched_latencies_s(arrivals: List[tuple], sent_ns: List[int], expected: np.ndarray,
+                         tolerance: float) -> List[float]:
+    """
+    Return the latency [s] of each arrival matched to the frame whose expected value it is.
+
+    :param arrivals: ``(arrival time [ns], value)`` of each received ``region/margin``.
+    :param sent_ns: when each frame's joint state was published [ns].
+    :param expected: each frame's expected value (distinct and monotonic).
+    :param tolerance: how far from it a value may be.
+    """
+    order = np.argsort(expected)
+    ordered = expected[order]
+    latencies = []
+    for arrival_ns, value in arrivals:
+        position = int(np.clip(np.searchsorted(ordered, value), 1, len(ordered) - 1))
+        nearest = min((position - 1, position), key=lambda i: abs(ordered[i] - value))
+        if abs(ordered[nearest] - value) <= tolerance:
+            latencies.append((arrival_ns - sent_ns[order[nearest]]) * 1e-9)
+    return latencies
 
 
 def format_latency(rows: List[dict]) -> str:

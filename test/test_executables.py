@@ -308,6 +308,18 @@ def test_a_pinned_latency_run_keeps_the_nodes_off_the_feeders_cpu():
     assert row['sent'] == 500 and row['dropped'] < 500   # the margins came back
 
 
+def test_the_traffic_baseline_answers_every_joint_state_by_its_stamp():
+    # The node with the nodes' traffic and none of their work: matched by the stamp it echoes.
+    completed = subprocess.run([str(BIN / 'balance-monitor'), 'latency', '--layouts',
+                                'traffic_only', '--duration', '1', '--json'],
+                               capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    row, = json.loads(completed.stdout)
+    assert (row['layout'], row['sent'], row['dropped']) == ('traffic_only', 500, 0)
+    assert 0.0 < row['p50_ms'] <= row['p99_ms'] <= row['max_ms']
+    assert row['cpu_percent_of_one_core'] > 0.0
+
+
 def test_nodes_stopped_longer_than_a_shallow_queue_lasts_lose_joint_states_with_it_only(
         tmp_path):
     # Stopped for 30 ms twice (15 joint states each at 500 Hz), as a busy machine stops them:
