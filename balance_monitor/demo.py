@@ -34,6 +34,7 @@ from balance_monitor.stop_signals import sigterm_as_interrupt
 import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 NODES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 RECORDED = ('com', 'contacts', 'com_target', 'chebyshev/com_radius', 'region/margin',
@@ -67,7 +68,8 @@ def _live(bag: Path, live: Path, config: Path) -> None:
                                  '--topics', *RECORDED], stdout=subprocess.DEVNULL)
     processes = dict(zip(NODES, nodes), record=recorder)
     context = Context()
-    rclpy.init(context=context)
+    # Ctrl-C and SIGTERM stay the demo's (KeyboardInterrupt), as without rclpy.
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = Node('balance_monitor_demo', context=context)
     try:
         waited_s = await_subscriptions(

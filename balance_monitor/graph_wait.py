@@ -78,8 +78,9 @@ def await_subscriptions(node: Node, expected: Mapping[str, int], timeout_s: floa
         reason = failed()
         if reason:
             raise GraphNotReady(reason)
-        short = {topic: (node.count_subscribers(topic), count)
-                 for topic, count in expected.items() if node.count_subscribers(topic) < count}
+        found = {topic: node.count_subscribers(topic) for topic in expected}
+        short = {topic: (found[topic], count) for topic, count in expected.items()
+                 if found[topic] < count}
         if not short:
             break
         if time.monotonic() - started > timeout_s:

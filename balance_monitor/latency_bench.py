@@ -191,11 +191,11 @@ def expected_margins_m(urdf: str, config: Path, swings_rad: np.ndarray) -> np.nd
 
 def _command(bin_dir: Path, name: str, config: Path) -> List[str]:
     """Return the command line of a node executable, or of the baseline node, with a config."""
-    arguments = ['--ros-args', '--log-level', 'warn']
     if name == 'traffic_baseline':
         return [sys.executable, '-m', 'balance_monitor.traffic_baseline', str(config),
-                *arguments]
-    return [str(bin_dir / name), '--ros-args', '--params-file', str(config), *arguments[1:]]
+                '--ros-args', '--log-level', 'warn']
+    return [str(bin_dir / name), '--ros-args', '--params-file', str(config), '--log-level',
+            'warn']
 
 
 def _signal_all(processes: List[subprocess.Popen], signal_number: int) -> None:
