@@ -39,8 +39,8 @@ from rclpy.signals import SignalHandlerOptions
 NODES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 RECORDED = ('com', 'contacts', 'com_target', 'chebyshev/com_radius', 'region/margin',
             'region/target_margin', 'region/polygon')
-# The longest the nodes and the recorder may take to be in the graph [s] (3.5-4 s on this
-# 2-core machine, five processes starting at once).
+# The longest the nodes and the recorder may take to be in the graph [s] (on this 2-core
+# machine ~1.2 s, or ~3.6 s when discovery waits for Fast DDS's first periodic announcement).
 GRAPH_TIMEOUT_S = 60.0
 # Live and offline polygons may come from different noisy samples when the live graph drops
 # messages: margins then differ by the sensor noise, far below the polygon's 1 mm precision.
