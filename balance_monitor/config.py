@@ -95,7 +95,7 @@ COMMON_PARAMETERS = (
     _spec('world_frame', 'world', 'string', 'frame_id of every output', read_only=True),
     _spec('input_timeout_s', 0.5, 'double', 'inputs older than this make the node STALE', 's',
           1e-3, 3600.0),
-    _spec('input_queue_depth', 50, 'int',
+    _spec('input_queue_depth', 200, 'int',
           'messages each input subscription keeps while the node is busy (sensor-data QoS, '
           'best effort and volatile, this deep): a stall shorter than depth / rate loses none; '
           '1 keeps only the newest', '', 1, 10000, read_only=True),

@@ -5,7 +5,7 @@
   ros__parameters:
     world_frame: world
     input_timeout_s: 0.5
-    input_queue_depth: 50    # inputs kept while a node is busy: 100 ms at 500 Hz
+    input_queue_depth: 200   # inputs kept while a node is busy: 400 ms at 500 Hz
     # contact_estimator
     urdf_path: ''            # empty: the URDF comes from robot_description
     fixed_base: false

@@ -134,11 +134,11 @@ def test_a_node_with_invalid_parameters_exits_2_with_the_reason():
      'converts no type: write doubles with a decimal point, 30.0 for 30)',
      "'contacts.left_foot.force_off_n': 30 is read as an integer, and the node takes a double "
      'only (ROS 2 converts none): write 30.0'),
-    ('input_queue_depth: 50 ', 'input_queue_depth: 50.0 ',
-     "'input_queue_depth' to '50.0' of type 'DOUBLE', expecting type 'INTEGER' (ROS 2 converts "
+    ('input_queue_depth: 200 ', 'input_queue_depth: 200.0 ',
+     "'input_queue_depth' to '200.0' of type 'DOUBLE', expecting type 'INTEGER' (ROS 2 converts "
      'no type: write integers without a decimal point)',
-     "'input_queue_depth': 50.0 is read as a double, and the node takes an integer only: write "
-     '50'),
+     "'input_queue_depth': 200.0 is read as a double, and the node takes an integer only: "
+     'write 200'),
     ('half_width: 0.06', 'half_width: [0.06]',
      "'contacts.left_foot.half_width' to '[0.06]' of type 'DOUBLE_ARRAY', expecting type "
      "'DOUBLE'",
@@ -323,9 +323,9 @@ def test_the_traffic_baseline_answers_every_joint_state_by_its_stamp():
 def test_nodes_stopped_longer_than_a_shallow_queue_lasts_lose_joint_states_with_it_only(
         tmp_path):
     # Stopped for 30 ms twice (15 joint states each at 500 Hz), as a busy machine stops them:
-    # the default 50-deep queues keep every input, 1-deep ones only each topic's newest.
+    # the default 200-deep queues keep every input, 1-deep ones only each topic's newest.
     shallow = tmp_path / 'shallow.yaml'
-    shallow.write_text(TALOS_CONFIG.read_text().replace('input_queue_depth: 50 ',
+    shallow.write_text(TALOS_CONFIG.read_text().replace('input_queue_depth: 200 ',
                                                         'input_queue_depth: 1 ', 1))
     dropped = {}
     for config in (TALOS_CONFIG, shallow):
