@@ -44,11 +44,13 @@ class TrafficBaseline(Node):
         values = stage_values(ESTIMATOR_PARAMETERS, lookup)
         inputs = sensor_data_qos(values['input_queue_depth'])
         self._margin = self.create_publisher(Float64, 'region/margin', OUTPUT_QOS)
-        self.create_subscription(String, 'robot_description', self._ignore, LATCHED_QOS)
+        if not values['urdf_path']:
+            self.create_subscription(String, 'robot_description', self._ignore, LATCHED_QOS)
         self.create_subscription(JointState, 'joint_states', self._on_joint_state, inputs,
                                  raw=True)
-        self.create_subscription(BASE_POSE_CLASSES[values['base_pose_type']], 'base_pose',
-                                 self._ignore, inputs, raw=True)
+        if not values['fixed_base']:
+            self.create_subscription(BASE_POSE_CLASSES[values['base_pose_type']], 'base_pose',
+                                     self._ignore, inputs, raw=True)
         for candidate in contact_candidates(lookup):
             if candidate.activation == FORCE:
                 self.create_subscription(WrenchStamped, candidate.wrench_topic, self._ignore,
@@ -65,9 +67,14 @@ class TrafficBaseline(Node):
 def main(args=None) -> int:
     """Run the baseline node with a parameter file's estimator parameters (the first argument)."""
     args = sys.argv[1:] if args is None else args
+    if not args or args[0].startswith('-'):
+        print('usage: python -m balance_monitor.traffic_baseline CONFIG [--ros-args ...]',
+              file=sys.stderr)
+        return 2
     config, ros_args = args[0], args[1:]
-    parameters = read_parameter_file(config, 'contact_estimator')
-    return run(lambda: [TrafficBaseline(parameters)], 'traffic_baseline', ['', *ros_args])
+    # Read when the node is made: run() reports a file it cannot read as it does a bad value.
+    return run(lambda: [TrafficBaseline(read_parameter_file(config, 'contact_estimator'))],
+               'traffic_baseline', ['', *ros_args])
 
 
 if __name__ == '__main__':
