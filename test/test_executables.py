@@ -320,6 +320,18 @@ def test_the_traffic_baseline_answers_every_joint_state_by_its_stamp():
     assert row['cpu_percent_of_one_core'] > 0.0
 
 
+def test_the_traffic_baseline_says_what_it_lacks(tmp_path):
+    command = [sys.executable, '-m', 'balance_monitor.traffic_baseline']
+    alone = subprocess.run(command, capture_output=True, text=True, timeout=60)
+    assert (alone.returncode, alone.stderr) == (
+        2, 'usage: python -m balance_monitor.traffic_baseline CONFIG [--ros-args ...]\n')
+    missing = subprocess.run(command + [str(tmp_path / 'none.yaml')], capture_output=True,
+                             text=True, timeout=60)
+    assert (missing.returncode, missing.stderr) == (
+        2, f'traffic_baseline: cannot start: {tmp_path}/none.yaml: cannot read the parameter '
+           'file: No such file or directory\n')
+
+
 def test_nodes_stopped_longer_than_a_shallow_queue_lasts_lose_joint_states_with_it_only(
         tmp_path):
     # Stopped for 30 ms twice (15 joint states each at 500 Hz), as a busy machine stops them:
