@@ -48,6 +48,7 @@ from balance_monitor.robot_model import RobotModel, RobotModelError
 from balance_monitor.robots import talos_urdf
 from balance_monitor.stop_signals import stop_requests
 from geometry_msgs.msg import WrenchStamped
+from msg_conversions.common import Stamp
 from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
@@ -152,7 +153,7 @@ class _Feeder:
         state.position = positions
         sent = time.monotonic_ns()
         self.joint_states.publish(state)
-        return sent, stamp.sec + stamp.nanosec * 1e-9
+        return sent, Stamp(stamp.sec, stamp.nanosec).seconds   # as the baseline reads it
 
     def spin(self, seconds: float) -> None:
         """Spin for ``seconds``."""
