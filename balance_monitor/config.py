@@ -97,8 +97,9 @@ COMMON_PARAMETERS = (
           1e-3, 3600.0),
     _spec('input_queue_depth', 200, 'int',
           'messages each input subscription keeps while the node is busy (sensor-data QoS, '
-          'best effort and volatile, this deep): a stall shorter than depth / rate loses none; '
-          '1 keeps only the newest', '', 1, 10000, read_only=True),
+          'best effort and volatile, this deep): a stall shorter than depth / rate, or a burst '
+          'of fewer than depth messages, loses none; 1 keeps only the newest', '', 1, 10000,
+          read_only=True),
 )
 
 MASS_PARAMETERS = (
