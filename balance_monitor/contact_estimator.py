@@ -157,6 +157,7 @@ class ContactEstimator:
         self.candidates = tuple(candidates)
         self.input_timeout_s = input_timeout_s
         self._offsets = _fixed_offsets(self.candidates)
+        self._sensor_normals: Dict[Tuple[int, str], Optional[np.ndarray]] = {}
         self._switches: Dict[str, ContactSwitch] = {
             candidate.name: ContactSwitch(candidate) for candidate in self.candidates
             if candidate.activation != ALWAYS}
@@ -177,6 +178,7 @@ class ContactEstimator:
         self.candidates = tuple(candidates)
         self.input_timeout_s = input_timeout_s
         self._offsets = _fixed_offsets(self.candidates)
+        self._sensor_normals.clear()
         for candidate in self.candidates:
             if candidate.name in self._switches:
                 self._switches[candidate.name].candidate = candidate
@@ -241,18 +243,36 @@ class ContactEstimator:
             raise EstimatorInputError(f'wrench of {contact}: no joint state yet')
         normal = self.candidates[index].surface_normal
         if normal is None:
-            # In the base frame: the same product, without kinematics after a new base pose.
-            sensor = self.model.placement_in_base(frame_id)
-            normal = self._contact_pose(index, self.model.placement_in_base)[1][:, 2]
+            in_sensor = self._sensor_normal(index, frame_id)
+            if in_sensor is not None:
+                normal_force_n = float(in_sensor @ force)
+            else:   # in the base frame: without kinematics after a new base pose
+                sensor = self.model.placement_in_base(frame_id)
+                normal = self._contact_pose(index, self.model.placement_in_base)[1][:, 2]
+                normal_force_n = float(normal @ (sensor.rotation @ force))
         else:   # a fixed surface, given in the world frame
             sensor = self.model.frame_placement(frame_id)
-            normal = np.asarray(normal)
-        normal_force_n = float(normal @ (sensor.rotation @ force))
+            normal_force_n = float(np.asarray(normal) @ (sensor.rotation @ force))
         if not self.candidates[index].wrench_on_robot:
             normal_force_n = -normal_force_n
         self._wrench_stamps_s[contact] = stamp_s
         self.normal_forces_n[contact] = normal_force_n
         return self._switches[contact].update(normal_force_n, stamp_s)
+
+    def _sensor_normal(self, index: int, frame_id: str) -> Optional[np.ndarray]:
+        """
+        Return a candidate's normal in a sensor frame on its contact frame's joint, else None.
+
+        Such a sensor (a foot's, under the sole) sees the normal fixed: computed once.
+        """
+        key = (index, frame_id)
+        if key not in self._sensor_normals:
+            rotation = self.model.rigid_rotation(frame_id, self.candidates[index].frame)
+            offset_rotation = self._offsets[index][1]
+            if rotation is not None and offset_rotation is not None:
+                rotation = rotation @ offset_rotation
+            self._sensor_normals[key] = None if rotation is None else rotation[:, 2].copy()
+        return self._sensor_normals[key]
 
     def _contact_pose(self, index: int, placement) -> Tuple[np.ndarray, np.ndarray]:
         """

@@ -7,14 +7,15 @@ The model is built from a URDF string (what ``robot_description`` carries). With
 base, pinocchio's kinematics run with the base at the origin, when the joint positions change;
 world placements and the CoM are those composed with the base pose (world from base). A new
 base pose then costs no kinematics, and a rotation between two frames of the robot (a force
-sensor's and a contact's) is read in the base frame, where it does not depend on the base.
+sensor's and a contact's) is read in the base frame, where it does not depend on the base, or
+from the URDF alone when both frames ride on one joint.
 A URDF mimic joint (a gripper's or a hand's fingers) follows the joint it mimics, as
 robot_state_publisher moves it, unless a joint state names it.
 """
 
 from dataclasses import dataclass
 import math
-from typing import Dict, Sequence, Tuple
+from typing import Dict, Optional, Sequence, Tuple
 from xml.etree import ElementTree
 
 from balance_monitor.contact import rotation_from_quaternion
@@ -358,6 +359,25 @@ class RobotModel:
             cached = self._base_placements[frame] = FramePlacement(
                 placement.translation.copy(), placement.rotation.copy())
         return cached
+
+    def rigid_rotation(self, frame: str, other: str) -> Optional[np.ndarray]:
+        """
+        Return ``other``'s rotation in ``frame`` when both ride on one joint, else None.
+
+        Frames on one joint (a force sensor and the sole under it) keep their relative pose
+        whatever the configuration: the rotation is read from the URDF once, not from the
+        kinematics.
+
+        :raises RobotModelError: unknown frame.
+        """
+        frames = []
+        for name in (frame, other):
+            if not self.has_frame(name):
+                raise RobotModelError(f'unknown frame {name!r}')
+            frames.append(self._model.frames[self._model.getFrameId(name)])
+        if frames[0].parentJoint != frames[1].parentJoint:
+            return None
+        return frames[0].placement.rotation.T @ frames[1].placement.rotation
 
     def frame_placement(self, frame: str) -> FramePlacement:
         """

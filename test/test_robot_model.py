@@ -78,6 +78,73 @@ def test_the_normal_force_is_taken_along_the_offset_contact_normal():
     assert estimator.is_active('foot')
 
 
+def _world_rotations(model: RobotModel, positions: np.ndarray, frames) -> dict:
+    """Return frames' world rotations by pinocchio's own kinematics, the base at the origin."""
+    reference = pin.buildModelFromXML(talos_urdf(), pin.JointModelFreeFlyer())
+    data = reference.createData()
+    q = pin.neutral(reference)
+    for name, value in zip(model.joint_names, positions):
+        q[reference.joints[reference.getJointId(name)].idx_q] = value
+    pin.framesForwardKinematics(reference, data, q)
+    return {frame: data.oMf[reference.getFrameId(frame)].rotation for frame in frames}
+
+
+def test_frames_on_one_joint_have_the_rotation_the_kinematics_give_them_and_others_none():
+    model = RobotModel(talos_urdf())
+    positions = np.random.default_rng(8).uniform(-0.5, 0.5, size=len(model.joint_names))
+    model.set_joint_positions(model.joint_names, positions)
+    rotations = _world_rotations(model, positions, ('leg_left_6_link', 'left_sole_link',
+                                                    'wrist_left_ft_link',
+                                                    'gripper_left_base_link'))
+    for sensor, contact in (('leg_left_6_link', 'left_sole_link'),
+                            ('wrist_left_ft_link', 'gripper_left_base_link')):
+        np.testing.assert_allclose(model.rigid_rotation(sensor, contact),
+                                   rotations[sensor].T @ rotations[contact], atol=1e-12)
+    assert model.rigid_rotation('leg_left_5_link', 'left_sole_link') is None
+    assert model.rigid_rotation('universe', 'left_sole_link') is None
+    with pytest.raises(RobotModelError, match="unknown frame 'left_sole'"):
+        model.rigid_rotation('leg_left_6_link', 'left_sole')
+
+
+@pytest.mark.parametrize('sensor_frame', ['leg_left_6_link', 'left_sole_link', 'leg_left_5_link',
+                                          'torso_2_link'])
+def test_the_normal_force_is_the_readings_component_along_the_normal_in_any_sensor_frame(
+        sensor_frame):
+    # A sensor on the sole's joint reads the normal from the URDF once, one elsewhere from the
+    # kinematics each time: both are the component of the world force along the normal.
+    model = RobotModel(talos_urdf())
+    offset_rpy_rad = (0.2, -0.3, 0.1)
+    estimator = ContactEstimator(model, [candidate('foot', (0.0, 0.0, 0.0), offset_rpy_rad,
+                                                   FORCE)], 1.0)
+    rng = np.random.default_rng(9)
+    for step in range(3):
+        positions = rng.uniform(-0.5, 0.5, size=len(model.joint_names))
+        estimator.set_joint_state(model.joint_names, positions)
+        estimator.set_base_pose(rng.uniform(-1.0, 1.0, size=3),
+                                pin.Quaternion(pin.utils.rpyToMatrix(
+                                    *rng.uniform(-0.5, 0.5, size=3))).coeffs(), 0.0)
+        rotations = _world_rotations(model, positions, (sensor_frame, 'left_sole_link'))
+        normal = (rotations['left_sole_link'] @ pin.rpy.rpyToMatrix(*offset_rpy_rad))[:, 2]
+        force = rng.normal(scale=100.0, size=3)
+        estimator.add_wrench('foot', sensor_frame, force, float(step))
+        assert estimator.normal_forces_n['foot'] == pytest.approx(
+            normal @ (rotations[sensor_frame] @ force), abs=1e-9)
+
+
+def test_new_offsets_turn_the_normal_a_sensor_reads_along():
+    model = RobotModel(talos_urdf())
+    estimator = ContactEstimator(model, [candidate('foot', (0.0, 0.0, 0.0), (0.0, 0.0, 0.0),
+                                                   FORCE)], 1.0)
+    estimator.set_joint_state(model.joint_names, np.zeros(len(model.joint_names)))
+    estimator.add_wrench('foot', 'left_sole_link', (0.0, -60.0, 0.0), 0.0)
+    assert estimator.normal_forces_n['foot'] == pytest.approx(0.0, abs=1e-12)
+    # Rolled by 90 degrees, the normal is the sole's -y.
+    estimator.update_candidates([candidate('foot', (0.0, 0.0, 0.0), (np.pi / 2, 0.0, 0.0),
+                                           FORCE)], 1.0)
+    estimator.add_wrench('foot', 'left_sole_link', (0.0, -60.0, 0.0), 0.1)
+    assert estimator.normal_forces_n['foot'] == pytest.approx(60.0, abs=1e-9)
+
+
 def test_a_surface_normal_replaces_the_frames_z_axis_for_pose_and_normal_force():
     # The robot pitched by 0.5 rad with its feet (a point foot's frame turned with its leg):
     # on level ground, the contact's z axis is the world's z and its x the sole's x made level;
