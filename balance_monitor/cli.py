@@ -8,7 +8,7 @@ The ``balance-monitor`` command.
 NAME=VALUE ...] [--contacts NAME ...] [--base-pose X Y Z ROLL PITCH YAW] [--json] [--plot
 FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
 ``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML] [--pin]
-[--stall-ms MS]``
+[--stall-ms MS] [--handler-times]``
 (the live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
 OUT``, ``balance-monitor play BAG`` and ``balance-monitor record OUT --topics ...``.
 Bad input exits with status 2 and one line on standard error.
@@ -172,6 +172,9 @@ def build_parser() -> argparse.ArgumentParser:
                                 help='run the feeder on the first CPU and the nodes on the others')
     latency_parser.add_argument('--stall-ms', type=_not_negative, default=0.0, metavar='MS',
                                 help='stop the nodes this long once a second (default 0: never)')
+    latency_parser.add_argument('--handler-times', action='store_true',
+                                help='start the nodes with handler_timing on and print each '
+                                     "input's handler CPU time")
     latency_parser.add_argument('--json', action='store_true', help='print a JSON list')
     make_parser = commands.add_parser('make-recording',
                                       help='generate the Talos multi-contact recording')
@@ -346,7 +349,8 @@ def run_latency(arguments) -> int:
                          f'shorter than 1000 ms, got {arguments.stall_ms:g}')
     _warn_of_file('latency', arguments.config)
     rows = [measure(layout, arguments.duration, arguments.rate, config, arguments.pin,
-                    arguments.stall_ms) for layout in arguments.layouts]
+                    arguments.stall_ms, arguments.handler_times)
+            for layout in arguments.layouts]
     print(json.dumps(rows, indent=2) if arguments.json else format_latency(rows))
     return 0
 

@@ -100,6 +100,10 @@ COMMON_PARAMETERS = (
           'best effort and volatile, this deep): a stall shorter than depth / rate, or a burst '
           'of fewer than depth messages, loses none; 1 keeps only the newest', '', 1, 10000,
           read_only=True),
+    _spec('handler_timing', False, 'bool',
+          "report in /diagnostics the CPU time of the node's thread in each input topic's "
+          'handler (handler_cpu_us.<topic>: µs a message, mean over the report period; the '
+          'nodes only, not the replay)'),
 )
 
 MASS_PARAMETERS = (

@@ -23,6 +23,11 @@ a ``region/margin`` for each joint state without doing any of the work
 (:mod:`balance_monitor.traffic_baseline`); it answers with the joint state's stamp, by which
 it is matched. Its CPU is rclpy's and Fast DDS's share of a layout's.
 
+With ``handler_timing``, the nodes run with their ``handler_timing`` parameter on, and the
+figures add each node's CPU time in each input's handler, from their ``/diagnostics`` while
+the benchmark feeds them (µs a message, the median of the reports): where a live frame's CPU
+goes.
+
 With ``stall_ms``, the node processes are stopped (SIGSTOP) for that long once a second, half
 a second into each second of feeding, while the feeder goes on: what a node held up by the
 machine, longer than its input queue lasts, loses, and how late its backlog comes.
@@ -47,8 +52,10 @@ from balance_monitor.polygon import PolygonComputer
 from balance_monitor.robot_model import RobotModel, RobotModelError
 from balance_monitor.robots import talos_urdf
 from balance_monitor.stop_signals import stop_requests
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from msg_conversions.common import Stamp
+from msg_conversions.diagnostics import HANDLER_CPU_PREFIX
 from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
@@ -110,7 +117,8 @@ class _Feeder:
     """Publishes the robot's inputs and receives the margins; stops when asked (Ctrl-C)."""
 
     def __init__(self, context: Context, joint_names: List[str],
-                 stop_requested: Callable[[], bool], base_pose_type: str):
+                 stop_requested: Callable[[], bool], base_pose_type: str,
+                 handler_timing: bool = False):
         self.stop_requested = stop_requested
         self.node = Node('latency_feeder', context=context)
         self.executor = EventsExecutor(context=context)
@@ -130,6 +138,28 @@ class _Feeder:
             Float64, 'region/margin',
             lambda message: self.arrivals.append((time.monotonic_ns(), message.data)),
             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+        # (arrival [ns], node, topic -> µs a message) of each handler-timing report.
+        self.handler_reports: List[Tuple[int, str, Dict[str, float]]] = []
+        if handler_timing:
+            self.node.create_subscription(DiagnosticArray, '/diagnostics',
+                                          self._on_diagnostics, 100)
+
+    def _on_diagnostics(self, array: DiagnosticArray) -> None:
+        for status in array.status:
+            times = {value.key.removeprefix(HANDLER_CPU_PREFIX): float(value.value)
+                     for value in status.values if value.key.startswith(HANDLER_CPU_PREFIX)}
+            if times:
+                self.handler_reports.append((time.monotonic_ns(), status.name, times))
+
+    def handler_times_us(self, start_ns: int, end_ns: int) -> Dict[str, Dict[str, float]]:
+        """Return each node's median handler CPU time by topic [µs], of reports in a window."""
+        collected: Dict[str, Dict[str, List[float]]] = {}
+        for arrival_ns, name, times in self.handler_reports:
+            if start_ns <= arrival_ns <= end_ns:
+                for topic, value in times.items():
+                    collected.setdefault(name, {}).setdefault(topic, []).append(value)
+        return {name: {topic: float(np.median(values)) for topic, values in topics.items()}
+                for name, topics in collected.items()}
 
     def publish(self, swing_rad: float) -> Tuple[int, float]:
         """Publish a frame's inputs; return when the joint state went [ns] and its stamp [s]."""
@@ -190,13 +220,17 @@ def expected_margins_m(urdf: str, config: Path, swings_rad: np.ndarray) -> np.nd
     return np.array(margins)
 
 
-def _command(bin_dir: Path, name: str, config: Path) -> List[str]:
-    """Return the command line of a node executable, or of the baseline node, with a config."""
+def _command(bin_dir: Path, name: str, config: Path, handler_timing: bool = False) -> List[str]:
+    """
+    Return the command line of a node executable, or of the baseline node, with a config.
+
+    :param handler_timing: the nodes time their handlers (the baseline has none to time).
+    """
     if name == 'traffic_baseline':
         return [sys.executable, '-m', 'balance_monitor.traffic_baseline', str(config),
                 '--ros-args', '--log-level', 'warn']
     return [str(bin_dir / name), '--ros-args', '--params-file', str(config), '--log-level',
-            'warn']
+            'warn'] + (['-p', 'handler_timing:=true'] if handler_timing else [])
 
 
 def _signal_all(processes: List[subprocess.Popen], signal_number: int) -> None:
@@ -235,7 +269,7 @@ class _Staller(threading.Thread):
 
 
 def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
-                pin: bool = False, stall_ms: float = 0.0) -> dict:
+                pin: bool = False, stall_ms: float = 0.0, handler_timing: bool = False) -> dict:
     """
     Run one latency measurement.
 
@@ -245,9 +279,11 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
     :param config: the parameter file of the nodes.
     :param pin: the feeder on one CPU, the nodes on the others (see the module).
     :param stall_ms: stop the nodes this long once a second [ms] (0: never; see the module).
+    :param handler_timing: time the nodes' handlers (see the module).
     :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core], the
         CPUs the feeder and the nodes ran on (``feeder_cpus``, ``node_cpus``: None unpinned),
-        and the stalls made (``stalls``, each ``stall_ms`` long).
+        the stalls made (``stalls``, each ``stall_ms`` long) and, with ``handler_timing``,
+        ``handler_cpu_us``: node -> input topic -> CPU time in its handler [µs a message].
     :raises LatencyBenchError: a configuration of another robot (the benchmark feeds the
         Talos; said before any node starts), a node ended (its reason on its standard
         error), none answered within 30 s, or ``pin`` with fewer than two CPUs.
@@ -271,13 +307,13 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
     with stop_requests() as stop_requested:
         if pin:   # the nodes inherit this process's CPUs, and every thread they make theirs
             os.sched_setaffinity(0, node_cpus)
-        processes = [subprocess.Popen(_command(bin_dir, name, config))
+        processes = [subprocess.Popen(_command(bin_dir, name, config, handler_timing))
                      for name in LAYOUTS[layout]]
         if pin:   # before rclpy makes the feeder's DDS threads
             os.sched_setaffinity(0, feeder_cpus)
         context = Context()
         rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
-        feeder = _Feeder(context, joint_names, stop_requested, base_pose_type)
+        feeder = _Feeder(context, joint_names, stop_requested, base_pose_type, handler_timing)
         staller = _Staller(processes, stall_ms)
         try:
             feeder.description.publish(String(data=urdf))
@@ -308,6 +344,7 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
                 stamps_s.append(stamp_s)
             if stall_ms:
                 staller.finish()
+            fed_ns = time.monotonic_ns()
             feeder.spin(1.0)
             wall_s = (time.monotonic_ns() - start) * 1e-9 - 1.0
             cpu_s = sum(_cpu_seconds(process.pid) for process in processes) - cpu_before
@@ -333,7 +370,9 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
             'cpu_percent_of_one_core': 100.0 * cpu_s / wall_s, **_percentiles_ms(latencies),
             'feeder_cpus': sorted(feeder_cpus) if pin else None,
             'node_cpus': sorted(ran_on) if pin else None, 'stall_ms': stall_ms,
-            'stalls': staller.stalls}
+            'stalls': staller.stalls,
+            **({'handler_cpu_us': feeder.handler_times_us(start, fed_ns)}
+               if handler_timing else {})}
 
 
 def _matched_latencies_s(arrivals: List[tuple], sent_ns: List[int], expected: np.ndarray,
@@ -368,4 +407,12 @@ def format_latency(rows: List[dict]) -> str:
         lines.append(f'{layout:<40} {row["p50_ms"]:>8.2f} {row["p99_ms"]:>8.2f} '
                      f'{row["max_ms"]:>8.2f} {row["sent"]:>6} {row["dropped"]:>7} '
                      f'{row["cpu_percent_of_one_core"]:>6.1f}')
+    for row in rows:
+        if row.get('handler_cpu_us'):
+            lines.append(f'{row["layout"]}: CPU in each input\'s handler, µs a message '
+                         '(median of the reports while feeding)')
+            for name, times in row['handler_cpu_us'].items():
+                lines.append(f'  {name}: ' + ', '.join(
+                    f'{topic} {value:.1f}' for topic, value in times.items()) +
+                    f' (sum {sum(times.values()):.1f})')
     return '\n'.join(lines)

@@ -15,6 +15,8 @@ from msg_conversions.factory import MessageFactory
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
+# Values ``handler_cpu_us.<topic>``: a node's CPU time in an input's handler [µs a message].
+HANDLER_CPU_PREFIX = 'handler_cpu_us.'
 
 
 @dataclass

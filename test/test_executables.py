@@ -14,7 +14,7 @@ import time
 
 from balance_monitor.cli import main
 from balance_monitor.config import ParameterFileError
-from balance_monitor.latency_bench import _Feeder
+from balance_monitor.latency_bench import _Feeder, format_latency
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.base import ros_arguments
 from balance_monitor.parameter_file import read_config
@@ -318,6 +318,30 @@ def test_the_traffic_baseline_answers_every_joint_state_by_its_stamp():
     assert (row['layout'], row['sent'], row['dropped']) == ('traffic_only', 500, 0)
     assert 0.0 < row['p50_ms'] <= row['p99_ms'] <= row['max_ms']
     assert row['cpu_percent_of_one_core'] > 0.0
+
+
+def test_handler_times_say_what_each_node_spends_on_each_input():
+    completed = subprocess.run([str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor',
+                                '--duration', '2.5', '--handler-times', '--json'],
+                               capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    row, = json.loads(completed.stdout)
+    wrenches = {'left_ankle_ft', 'right_ankle_ft', 'left_wrist_ft', 'right_wrist_ft'}
+    assert {name: set(times) for name, times in row['handler_cpu_us'].items()} == {
+        'contact_estimator': {'joint_states', 'base_pose'} | wrenches,
+        'chebyshev_solver': {'contacts', 'com'},
+        'balance_region': {'contacts', 'com', 'com_target', 'chebyshev/com_radius'}}
+    assert all(0.0 < value < 1e5 for times in row['handler_cpu_us'].values()
+               for value in times.values())
+    # The solve is the largest of the solver's handlers, by far.
+    solver = row['handler_cpu_us']['chebyshev_solver']
+    assert solver['contacts'] > 3.0 * solver['com']
+    table = format_latency([row]).splitlines()
+    assert table[2] == ("monitor: CPU in each input's handler, µs a message (median of the "
+                        'reports while feeding)')
+    solver_line = next(line for line in table if line.startswith('  chebyshev_solver: '))
+    assert solver_line == (f'  chebyshev_solver: com {solver["com"]:.1f}, contacts '
+                           f'{solver["contacts"]:.1f} (sum {sum(solver.values()):.1f})')
 
 
 def test_the_traffic_baseline_says_what_it_lacks(tmp_path):

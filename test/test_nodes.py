@@ -12,6 +12,7 @@ from balance_monitor.nodes.monitor import NODE_CLASSES
 from balance_monitor.polygon import PolygonComputer
 from geometry_msgs.msg import PointStamped, PoseArray
 from msg_conversions.contacts import contacts_from_cloud
+from msg_conversions.diagnostics import HANDLER_CPU_PREFIX
 from msg_conversions.sensor_inputs import JointStateReader
 import numpy as np
 import pinocchio as pin
@@ -463,6 +464,53 @@ def test_a_volatile_robot_description_is_named_as_why_the_node_waits():
         assert reports()[-1] == 'waiting for joint_states'
     finally:
         live.close()
+
+
+def handler_times(live: Harness) -> dict:
+    """Return each node's ``handler_cpu_us.<topic>`` values received on /diagnostics so far."""
+    times = {}
+    for array in live.received['/diagnostics']:
+        for status in array.status:
+            times.setdefault(status.name, {}).update(
+                (value.key.removeprefix(HANDLER_CPU_PREFIX), float(value.value))
+                for value in status.values if value.key.startswith(HANDLER_CPU_PREFIX))
+    return times
+
+
+def test_handler_timing_reports_each_inputs_cpu_time_while_it_is_on(harness):
+    stand(harness)
+    for node in harness.nodes:
+        node.publish_health()
+    assert harness.spin_until(lambda: len(harness.received['/diagnostics']) >= 3)
+    assert not any(handler_times(harness).values())   # off by default
+    for node in harness.nodes:
+        assert node.set_parameters([Parameter('handler_timing', value=True)])[0].successful
+    expected = {'contact_estimator': {'joint_states', 'base_pose', 'left_ankle_ft'},
+                'chebyshev_solver': {'contacts', 'com'},
+                'balance_region': {'contacts', 'com', 'com_target', 'chebyshev/com_radius'}}
+    harness.received['/diagnostics'].clear()
+    # The timers report once a second: feed the nodes until each has reported its handlers.
+    assert publish_until(harness, lambda: harness.publish_state(harness.configuration(),
+                                                                STANDING_LOAD_N),
+                         lambda: all(topics <= set(handler_times(harness).get(name, {}))
+                                     for name, topics in expected.items()), timeout_s=10.0)
+    for name, topics in expected.items():
+        for topic in topics:
+            assert 0.0 < handler_times(harness)[name][topic] < 1e6, (name, topic)
+
+    def report_all() -> dict:
+        harness.received['/diagnostics'].clear()
+        for node in harness.nodes:
+            node.publish_health()
+        assert harness.spin_until(lambda: len(harness.received['/diagnostics']) >= 3)
+        return handler_times(harness)
+    harness.spin_for(0.2)   # the last inputs handled
+    report_all()
+    assert not any(report_all().values())   # a period without input times nothing
+    for node in harness.nodes:
+        assert node.set_parameters([Parameter('handler_timing', value=False)])[0].successful
+    stand(harness)
+    assert not any(report_all().values())
 
 
 def test_invalid_parameter_update_is_rejected_and_changes_nothing(harness):

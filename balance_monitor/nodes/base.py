@@ -6,10 +6,11 @@ What the three nodes share: parameters from specs, validated updates, health on 
 Parameters are declared from :mod:`balance_monitor.config` specs, with descriptors that carry
 the unit and the range. An update is checked by the same functions that check start-up values,
 plus the node's own :meth:`BalanceNode.check_parameters`; an invalid update is rejected with
-its reason and changes nothing. Health is published at 1 Hz; an input older than
-``input_timeout_s`` makes the node STALE. An input that cannot be used is dropped and counted;
-one whose handling raises an unexpected error (a defect) is dropped too, logged with its
-traceback and reported as an ERROR, and the node goes on with the next.
+its reason and changes nothing. Health is published at 1 Hz (with ``handler_timing``, with
+the CPU time of each input's handler); an input older than ``input_timeout_s`` makes the node
+STALE. An input that cannot be used is dropped and counted; one whose handling raises an
+unexpected error (a defect) is dropped too, logged with its traceback and reported as an
+ERROR, and the node goes on with the next.
 """
 
 import contextlib
@@ -30,8 +31,8 @@ from balance_monitor.stages import Stage
 from balance_monitor.stop_signals import stop_requests
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
-from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR, Health,
-                                         STALE)
+from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR,
+                                         HANDLER_CPU_PREFIX, Health, STALE)
 from msg_conversions.factory import RclpyFactory
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
@@ -117,6 +118,8 @@ class BalanceNode(Node):
         # Latched inputs a publisher offers with QoS they cannot take: topic -> what to do.
         self._incompatible_qos: Dict[str, str] = {}
         self.dropped = DroppedInputs()
+        # While handler_timing: topic -> [messages, thread CPU ns in its handler] this period.
+        self._handler_cpu_ns: Optional[Dict[str, List[int]]] = None
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_health)
 
@@ -236,6 +239,8 @@ class BalanceNode(Node):
 
         :param topic: the input's topic, named when its handling fails.
         """
+        timing = self._handler_cpu_ns
+        start_ns = 0 if timing is None else time.thread_time_ns()
         try:
             outputs = handler(*args)
         except InputError as error:
@@ -250,6 +255,10 @@ class BalanceNode(Node):
                                     throttle_duration_sec=WARNING_THROTTLE_S)
             self.dropped.fail(f'{topic or "an input"}: {type(error).__name__}: {error}')
             return
+        if timing is not None:   # the stage's work alone: what it publishes is not counted
+            spent = timing.setdefault(topic, [0, 0])
+            spent[0] += 1
+            spent[1] += time.thread_time_ns() - start_ns
         self._last_input_s = time.monotonic()
         for output_topic, message in outputs:
             publisher, resolved, lazy = self._outputs[output_topic]
@@ -270,6 +279,7 @@ class BalanceNode(Node):
 
     def watch_parameters(self) -> None:
         """Start validating and applying updates (call once every parameter is declared)."""
+        self._time_handlers()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
 
@@ -295,11 +305,20 @@ class BalanceNode(Node):
 
     def _after_set_parameters(self, parameters) -> None:
         if any(parameter.name in self._specs for parameter in parameters):
+            self._time_handlers()
             self.apply_parameters()
+
+    def _time_handlers(self) -> None:
+        """Start or stop timing the stage's handlers, as ``handler_timing`` says."""
+        if self.value('handler_timing') != (self._handler_cpu_ns is not None):
+            self._handler_cpu_ns = {} if self.value('handler_timing') else None
 
     def publish_health(self) -> None:
         """
         Publish the node's DiagnosticArray (STALE when inputs stopped), with what it dropped.
+
+        While ``handler_timing`` is on, the values add ``handler_cpu_us.<topic>``: the mean CPU
+        time of this thread in the handler of each input that came since the last report.
 
         The status is named by the node's name with its namespace (``robot1/balance_region``;
         ``balance_region`` at the root), so that two robots' nodes can be told apart. A STALE
@@ -312,6 +331,10 @@ class BalanceNode(Node):
                 time.monotonic() - self._last_input_s > timeout:
             health.update(STALE, f'no input for more than {timeout:g} s')
         report = self.dropped.report(health)
+        if self._handler_cpu_ns:
+            for topic, (messages, cpu_ns) in sorted(self._handler_cpu_ns.items()):
+                report.values[HANDLER_CPU_PREFIX + topic] = f'{cpu_ns / messages * 1e-3:.1f}'
+            self._handler_cpu_ns = {}
         if self._incompatible_qos and report.level == STALE:   # the reason it waits, likely
             report.message = '; '.join([report.message, *self._incompatible_qos.values()])
         now = self.get_clock().now().seconds_nanoseconds()
