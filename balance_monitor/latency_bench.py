@@ -55,7 +55,7 @@ from balance_monitor.stop_signals import stop_requests
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from msg_conversions.common import Stamp
-from msg_conversions.diagnostics import HANDLER_CPU_PREFIX
+from msg_conversions.diagnostics import read_handler_cpu_us
 from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
@@ -146,8 +146,7 @@ class _Feeder:
 
     def _on_diagnostics(self, array: DiagnosticArray) -> None:
         for status in array.status:
-            times = {value.key.removeprefix(HANDLER_CPU_PREFIX): float(value.value)
-                     for value in status.values if value.key.startswith(HANDLER_CPU_PREFIX)}
+            times = read_handler_cpu_us(status)
             if times:
                 self.handler_reports.append((time.monotonic_ns(), status.name, times))
 

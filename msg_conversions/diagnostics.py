@@ -8,7 +8,7 @@ dropped since the last report, which the next good input would otherwise hide.
 """
 
 from dataclasses import dataclass, field
-from typing import Dict
+from typing import Dict, Mapping, Sequence
 
 from msg_conversions.common import header, Stamp
 from msg_conversions.factory import MessageFactory
@@ -95,6 +95,23 @@ class DroppedInputs:
         return Health(level, message, {**health.values,
                                        'rejected_inputs': str(self.rejected_total),
                                        'internal_errors': str(self.failed_total)})
+
+
+def handler_cpu_values(handler_cpu_ns: Mapping[str, Sequence[int]]) -> Dict[str, str]:
+    """
+    Return the diagnostic values of handlers' CPU times.
+
+    :param handler_cpu_ns: input topic -> (messages, CPU time of their handler [ns]).
+    :return: ``handler_cpu_us.<topic>`` -> µs a message, by topic name.
+    """
+    return {HANDLER_CPU_PREFIX + topic: f'{cpu_ns / messages * 1e-3:.1f}'
+            for topic, (messages, cpu_ns) in sorted(handler_cpu_ns.items())}
+
+
+def read_handler_cpu_us(status) -> Dict[str, float]:
+    """Return a DiagnosticStatus's handler CPU times, input topic -> µs a message (or none)."""
+    return {value.key.removeprefix(HANDLER_CPU_PREFIX): float(value.value)
+            for value in status.values if value.key.startswith(HANDLER_CPU_PREFIX)}
 
 
 def diagnostic_array(factory: MessageFactory, stamp: Stamp, node_name: str, hardware_id: str,

@@ -19,7 +19,10 @@ from geometry_msgs.msg import PoseArray
 from msg_conversions.common import MessageError, Stamp
 from msg_conversions.contacts import (contact_frames, contacts_from_cloud, contacts_to_cloud,
                                       FLOAT_FIELDS, INDEX_FIELD, read_contacts)
-from msg_conversions.diagnostics import DroppedInputs, ERROR, Health, OK, STALE, WARN
+from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR,
+                                         handler_cpu_values, Health, OK,
+                                         read_handler_cpu_us, STALE, WARN)
+from msg_conversions.factory import RclpyFactory
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np
 import pytest
@@ -419,6 +422,19 @@ def test_a_later_section_wins_as_with_rclpy(tmp_path):
                     '/**:\n  ros__parameters:\n    max_rate: 200.0\n')
     assert read_parameter_file(path, 'contact_estimator')['max_rate'] == 200.0
     assert read_parameter_file(path, 'contact_estimator', '/robot1')['max_rate'] == 200.0
+
+
+def test_handler_cpu_times_are_written_in_us_a_message_by_topic_and_read_back():
+    values = handler_cpu_values({'joint_states': [4, 100_000], 'chebyshev/com_radius': [1, 5_550]})
+    assert values == {'handler_cpu_us.chebyshev/com_radius': '5.5',
+                      'handler_cpu_us.joint_states': '25.0'}
+    factory = RclpyFactory()
+    array = diagnostic_array(factory, Stamp(1, 0), 'contact_estimator', '',
+                             Health(OK, 'fine', {'com_m': '0 0 1', **values}))
+    assert read_handler_cpu_us(array.status[0]) == {'chebyshev/com_radius': 5.5,
+                                                    'joint_states': 25.0}
+    assert read_handler_cpu_us(diagnostic_array(factory, Stamp(1, 0), 'x', '',
+                                                Health(OK, 'fine')).status[0]) == {}
 
 
 def test_dropped_inputs_are_reported_once_and_never_hide_a_worse_state():

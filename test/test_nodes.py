@@ -12,7 +12,7 @@ from balance_monitor.nodes.monitor import NODE_CLASSES
 from balance_monitor.polygon import PolygonComputer
 from geometry_msgs.msg import PointStamped, PoseArray
 from msg_conversions.contacts import contacts_from_cloud
-from msg_conversions.diagnostics import HANDLER_CPU_PREFIX
+from msg_conversions.diagnostics import read_handler_cpu_us
 from msg_conversions.sensor_inputs import JointStateReader
 import numpy as np
 import pinocchio as pin
@@ -471,9 +471,7 @@ def handler_times(live: Harness) -> dict:
     times = {}
     for array in live.received['/diagnostics']:
         for status in array.status:
-            times.setdefault(status.name, {}).update(
-                (value.key.removeprefix(HANDLER_CPU_PREFIX), float(value.value))
-                for value in status.values if value.key.startswith(HANDLER_CPU_PREFIX))
+            times.setdefault(status.name, {}).update(read_handler_cpu_us(status))
     return times
 
 

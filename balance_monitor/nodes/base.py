@@ -32,7 +32,7 @@ from balance_monitor.stop_signals import stop_requests
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
 from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR,
-                                         HANDLER_CPU_PREFIX, Health, STALE)
+                                         handler_cpu_values, Health, STALE)
 from msg_conversions.factory import RclpyFactory
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
@@ -332,8 +332,7 @@ class BalanceNode(Node):
             health.update(STALE, f'no input for more than {timeout:g} s')
         report = self.dropped.report(health)
         if self._handler_cpu_ns:
-            for topic, (messages, cpu_ns) in sorted(self._handler_cpu_ns.items()):
-                report.values[HANDLER_CPU_PREFIX + topic] = f'{cpu_ns / messages * 1e-3:.1f}'
+            report.values.update(handler_cpu_values(self._handler_cpu_ns))
             self._handler_cpu_ns = {}
         if self._incompatible_qos and report.level == STALE:   # the reason it waits, likely
             report.message = '; '.join([report.message, *self._incompatible_qos.values()])
