@@ -43,7 +43,8 @@ import threading
 import time
 from typing import Callable, Dict, Iterable, List, Set, Tuple
 
-from balance_monitor.config import ALWAYS, contact_candidates, ESTIMATOR_PARAMETERS, stage_values
+from balance_monitor.config import (ALWAYS, contact_candidates, ESTIMATOR_PARAMETERS,
+                                    STAGE_NAMES, stage_values)
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
@@ -151,14 +152,20 @@ class _Feeder:
                 self.handler_reports.append((time.monotonic_ns(), status.name, times))
 
     def handler_times_us(self, start_ns: int, end_ns: int) -> Dict[str, Dict[str, float]]:
-        """Return each node's median handler CPU time by topic [µs], of reports in a window."""
+        """
+        Return each node's median handler CPU time by topic [µs], of reports in a window.
+
+        The nodes come in the pipeline's order (estimator, solver, region), the topics by name.
+        """
         collected: Dict[str, Dict[str, List[float]]] = {}
         for arrival_ns, name, times in self.handler_reports:
             if start_ns <= arrival_ns <= end_ns:
                 for topic, value in times.items():
                     collected.setdefault(name, {}).setdefault(topic, []).append(value)
-        return {name: {topic: float(np.median(values)) for topic, values in topics.items()}
-                for name, topics in collected.items()}
+        return {name: {topic: float(np.median(values))
+                       for topic, values in sorted(collected[name].items())}
+                for name in sorted(collected, key=lambda name: (
+                    STAGE_NAMES.index(name) if name in STAGE_NAMES else len(STAGE_NAMES), name))}
 
     def publish(self, swing_rad: float) -> Tuple[int, float]:
         """Publish a frame's inputs; return when the joint state went [ns] and its stamp [s]."""

@@ -327,10 +327,11 @@ def test_handler_times_say_what_each_node_spends_on_each_input():
     assert completed.returncode == 0, completed.stderr
     row, = json.loads(completed.stdout)
     wrenches = {'left_ankle_ft', 'right_ankle_ft', 'left_wrist_ft', 'right_wrist_ft'}
-    assert {name: set(times) for name, times in row['handler_cpu_us'].items()} == {
-        'contact_estimator': {'joint_states', 'base_pose'} | wrenches,
-        'chebyshev_solver': {'contacts', 'com'},
-        'balance_region': {'contacts', 'com', 'com_target', 'chebyshev/com_radius'}}
+    # In the pipeline's order, each node's topics by name.
+    assert [(name, list(times)) for name, times in row['handler_cpu_us'].items()] == [
+        ('contact_estimator', ['base_pose', 'joint_states', *sorted(wrenches)]),
+        ('chebyshev_solver', ['com', 'contacts']),
+        ('balance_region', ['chebyshev/com_radius', 'com', 'com_target', 'contacts'])]
     assert all(0.0 < value < 1e5 for times in row['handler_cpu_us'].values()
                for value in times.values())
     # The solve is the largest of the solver's handlers, by far.
