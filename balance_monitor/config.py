@@ -176,6 +176,10 @@ SOLVER_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (
     _spec('radius_tolerance', 1e-4, 'double',
           'relative loss of r allowed to pick the target closest to the measured CoM', '', 0.0,
           9.99e-4),
+    _spec('max_solve_rate', 0.0, 'double',
+          "largest rate of the solves, by the contacts' stamps: contacts sooner after the last "
+          'solve give no target or radii, unless the active contacts changed (0: every '
+          'contact set; the margins keep their rate)', 'Hz', 0.0, 10000.0),
 )
 
 REGION_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (

@@ -27,6 +27,7 @@ from balance_monitor.contact import centroid_m
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.input_error import InputError
 from balance_monitor.margin import Margin
+from balance_monitor.output_rate import RateLimit
 from balance_monitor.polygon import (FEASIBLE as REGION_FEASIBLE, PolygonComputer,
                                      STATUS_UNBOUNDED)
 from balance_monitor.region_tracker import RegionTracker
@@ -172,9 +173,7 @@ class EstimatorStage(Stage):
         self._read_base_pose = _BASE_POSE_READERS[base_pose_type]
         self.ignore_unknown_joints = ignore_unknown_joints
         self.input_timeout_s = input_timeout_s
-        self.max_rate_hz = max_rate_hz
-        self._output_stamp_s: Optional[float] = None
-        self._joint_state_s: Optional[float] = None
+        self.output_rate = RateLimit(max_rate_hz)
         self.estimator: Optional[ContactEstimator] = None
         self._urdf: Optional[str] = None
         self._first_joint_state_s: Optional[float] = None
@@ -194,7 +193,7 @@ class EstimatorStage(Stage):
         self._urdf = urdf
         # A new model starts as the first did: readings wait for its first joint state.
         self._first_joint_state_s = None
-        self._output_stamp_s = self._joint_state_s = None
+        self.output_rate.reset()
         self.events.append(f'robot model: {len(model.joint_names)} joints, '
                            f'{model.mass_kg:.2f} kg')
         self.health.update(STALE, 'waiting for joint_states')
@@ -257,23 +256,6 @@ class EstimatorStage(Stage):
             state = 'on' if self.estimator.is_active(contact) else 'off'
             self.events.append(f'contact {contact} {state}')
 
-    def _held_back(self, stamp_s: float) -> bool:
-        """
-        Whether ``max_rate`` holds this joint state's outputs back.
-
-        It is held back when it comes sooner after the last output than the period less half
-        the joint states' own interval: jittered stamps (1.9, 2.1 ms apart) then do not push
-        an output to the joint state after the one that is due.
-        """
-        previous_s, self._joint_state_s = self._joint_state_s, stamp_s
-        if self.max_rate_hz and self._output_stamp_s is not None:
-            interval_s = stamp_s - previous_s if previous_s is not None and \
-                stamp_s >= previous_s else 0.0
-            if 0.0 <= stamp_s - self._output_stamp_s < 1.0 / self.max_rate_hz - interval_s / 2:
-                return True
-        self._output_stamp_s = stamp_s
-        return False
-
     def on_joint_state(self, data: bytes) -> List[Output]:
         """Estimate contacts, frames and CoM from a serialized JointState, stamped with it."""
         if self.estimator is None:
@@ -298,7 +280,7 @@ class EstimatorStage(Stage):
             # input_timeout_s at most.
             self.health.update(STALE, f'waiting for {" and ".join(missing)}')
             return []
-        if self._held_back(stamp.seconds):   # the model has the joints; no output
+        if self.output_rate.held_back(stamp.seconds):   # the model has the joints; no output
             return []
         estimate = self.estimator.estimate(stamp.seconds)
         frame = self.world_frame
@@ -344,15 +326,19 @@ class SolverStage(WeightedStage):
     chebyshev_solver: CoM target and radii of each contact set.
 
     :param solver: the Chebyshev solver (kept: warm-started between frames).
+    :param max_solve_rate_hz: largest rate of the solves, by the contacts' stamps, but for a
+        change of the active contacts, solved at once (0: every contact set) [Hz].
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str, solver: ChebyshevSolver,
-                 mass_kg: float, gravity_mps2: float):
+                 mass_kg: float, gravity_mps2: float, max_solve_rate_hz: float = 0.0):
         """Start without a reference CoM."""
         super().__init__(factory, world_frame, mass_kg, gravity_mps2)
         self.solver = solver
+        self.solve_rate = RateLimit(max_solve_rate_hz)
         self.reference_m: Optional[np.ndarray] = None
         self.result: Optional[ChebyshevResult] = None
+        self._solved_names: Optional[tuple] = None
 
     def on_com(self, data: bytes) -> List[Output]:
         """Keep the measured CoM (a serialized PointStamped) as the next solve's reference."""
@@ -364,12 +350,18 @@ class SolverStage(WeightedStage):
         Solve; publish target and radii (radii 0 and no target when infeasible).
 
         Before the first ``com`` (the reference that makes the target unique, and its height)
-        only the radii are published: they do not depend on it.
+        only the radii are published: they do not depend on it. Contacts that come sooner after
+        the last solve than ``max_solve_rate`` allows give nothing, unless the active contacts
+        changed.
         """
         read = self._read_contacts(data)
         if read is None:
             return []
         stamp, contacts, mass_kg, gravity_mps2 = read
+        names = tuple(contact.name for contact in contacts)
+        if self.solve_rate.held_back(stamp.seconds, due=names != self._solved_names):
+            return []
+        self._solved_names = names
         reference = self.reference_m
         if reference is None:
             reference = centroid_m(contacts) if contacts else np.zeros(3)
@@ -565,7 +557,7 @@ def build_solver_stage(factory: MessageFactory, lookup) -> SolverStage:
     values = stage_values(SOLVER_PARAMETERS, lookup)
     return SolverStage(factory, values['world_frame'],
                        ChebyshevSolver(values['solver'], values['radius_tolerance']),
-                       values['mass'], values['gravity'])
+                       values['mass'], values['gravity'], values['max_solve_rate'])
 
 
 def build_region_tracker(values: dict) -> RegionTracker:

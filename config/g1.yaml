@@ -37,6 +37,7 @@
     gravity: 9.81
     solver: daqp
     radius_tolerance: 0.0001
+    max_solve_rate: 0.0      # Hz; 0: a solve for every contact set
     precision: 0.001
     contact_tolerance: 0.001
     markers_rate: 30.0

@@ -527,6 +527,11 @@ def test_invalid_parameter_update_is_rejected_and_changes_nothing(harness):
     assert estimator.stage.candidates[0].friction == 0.4
     result = estimator.set_parameters([Parameter('world_frame', value='odom')])[0]
     assert not result.successful
+    solver = harness.nodes[1]
+    result = solver.set_parameters([Parameter('max_solve_rate', value=-1.0)])[0]
+    assert not result.successful and 'max_solve_rate out of range' in result.reason
+    assert solver.set_parameters([Parameter('max_solve_rate', value=100.0)])[0].successful
+    assert solver.stage.solve_rate.max_rate_hz == 100.0
 
 
 def test_parameters_have_descriptors_with_units_and_ranges(harness):

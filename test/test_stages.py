@@ -288,12 +288,12 @@ def test_max_rate_publishes_at_most_that_rate_by_stamps():
     assert stage.on_joint_state(joint_state(stage, 0.5))   # time went back (a loop)
     # Stamps with jitter (up to 0.2 ms) at 250 Hz: still every other one (a plain period test
     # gave 20 of 25 here: an output due a little early went to the next joint state).
-    stage.max_rate_hz = 250.0
+    stage.output_rate.max_rate_hz = 250.0
     jitter_s = np.random.default_rng(1).uniform(-0.0002, 0.0002, size=50)
     outputs = sum(bool(stage.on_joint_state(joint_state(stage, 2.0 + 0.002 * step + jitter)))
                   for step, jitter in enumerate(jitter_s))
     assert outputs == 25
-    stage.max_rate_hz = 0.0
+    stage.output_rate.max_rate_hz = 0.0
     assert stage.on_joint_state(joint_state(stage, 2.1))
     assert stage.on_joint_state(joint_state(stage, 2.1005))
 
@@ -434,6 +434,30 @@ def test_before_the_first_com_the_solver_publishes_radii_and_no_target():
     # The optimal CoMs of two feet side by side lie between them, along x.
     np.testing.assert_allclose(target_m, (0.01, 0.0, 0.87), atol=1e-4)
     assert stage.health.level == OK
+
+
+def test_max_solve_rate_solves_at_most_that_rate_but_a_new_contact_set_at_once():
+    stage = build_solver_stage(FACTORY, {**read_parameter_file(TALOS_CONFIG, 'chebyshev_solver'),
+                                         'mass': 90.0, 'max_solve_rate': 100.0}.__getitem__)
+    feet = [Contact(name, (0.0, y_m, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)
+            for name, y_m in (('left', 0.1), ('right', -0.1))]
+    stage.on_com(point_stamped_cdr(Stamp(1, 0), 'world', (0.01, 0.0, 0.87)))
+
+    def solved(seconds: float, contacts=feet) -> bool:
+        outputs = dict(stage.on_contacts(contacts_to_cloud(Stamp.from_seconds(seconds), 'world',
+                                                           contacts, range(len(contacts)))))
+        assert sorted(outputs) in ([], ['chebyshev/com_radius', 'chebyshev/radius',
+                                        'com_target'])
+        return bool(outputs)
+    # Contacts at 500 Hz, solves at 100 Hz: every fifth.
+    assert [step for step in range(26) if solved(1.0 + 0.002 * step)] == [0, 5, 10, 15, 20, 25]
+    # A foot lifted, then put down again: each new set is solved at once, then every fifth.
+    left_only = feet[:1]
+    assert solved(1.052, left_only) and not solved(1.054, left_only)
+    assert solved(1.056) and not solved(1.058)
+    assert solved(0.5)   # time went back (a recording played again)
+    stage.solve_rate.max_rate_hz = 0.0
+    assert solved(0.502) and solved(0.504)
 
 
 def test_absurd_but_finite_contacts_are_answered_never_raised_on():

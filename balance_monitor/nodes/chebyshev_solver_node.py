@@ -47,9 +47,10 @@ class ChebyshevSolverNode(BalanceNode):
         stage_values(SOLVER_PARAMETERS, lookup)
 
     def apply_parameters(self) -> None:
-        """Take a new radius tolerance, mass or gravity."""
+        """Take a new radius tolerance, mass, gravity or solve rate."""
         self.stage.solver = ChebyshevSolver(self.value('solver'), self.value('radius_tolerance'))
         self.stage.set_weight(self.value('mass'), self.value('gravity'))
+        self.stage.solve_rate.max_rate_hz = self.value('max_solve_rate')
 
 
 def main(args=None) -> int:

@@ -74,7 +74,7 @@ class ContactEstimatorNode(BalanceNode):
         """Take updated thresholds, sizes, timeout and rate (contact states are kept)."""
         self.stage.update_candidates(contact_candidates(self.lookup()),
                                      self.value('input_timeout_s'))
-        self.stage.max_rate_hz = self.value('max_rate')
+        self.stage.output_rate.max_rate_hz = self.value('max_rate')
 
 
 def main(args=None) -> int:
