@@ -5,7 +5,8 @@ The stages without ROS: what each makes of its inputs, edge cases included.
 
 The estimator at start-up, on a new robot_description, and on inputs that are unstamped,
 name no joint, carry another frame name or come faster than ``max_rate``; the solver and the
-region without a mass; the region's health with the CoM outside; the region's markers.
+region without a mass; the solver's contacts faster than ``max_solve_rate``; the region's
+health with the CoM outside; the region's markers.
 """
 
 import math
