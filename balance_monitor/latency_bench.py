@@ -164,8 +164,8 @@ class _Feeder:
                     collected.setdefault(name, {}).setdefault(topic, []).append(value)
         return {name: {topic: float(np.median(values))
                        for topic, values in sorted(collected[name].items())}
-                for name in sorted(collected, key=lambda name: (
-                    STAGE_NAMES.index(name) if name in STAGE_NAMES else len(STAGE_NAMES), name))}
+                for name in sorted(collected, key=lambda node: (
+                    STAGE_NAMES.index(node) if node in STAGE_NAMES else len(STAGE_NAMES), node))}
 
     def publish(self, swing_rad: float) -> Tuple[int, float]:
         """Publish a frame's inputs; return when the joint state went [ns] and its stamp [s]."""
