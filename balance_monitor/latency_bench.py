@@ -50,6 +50,7 @@ from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
 from balance_monitor.parameter_file import read_parameter_file
 from balance_monitor.polygon import PolygonComputer
+from balance_monitor.qos import LATCHED_QOS
 from balance_monitor.robot_model import RobotModel, RobotModelError
 from balance_monitor.robots import talos_urdf
 from balance_monitor.stop_signals import stop_requests
@@ -63,7 +64,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, String
@@ -124,9 +125,7 @@ class _Feeder:
         self.node = Node('latency_feeder', context=context)
         self.executor = EventsExecutor(context=context)
         self.executor.add_node(self.node)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.description = self.node.create_publisher(String, 'robot_description', latched)
+        self.description = self.node.create_publisher(String, 'robot_description', LATCHED_QOS)
         self.joint_states = self.node.create_publisher(JointState, 'joint_states', 10)
         # The type the estimator's configuration says (an Odometry's pose is its pose's).
         self.base_pose_class = BASE_POSE_CLASSES[base_pose_type]
