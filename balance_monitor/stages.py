@@ -327,7 +327,8 @@ class SolverStage(WeightedStage):
 
     :param solver: the Chebyshev solver (kept: warm-started between frames).
     :param max_solve_rate_hz: largest rate of the solves, by the contacts' stamps, but for a
-        change of the active contacts, solved at once (0: every contact set) [Hz].
+        change of the active contacts and the first contacts after the first ``com``, solved at
+        once (0: every contact set) [Hz].
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str, solver: ChebyshevSolver,
@@ -338,7 +339,8 @@ class SolverStage(WeightedStage):
         self.solve_rate = RateLimit(max_solve_rate_hz)
         self.reference_m: Optional[np.ndarray] = None
         self.result: Optional[ChebyshevResult] = None
-        self._solved_names: Optional[tuple] = None
+        # (active contact names, whether a reference CoM was known) at the last solve.
+        self._solved_set: Optional[tuple] = None
 
     def on_com(self, data: bytes) -> List[Output]:
         """Keep the measured CoM (a serialized PointStamped) as the next solve's reference."""
@@ -352,16 +354,16 @@ class SolverStage(WeightedStage):
         Before the first ``com`` (the reference that makes the target unique, and its height)
         only the radii are published: they do not depend on it. Contacts that come sooner after
         the last solve than ``max_solve_rate`` allows give nothing, unless the active contacts
-        changed.
+        changed or they are the first since the first ``com`` (the first target).
         """
         read = self._read_contacts(data)
         if read is None:
             return []
         stamp, contacts, mass_kg, gravity_mps2 = read
-        names = tuple(contact.name for contact in contacts)
-        if self.solve_rate.held_back(stamp.seconds, due=names != self._solved_names):
+        solved_set = (tuple(contact.name for contact in contacts), self.reference_m is not None)
+        if self.solve_rate.held_back(stamp.seconds, due=solved_set != self._solved_set):
             return []
-        self._solved_names = names
+        self._solved_set = solved_set
         reference = self.reference_m
         if reference is None:
             reference = centroid_m(contacts) if contacts else np.zeros(3)

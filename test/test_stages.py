@@ -461,6 +461,24 @@ def test_max_solve_rate_solves_at_most_that_rate_but_a_new_contact_set_at_once()
     assert solved(0.502) and solved(0.504)
 
 
+def test_max_solve_rate_gives_the_first_target_at_once():
+    # Before the first com only the radii come; the contacts after it must not wait a period
+    # for the target.
+    stage = build_solver_stage(FACTORY, {**read_parameter_file(TALOS_CONFIG, 'chebyshev_solver'),
+                                         'mass': 90.0, 'max_solve_rate': 100.0}.__getitem__)
+    feet = [Contact(name, (0.0, y_m, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)
+            for name, y_m in (('left', 0.1), ('right', -0.1))]
+
+    def outputs(seconds: float) -> list:
+        return sorted(dict(stage.on_contacts(contacts_to_cloud(
+            Stamp.from_seconds(seconds), 'world', feet, range(len(feet))))))
+    radii = ['chebyshev/com_radius', 'chebyshev/radius']
+    assert outputs(1.0) == radii and outputs(1.002) == []
+    stage.on_com(point_stamped_cdr(Stamp.from_seconds(1.002), 'world', (0.01, 0.0, 0.87)))
+    assert outputs(1.004) == [*radii, 'com_target']
+    assert outputs(1.006) == [] and outputs(1.014) == [*radii, 'com_target']
+
+
 def test_absurd_but_finite_contacts_are_answered_never_raised_on():
     """
     Fuzzed contacts (sizes of 1e-300 m, frictions of 1e300, poses 1e12 m away) and CoMs.
