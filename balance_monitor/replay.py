@@ -143,14 +143,16 @@ class Timeline:
     """
     Per-frame series of a replay (times in seconds from the bag's first message, in order).
 
+    :ivar contact_count: the number of active contacts (every frame: each ``contacts``).
     :ivar margin: margin [m] of the measured CoM (frames with a region).
-    :ivar target_margin: margin [m] of the target (frames with a region and a target).
-    :ivar com_radius: r_com [m] (every frame the solver answered).
+    :ivar target_margin: margin [m] of the target (solves with a region and a target).
+    :ivar com_radius: r_com [m] (every solve: each frame, unless ``max_solve_rate`` is set).
     :ivar solve_us: Chebyshev solve time [us].
     :ivar contact_sets: (t, active contact names) at each change.
     :ivar snapshots: the instants to draw.
     """
 
+    contact_count: Series = field(default_factory=Series)
     margin: Series = field(default_factory=Series)
     target_margin: Series = field(default_factory=Series)
     com_radius: Series = field(default_factory=Series)
@@ -463,6 +465,7 @@ class Replay:
         elif topic == 'contacts':
             names = tuple(contact_name(index, self.names)
                           for index in read_contacts(message).indices)
+            timeline.contact_count.append(time_s, len(names))
             if not timeline.contact_sets or timeline.contact_sets[-1][1] != names:
                 timeline.contact_sets.append((time_s, names))
 
@@ -514,7 +517,7 @@ class Replay:
         """Build the summary of the run (fields described in the README)."""
         timeline = self.timeline
         margins, times = timeline.margin.values, timeline.margin.times_s
-        frames_s = timeline.com_radius.times_s   # the solver answers every frame
+        frames_s = timeline.contact_count.times_s
         target_margins = timeline.target_margin.values
         radii = timeline.com_radius.at(timeline.target_margin.times_s)
         inside = (target_margins > 0.0) & ~np.isnan(radii)

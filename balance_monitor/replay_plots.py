@@ -53,7 +53,8 @@ def _time_series(path: Path, timeline, thin_margin_m: float) -> None:
     figure, (margins, solve) = plt.subplots(2, 1, figsize=(10.0, 6.5), dpi=110, sharex=True,
                                             gridspec_kw={'height_ratios': [3, 1]})
     try:
-        frames_s = timeline.com_radius.times_s   # the solver answers every frame
+        frames_s = timeline.contact_count.times_s
+        solves_s = timeline.com_radius.times_s   # every frame but with max_solve_rate
         end_s = frames_s[-1] if len(frames_s) else 0.0
         sets = timeline.contact_sets
         colours = {}
@@ -64,12 +65,13 @@ def _time_series(path: Path, timeline, thin_margin_m: float) -> None:
             margins.axvspan(start_s, stop_s, color=colour, alpha=0.12,
                             label=label if label not in margins.get_legend_handles_labels()[1]
                             else None)
-        # At every frame, NaN where there was no region: the lines break there.
+        # At every frame (the target's at every solve), NaN where there was no region: the
+        # lines break there.
         margins.plot(frames_s, timeline.margin.at(frames_s), color=MEASURED_COLOUR,
                      label='margin of the measured CoM')
-        margins.plot(frames_s, timeline.target_margin.at(frames_s), color=TARGET_COLOUR,
+        margins.plot(solves_s, timeline.target_margin.at(solves_s), color=TARGET_COLOUR,
                      label='margin of the CoM target')
-        margins.plot(frames_s, timeline.com_radius.values, color=TARGET_COLOUR, linestyle='--',
+        margins.plot(solves_s, timeline.com_radius.values, color=TARGET_COLOUR, linestyle='--',
                      label='r_com (guaranteed radius)')
         margins.axhline(0.0, color='black', linewidth=0.8)
         margins.axhline(thin_margin_m, color='tab:red', linewidth=0.8, linestyle=':',
