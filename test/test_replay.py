@@ -132,10 +132,20 @@ def test_replay_round_trip_writes_every_output_with_input_stamps(single_support,
         'metadata.yaml', 'out.mcap' if storage == 'mcap' else 'out.db3']
     assert not list(tmp_path.glob('.out.partial-*'))
     frames = int(4.0 * RATE_HZ)
-    for topic in ('contacts', 'com', 'chebyshev/radius', 'chebyshev/com_radius'):
+    for topic in ('contacts', 'com'):
         assert report['topics'][topic] == frames
     assert report['topics']['region/markers'] < frames / 5   # throttled to 30 Hz
     joint_times = [t for t, _ in read_outputs(source, 'joint_states')]
+    # The bundled max_solve_rate, 100 Hz: at 250 Hz a solve every second or third frame (the
+    # period less half a frame's interval), but the first frame's (no com yet: radii only) and
+    # the next (the first target) both.
+    solves_ns = [t for t, _ in read_outputs(out, 'chebyshev/radius')]
+    assert solves_ns[:2] == joint_times[:2] and set(solves_ns) <= set(joint_times)
+    assert report['topics']['chebyshev/com_radius'] == len(solves_ns) == \
+        report['topics']['com_target'] + 1
+    gaps_s = np.diff(solves_ns[1:]) * 1e-9
+    assert gaps_s.min() > 1.0 / 100.0 - 0.5 / RATE_HZ - 1e-6
+    assert gaps_s.max() < 1.0 / 100.0 + 1.0 / RATE_HZ + 1e-6
     contacts = read_outputs(out, 'contacts')
     assert [t for t, _ in contacts] == joint_times
     for time_ns, message in contacts[::97]:
