@@ -12,7 +12,9 @@ latency inside the nodes from above. The feeder spins the nodes' executor (Event
 with rclpy's SingleThreadedExecutor, its own dispatch added ~1 ms to the measured p99. The arm
 rises monotonically, so the margin falls monotonically: each received margin is matched to its
 joint state by value (the margins are precomputed with the core), and a joint state without a
-margin counts as dropped. Also printed: the CPU time of the node processes, in % of one core.
+margin counts as dropped. Also printed: the CPU time of the node processes, in % of one core,
+and, above the table, the file's rates: the estimator's ``max_rate`` and the solver's
+``max_solve_rate`` (the bundled file's solves come at most at 100 Hz).
 
 With ``pin``, the feeder keeps the first CPU this process may use and the nodes get the others,
 as a robot's computer keeps a core for them: the nodes then share no core's caches with the
@@ -44,7 +46,7 @@ import time
 from typing import Callable, Dict, Iterable, List, Set, Tuple
 
 from balance_monitor.config import (ALWAYS, contact_candidates, ESTIMATOR_PARAMETERS,
-                                    STAGE_NAMES, stage_values)
+                                    SOLVER_PARAMETERS, STAGE_NAMES, stage_values)
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
@@ -285,20 +287,27 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
     :param pin: the feeder on one CPU, the nodes on the others (see the module).
     :param stall_ms: stop the nodes this long once a second [ms] (0: never; see the module).
     :param handler_timing: time the nodes' handlers (see the module).
-    :return: figures: latency p50/p99/max [ms], sent, dropped, CPU [% of one core], the
-        CPUs the feeder and the nodes ran on (``feeder_cpus``, ``node_cpus``: None unpinned),
+    :return: figures: the file and its ``max_rate_hz`` and ``max_solve_rate_hz``, latency
+        p50/p99/max [ms], sent, dropped, CPU [% of one core], the CPUs the feeder and the nodes
+        ran on (``feeder_cpus``, ``node_cpus``: None unpinned),
         the stalls made (``stalls``, each ``stall_ms`` long) and, with ``handler_timing``,
         ``handler_cpu_us``: node -> input topic -> CPU time in its handler [µs a message].
     :raises LatencyBenchError: a configuration of another robot (the benchmark feeds the
         Talos; said before any node starts), a node ended (its reason on its standard
         error), none answered within 30 s, or ``pin`` with fewer than two CPUs.
-    :raises ConfigError: an invalid estimator parameter read here (before any node starts).
+    :raises ConfigError: an invalid estimator parameter or ``max_solve_rate``, read here
+        (before any node starts).
     :raises KeyboardInterrupt: at SIGINT or SIGTERM, once the nodes are stopped.
     """
     urdf = talos_urdf()
     model = RobotModel(urdf)
     lookup = read_parameter_file(config, 'contact_estimator').__getitem__
-    base_pose_type = stage_values(ESTIMATOR_PARAMETERS, lookup)['base_pose_type']
+    estimator_values = stage_values(ESTIMATOR_PARAMETERS, lookup)
+    base_pose_type = estimator_values['base_pose_type']
+    # The solver's other parameters are the node's to check (it says what is wrong, and ends).
+    max_solve_rate_hz = stage_values(
+        [spec for spec in SOLVER_PARAMETERS if spec.name == 'max_solve_rate'],
+        read_parameter_file(config, 'chebyshev_solver').__getitem__)['max_solve_rate']
     try:   # now, not after the nodes waited 30 s for a model of their robot
         ContactEstimator(model, contact_candidates(lookup), 1.0)
     except RobotModelError as error:
@@ -371,7 +380,9 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
                                          expected_margins_m(urdf, config, swings),
                                          MATCH_TOLERANCE_M)
     return {'layout': layout, 'rate_hz': rate_hz, 'duration_s': duration_s,
-            'sent': count, 'dropped': count - len(latencies),
+            'config': str(config), 'max_rate_hz': estimator_values['max_rate'],
+            'max_solve_rate_hz': max_solve_rate_hz, 'sent': count,
+            'dropped': count - len(latencies),
             'cpu_percent_of_one_core': 100.0 * cpu_s / wall_s, **_percentiles_ms(latencies),
             'feeder_cpus': sorted(feeder_cpus) if pin else None,
             'node_cpus': sorted(ran_on) if pin else None, 'stall_ms': stall_ms,
@@ -401,10 +412,20 @@ def _matched_latencies_s(arrivals: List[tuple], sent_ns: List[int], expected: np
     return latencies
 
 
+def _rates(row: dict) -> str:
+    """Say what a row's file makes of its input rate."""
+    def at_most(rate_hz: float, every: str) -> str:
+        return f'at most at {rate_hz:g} Hz' if rate_hz and rate_hz < row['rate_hz'] else every
+    return (f"{row['config']}, fed at {row['rate_hz']:g} Hz: outputs "
+            f"{at_most(row['max_rate_hz'], 'at every joint state')} (max_rate), solves "
+            f"{at_most(row['max_solve_rate_hz'], 'at every frame')} (max_solve_rate)")
+
+
 def format_latency(rows: List[dict]) -> str:
-    """Return the figures as a table."""
-    lines = [f'{"layout":<40} {"p50 ms":>8} {"p99 ms":>8} {"max ms":>8} {"sent":>6} '
-             f'{"dropped":>7} {"CPU %":>6}']
+    """Return the figures as a table, under what the nodes' file makes of the input rate."""
+    lines = list(dict.fromkeys(_rates(row) for row in rows))
+    lines.append(f'{"layout":<40} {"p50 ms":>8} {"p99 ms":>8} {"max ms":>8} {"sent":>6} '
+                 f'{"dropped":>7} {"CPU %":>6}')
     for row in rows:
         layout = ', '.join([row['layout']] + (
             [f'CPU {",".join(map(str, row["node_cpus"]))}'] if row['node_cpus'] else []) + (

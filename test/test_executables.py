@@ -334,15 +334,35 @@ def test_handler_times_say_what_each_node_spends_on_each_input():
         ('balance_region', ['chebyshev/com_radius', 'com', 'com_target', 'contacts'])]
     assert all(0.0 < value < 1e5 for times in row['handler_cpu_us'].values()
                for value in times.values())
-    # The solve is the largest of the solver's handlers, by far.
+    # The contacts' handler, with the solve (every fifth: the bundled file's 100 Hz), is the
+    # largest of the solver's, by far.
     solver = row['handler_cpu_us']['chebyshev_solver']
     assert solver['contacts'] > 3.0 * solver['com']
     table = format_latency([row]).splitlines()
-    assert table[2] == ("monitor: CPU in each input's handler, µs a message (median of the "
+    assert Path(row['config']).read_text() == TALOS_CONFIG.read_text()
+    assert table[0] == (f'{row["config"]}, fed at 500 Hz: outputs at every joint state '
+                        '(max_rate), solves at most at 100 Hz (max_solve_rate)')
+    assert table[3] == ("monitor: CPU in each input's handler, µs a message (median of the "
                         'reports while feeding)')
     solver_line = next(line for line in table if line.startswith('  chebyshev_solver: '))
     assert solver_line == (f'  chebyshev_solver: com {solver["com"]:.1f}, contacts '
                            f'{solver["contacts"]:.1f} (sum {sum(solver.values()):.1f})')
+
+
+def test_the_latency_table_says_what_the_file_makes_of_the_input_rate():
+    row = {'layout': 'monitor', 'rate_hz': 500.0, 'config': 'fast.yaml', 'max_rate_hz': 250.0,
+           'max_solve_rate_hz': 0.0, 'node_cpus': None, 'stalls': 0, 'p50_ms': 1.0,
+           'p99_ms': 2.0, 'max_ms': 3.0, 'sent': 10, 'dropped': 0,
+           'cpu_percent_of_one_core': 30.0}
+    # A rate at or above the input's holds nothing back. The layouts of one run share a line.
+    table = format_latency([row, {**row, 'layout': 'three_processes'},
+                            {**row, 'max_rate_hz': 0.0, 'max_solve_rate_hz': 500.0}])
+    assert table.splitlines()[:2] == [
+        'fast.yaml, fed at 500 Hz: outputs at most at 250 Hz (max_rate), solves at every frame '
+        '(max_solve_rate)',
+        'fast.yaml, fed at 500 Hz: outputs at every joint state (max_rate), solves at every '
+        'frame (max_solve_rate)']
+    assert table.splitlines()[2].startswith('layout ') and len(table.splitlines()) == 6
 
 
 def test_the_traffic_baseline_says_what_it_lacks(tmp_path):
