@@ -171,6 +171,13 @@ CONTACT_PARAMETERS = (
           'least time a contact keeps its state after a switch', 's', 0.0, 60.0),
 )
 
+# The region keeps its polygon, and the solver (with max_solve_rate) its last solve, while the
+# contacts move less than this.
+CONTACT_TOLERANCE = _spec(
+    'contact_tolerance', 1e-3, 'double',
+    'contacts moving less than this keep the polygon and, with max_solve_rate, the last solve '
+    '(positions [m], orientations [rad])', 'm', 0.0, 0.1)
+
 SOLVER_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (
     _spec('solver', 'daqp', 'string', "QP backend: 'daqp', 'highs' or 'osqp'", read_only=True),
     _spec('radius_tolerance', 1e-4, 'double',
@@ -178,17 +185,17 @@ SOLVER_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (
           9.99e-4),
     _spec('max_solve_rate', 0.0, 'double',
           "largest rate of the solves, by the contacts' stamps: contacts sooner after the last "
-          'solve give no target or radii, unless the active contacts changed (0: every '
-          'contact set; the margins keep their rate)', 'Hz', 0.0, 10000.0),
+          'solve give no target or radii, unless the active contacts changed or moved more '
+          'than contact_tolerance (0: every contact set; the margins keep their rate)', 'Hz',
+          0.0, 10000.0),
+    CONTACT_TOLERANCE,
 )
 
 REGION_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (
     _spec('solver', 'daqp', 'string', "LP backend: 'daqp', 'highs' or 'osqp'", read_only=True),
     _spec('precision', 1e-3, 'double', 'polygon precision (outer-apex distance)', 'm', 1e-5,
           0.1),
-    _spec('contact_tolerance', 1e-3, 'double',
-          'contacts moving less than this keep the polygon (positions [m], orientations [rad])',
-          'm', 0.0, 0.1),
+    CONTACT_TOLERANCE,
     _spec('markers_rate', 30.0, 'double', 'rate of region/markers', 'Hz', 0.1, 1000.0),
 )
 # Each node's top-level parameters (the estimator declares CONTACT_PARAMETERS per contact too).

@@ -30,7 +30,7 @@ from balance_monitor.margin import Margin
 from balance_monitor.output_rate import RateLimit
 from balance_monitor.polygon import (FEASIBLE as REGION_FEASIBLE, PolygonComputer,
                                      STATUS_UNBOUNDED)
-from balance_monitor.region_tracker import RegionTracker
+from balance_monitor.region_tracker import contact_sets_differ, RegionTracker
 from balance_monitor.robot_model import RobotModel, RobotModelError
 from msg_conversions.common import MessageError, read_point, require_frame
 from msg_conversions.contacts import contact_frames, contacts_to_cloud, read_contacts
@@ -326,21 +326,25 @@ class SolverStage(WeightedStage):
     chebyshev_solver: CoM target and radii of each contact set.
 
     :param solver: the Chebyshev solver (kept: warm-started between frames).
-    :param max_solve_rate_hz: largest rate of the solves, by the contacts' stamps, but for a
-        change of the active contacts and the first contacts after the first ``com``, solved at
-        once (0: every contact set) [Hz].
+    :param max_solve_rate_hz: largest rate of the solves, by the contacts' stamps, but for
+        contacts that changed since the last solve (one came or went, or one moved more than
+        ``contact_tolerance``) and the first contacts after the first ``com``, solved at once
+        (0: every contact set) [Hz].
+    :param contact_tolerance: see :func:`~balance_monitor.region_tracker.contact_sets_differ`.
     """
 
     def __init__(self, factory: MessageFactory, world_frame: str, solver: ChebyshevSolver,
-                 mass_kg: float, gravity_mps2: float, max_solve_rate_hz: float = 0.0):
+                 mass_kg: float, gravity_mps2: float, max_solve_rate_hz: float = 0.0,
+                 contact_tolerance: float = 0.0):
         """Start without a reference CoM."""
         super().__init__(factory, world_frame, mass_kg, gravity_mps2)
         self.solver = solver
         self.solve_rate = RateLimit(max_solve_rate_hz)
         self.reference_m: Optional[np.ndarray] = None
         self.result: Optional[ChebyshevResult] = None
-        # (active contact names, whether a reference CoM was known) at the last solve.
-        self._solved_set: Optional[tuple] = None
+        self.contact_tolerance = contact_tolerance
+        # (the contacts, whether a reference CoM was known) at the last solve.
+        self._solved: Optional[tuple] = None
 
     def on_com(self, data: bytes) -> List[Output]:
         """Keep the measured CoM (a serialized PointStamped) as the next solve's reference."""
@@ -353,17 +357,16 @@ class SolverStage(WeightedStage):
 
         Before the first ``com`` (the reference that makes the target unique, and its height)
         only the radii are published: they do not depend on it. Contacts that come sooner after
-        the last solve than ``max_solve_rate`` allows give nothing, unless the active contacts
-        changed or they are the first since the first ``com`` (the first target).
+        the last solve than ``max_solve_rate`` allows give nothing, unless they changed (see
+        :meth:`_changed_since_solve`).
         """
         read = self._read_contacts(data)
         if read is None:
             return []
         stamp, contacts, mass_kg, gravity_mps2 = read
-        solved_set = (tuple(contact.name for contact in contacts), self.reference_m is not None)
-        if self.solve_rate.held_back(stamp.seconds, due=solved_set != self._solved_set):
+        if self.solve_rate.held_back(stamp.seconds, due=self._changed_since_solve(contacts)):
             return []
-        self._solved_set = solved_set
+        self._solved = (contacts, self.reference_m is not None)
         reference = self.reference_m
         if reference is None:
             reference = centroid_m(contacts) if contacts else np.zeros(3)
@@ -386,6 +389,20 @@ class SolverStage(WeightedStage):
             self.health.update(WARN, f'{result.status}: {result.message}')
         return [('com_target', point_stamped_cdr(stamp, self.world_frame,
                                                  result.com_target_m))] + radii
+
+    def _changed_since_solve(self, contacts) -> bool:
+        """
+        Whether contacts need a solve whatever the rate: the last solve's answer is not theirs.
+
+        So it is when a contact came or went, or moved more than ``contact_tolerance`` (as the
+        region's polygon is recomputed), and at the first contacts after the first ``com`` (the
+        first target).
+        """
+        if not self.solve_rate.max_rate_hz or self._solved is None:
+            return True
+        solved_contacts, had_reference = self._solved
+        return had_reference != (self.reference_m is not None) or contact_sets_differ(
+            solved_contacts, contacts, self.contact_tolerance)
 
     def _radii(self, radius_n: float, com_radius_m: float) -> List[Output]:
         return [('chebyshev/radius', float64_cdr(radius_n)),
@@ -559,7 +576,8 @@ def build_solver_stage(factory: MessageFactory, lookup) -> SolverStage:
     values = stage_values(SOLVER_PARAMETERS, lookup)
     return SolverStage(factory, values['world_frame'],
                        ChebyshevSolver(values['solver'], values['radius_tolerance']),
-                       values['mass'], values['gravity'], values['max_solve_rate'])
+                       values['mass'], values['gravity'], values['max_solve_rate'],
+                       values['contact_tolerance'])
 
 
 def build_region_tracker(values: dict) -> RegionTracker:

@@ -37,8 +37,9 @@
     gravity: 9.81
     solver: daqp
     radius_tolerance: 0.0001
-    # The Chebyshev target and radii at most at this rate, a change of the active contacts
-    # at once; the margins keep the joint states' rate. 0: a solve for every contact set.
+    # The Chebyshev target and radii at most at this rate, contacts that came, went or moved
+    # more than contact_tolerance at once; the margins keep the joint states' rate. 0: a
+    # solve for every contact set.
     max_solve_rate: 100.0    # Hz
     precision: 0.001
     contact_tolerance: 0.001

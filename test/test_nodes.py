@@ -532,6 +532,8 @@ def test_invalid_parameter_update_is_rejected_and_changes_nothing(harness):
     assert not result.successful and 'max_solve_rate out of range' in result.reason
     assert solver.set_parameters([Parameter('max_solve_rate', value=100.0)])[0].successful
     assert solver.stage.solve_rate.max_rate_hz == 100.0
+    assert solver.set_parameters([Parameter('contact_tolerance', value=0.004)])[0].successful
+    assert solver.stage.contact_tolerance == 0.004
 
 
 def test_parameters_have_descriptors_with_units_and_ranges(harness):

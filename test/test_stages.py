@@ -479,6 +479,29 @@ def test_max_solve_rate_gives_the_first_target_at_once():
     assert outputs(1.006) == [] and outputs(1.014) == [*radii, 'com_target']
 
 
+def test_max_solve_rate_solves_contacts_that_moved_more_than_the_tolerance_at_once():
+    # The last solve's target and r_com are its contacts': a hand sliding on a wall, or a
+    # base estimate that drifts, moves them.
+    stage = build_solver_stage(FACTORY, {**read_parameter_file(TALOS_CONFIG, 'chebyshev_solver'),
+                                         'mass': 90.0, 'max_solve_rate': 100.0,
+                                         'contact_tolerance': 1e-3}.__getitem__)
+    stage.on_com(point_stamped_cdr(Stamp(1, 0), 'world', (0.01, 0.0, 0.87)))
+
+    def solved(seconds: float, left_x_m: float = 0.0, left_yaw_rad: float = 0.0) -> bool:
+        feet = [Contact('left', (left_x_m, 0.1, 0.0),
+                        (0.0, 0.0, np.sin(left_yaw_rad / 2.0), np.cos(left_yaw_rad / 2.0)),
+                        0.7, 0.1, 0.05, 1500.0),
+                Contact('right', (0.0, -0.1, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)]
+        return bool(stage.on_contacts(contacts_to_cloud(Stamp.from_seconds(seconds), 'world',
+                                                        feet, range(2))))
+    assert solved(1.0)
+    # Within the tolerance of the last solve's contacts, not once the drift passes it.
+    assert not solved(1.002, 0.0006) and not solved(1.004, -0.0009)
+    assert solved(1.006, 0.0011) and not solved(1.008, 0.0015)
+    assert solved(1.010, 0.0011, 0.0015) and not solved(1.012, 0.0011, 0.0015)
+    assert solved(1.020, 0.0011, 0.0015)   # the period, as before
+
+
 def test_absurd_but_finite_contacts_are_answered_never_raised_on():
     """
     Fuzzed contacts (sizes of 1e-300 m, frictions of 1e300, poses 1e12 m away) and CoMs.

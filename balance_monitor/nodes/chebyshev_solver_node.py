@@ -5,7 +5,8 @@ chebyshev_solver: the CoM target and the guaranteed CoM radius of each contact s
 
 Subscribes ``contacts`` and ``com`` (the measured CoM: the target is the near-optimal CoM
 closest to it) and ``robot_description`` (its mass counts while the ``mass`` parameter is 0). On
-every contact set it publishes ``com_target`` (PointStamped, the contacts' stamp),
+every contact set (with ``max_solve_rate``, at most that often, unless the contacts changed) it
+publishes ``com_target`` (PointStamped, the contacts' stamp),
 ``chebyshev/radius`` (r [N]) and ``chebyshev/com_radius`` (r_com [m], 0 when no guarantee
 holds). An infeasible set publishes both radii as 0 and no target. The work is
 :class:`balance_monitor.stages.SolverStage`'s.
@@ -47,10 +48,11 @@ class ChebyshevSolverNode(BalanceNode):
         stage_values(SOLVER_PARAMETERS, lookup)
 
     def apply_parameters(self) -> None:
-        """Take a new radius tolerance, mass, gravity or solve rate."""
+        """Take a new radius tolerance, mass, gravity, solve rate or contact tolerance."""
         self.stage.solver = ChebyshevSolver(self.value('solver'), self.value('radius_tolerance'))
         self.stage.set_weight(self.value('mass'), self.value('gravity'))
         self.stage.solve_rate.max_rate_hz = self.value('max_solve_rate')
+        self.stage.contact_tolerance = self.value('contact_tolerance')
 
 
 def main(args=None) -> int:
