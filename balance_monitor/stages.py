@@ -343,7 +343,7 @@ class SolverStage(WeightedStage):
         self.reference_m: Optional[np.ndarray] = None
         self.result: Optional[ChebyshevResult] = None
         self.contact_tolerance = contact_tolerance
-        # (the contacts, whether a reference CoM was known) at the last solve.
+        # (the contacts, (mass, gravity), whether a reference CoM was known) at the last solve.
         self._solved: Optional[tuple] = None
 
     def on_com(self, data: bytes) -> List[Output]:
@@ -364,9 +364,10 @@ class SolverStage(WeightedStage):
         if read is None:
             return []
         stamp, contacts, mass_kg, gravity_mps2 = read
-        if self.solve_rate.held_back(stamp.seconds, due=self._changed_since_solve(contacts)):
+        solved = (contacts, (mass_kg, gravity_mps2), self.reference_m is not None)
+        if self.solve_rate.held_back(stamp.seconds, due=self._changed_since_solve(solved)):
             return []
-        self._solved = (contacts, self.reference_m is not None)
+        self._solved = solved
         reference = self.reference_m
         if reference is None:
             reference = centroid_m(contacts) if contacts else np.zeros(3)
@@ -390,19 +391,22 @@ class SolverStage(WeightedStage):
         return [('com_target', point_stamped_cdr(stamp, self.world_frame,
                                                  result.com_target_m))] + radii
 
-    def _changed_since_solve(self, contacts) -> bool:
+    def _changed_since_solve(self, solved: tuple) -> bool:
         """
-        Whether contacts need a solve whatever the rate: the last solve's answer is not theirs.
+        Whether a solve is due whatever the rate: the last solve's answer is not for this one.
 
         So it is when a contact came or went, or moved more than ``contact_tolerance`` (as the
-        region's polygon is recomputed), and at the first contacts after the first ``com`` (the
-        first target).
+        region's polygon is recomputed), when m g changed, and at the first contacts after the
+        first ``com`` (the first target).
+
+        :param solved: ``(contacts, (mass, gravity), whether a reference CoM is known)``.
         """
         if not self.solve_rate.max_rate_hz or self._solved is None:
             return True
-        solved_contacts, had_reference = self._solved
-        return had_reference != (self.reference_m is not None) or contact_sets_differ(
-            solved_contacts, contacts, self.contact_tolerance)
+        contacts, weight, has_reference = solved
+        solved_contacts, solved_weight, had_reference = self._solved
+        return (weight, has_reference) != (solved_weight, had_reference) or \
+            contact_sets_differ(solved_contacts, contacts, self.contact_tolerance)
 
     def _radii(self, radius_n: float, com_radius_m: float) -> List[Output]:
         return [('chebyshev/radius', float64_cdr(radius_n)),

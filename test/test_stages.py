@@ -500,6 +500,8 @@ def test_max_solve_rate_solves_contacts_that_moved_more_than_the_tolerance_at_on
     assert solved(1.006, 0.0011) and not solved(1.008, 0.0015)
     assert solved(1.010, 0.0011, 0.0015) and not solved(1.012, 0.0011, 0.0015)
     assert solved(1.020, 0.0011, 0.0015)   # the period, as before
+    stage.set_weight(91.0, 9.81)   # so is a new m g
+    assert solved(1.022, 0.0011, 0.0015) and not solved(1.024, 0.0011, 0.0015)
 
 
 def test_absurd_but_finite_contacts_are_answered_never_raised_on():
