@@ -45,8 +45,8 @@ import threading
 import time
 from typing import Callable, Dict, Iterable, List, Set, Tuple
 
-from balance_monitor.config import (ALWAYS, contact_candidates, ESTIMATOR_PARAMETERS,
-                                    SOLVER_PARAMETERS, STAGE_NAMES, stage_values)
+from balance_monitor.config import (ALWAYS, contact_candidates, declared_spec,
+                                    ESTIMATOR_PARAMETERS, STAGE_NAMES, stage_values)
 from balance_monitor.contact_estimator import ContactEstimator
 from balance_monitor.margin import signed_distance_m
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
@@ -306,7 +306,7 @@ def run_latency(layout: str, duration_s: float, rate_hz: float, config: Path,
     base_pose_type = estimator_values['base_pose_type']
     # The solver's other parameters are the node's to check (it says what is wrong, and ends).
     max_solve_rate_hz = stage_values(
-        [spec for spec in SOLVER_PARAMETERS if spec.name == 'max_solve_rate'],
+        [declared_spec('chebyshev_solver', 'max_solve_rate')],
         read_parameter_file(config, 'chebyshev_solver').__getitem__)['max_solve_rate']
     try:   # now, not after the nodes waited 30 s for a model of their robot
         ContactEstimator(model, contact_candidates(lookup), 1.0)

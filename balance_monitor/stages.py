@@ -327,9 +327,9 @@ class SolverStage(WeightedStage):
 
     :param solver: the Chebyshev solver (kept: warm-started between frames).
     :param max_solve_rate_hz: largest rate of the solves, by the contacts' stamps, but for
-        contacts that changed since the last solve (one came or went, or one moved more than
-        ``contact_tolerance``) and the first contacts after the first ``com``, solved at once
-        (0: every contact set) [Hz].
+        contacts that changed since the last solve (one came or went or moved more than
+        ``contact_tolerance``, or m g changed) and the first contacts after the first ``com``,
+        solved at once (0: every contact set) [Hz].
     :param contact_tolerance: see :func:`~balance_monitor.region_tracker.contact_sets_differ`.
     """
 
