@@ -19,10 +19,10 @@ $(STAMP): requirements.txt constraints.txt setup.py setup.cfg
 	touch $@
 
 demo: $(STAMP)
-	ROS_DOMAIN_ID=76 $(ROS_ENV) $(BIN)/python -m balance_monitor.demo --out $(OUT)
+	ROS_DOMAIN_ID=76 $(ROS_ENV) $(BIN)/python -m balance_monitor.tools.demo --out $(OUT)
 
 scenarios: $(STAMP)
-	$(BIN)/python -m balance_monitor.scenario_demo --scenarios config/scenarios --out $(OUT)
+	$(BIN)/python -m balance_monitor.tools.scenario_demo --scenarios config/scenarios --out $(OUT)
 
 test: $(STAMP)
 	ROS_DOMAIN_ID=77 $(ROS_ENV) $(BIN)/python -m pytest -q test

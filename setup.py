@@ -30,7 +30,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'balance-monitor = balance_monitor.cli:main',
+            'balance-monitor = balance_monitor.cli.main:main',
             'contact_estimator = balance_monitor.nodes.contact_estimator_node:main',
             'chebyshev_solver = balance_monitor.nodes.chebyshev_solver_node:main',
             'balance_region = balance_monitor.nodes.balance_region_node:main',

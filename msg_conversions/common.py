@@ -10,7 +10,7 @@ messages work. Readers raise :class:`MessageError` naming the topic field that i
 from dataclasses import dataclass
 import math
 
-from balance_monitor.input_error import InputError
+from balance_monitor.core.errors import InputError
 from msg_conversions.factory import MessageFactory
 import numpy as np
 

@@ -25,7 +25,7 @@ import math
 import struct
 from typing import Optional, Sequence, Tuple
 
-from balance_monitor.contact import Contact, ContactError
+from balance_monitor.core.contact import Contact, ContactError
 from msg_conversions.cdr import CdrReader, CdrWriter
 from msg_conversions.common import MessageError, Stamp
 import numpy as np

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import math
 from typing import NamedTuple, Optional, Sequence, Tuple
 
-from balance_monitor.contact import Contact
-from balance_monitor.polygon import EquilibriumPolygon
+from balance_monitor.core.contact import Contact
+from balance_monitor.core.polygon import EquilibriumPolygon
 from msg_conversions.cdr import CdrWriter
 from msg_conversions.common import header, Stamp
 from msg_conversions.factory import MessageFactory

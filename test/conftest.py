@@ -4,8 +4,8 @@
 
 from pathlib import Path
 
-from balance_monitor.contact import Contact
-from balance_monitor.scenario import load_scenario
+from balance_monitor.core.contact import Contact
+from balance_monitor.core.scenario import load_scenario
 import numpy as np
 import pytest
 

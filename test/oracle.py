@@ -10,7 +10,7 @@ about the world origin and no normalisation. Both differ in construction from th
 
 import math
 
-from balance_monitor.wrench_cone import span_generators, wrench_cone
+from balance_monitor.core.wrench_cone import span_generators, wrench_cone
 import numpy as np
 from scipy.optimize import linprog
 

@@ -12,9 +12,9 @@ feet loaded through their ankle force-torque sensors.
 import time
 
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
-from balance_monitor.parameter_file import read_parameter_file
-from balance_monitor.qos import LATCHED_QOS
-from balance_monitor.robots import talos_urdf
+from balance_monitor.nodes.qos import LATCHED_QOS
+from balance_monitor.params.parameter_file import read_parameter_file
+from balance_monitor.robot.robots import talos_urdf
 from conftest import REPOSITORY
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PolygonStamped, PoseArray, WrenchStamped

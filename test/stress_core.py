@@ -22,10 +22,10 @@ import collections
 import math
 import sys
 
-from balance_monitor.chebyshev import ChebyshevSolver
-from balance_monitor.contact import centroid_m, Contact
-from balance_monitor.margin import signed_distance_m
-from balance_monitor.polygon import PolygonComputer
+from balance_monitor.core.chebyshev import ChebyshevSolver
+from balance_monitor.core.contact import centroid_m, Contact
+from balance_monitor.core.margin import signed_distance_m
+from balance_monitor.core.polygon import PolygonComputer
 from conftest import quaternion, random_contact_set
 import numpy as np
 from oracle import is_balanced, turns_left_at_every_vertex

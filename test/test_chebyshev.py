@@ -5,14 +5,15 @@
 import math
 import re
 
-from balance_monitor import chebyshev, qp_backends
-from balance_monitor.bench import scene
-from balance_monitor.chebyshev import ChebyshevSolver
-from balance_monitor.com_radius import LEAST_NORM_REDISTRIBUTION, NO_BOUND, SURFACE_MOMENT_SHARE
-from balance_monitor.contact import Contact
-from balance_monitor.margin import signed_distance_m
-from balance_monitor.polygon import PolygonComputer
-from balance_monitor.qp_backends import SOLVER_NAMES
+from balance_monitor.core import chebyshev, qp_backends
+from balance_monitor.core.chebyshev import ChebyshevSolver
+from balance_monitor.core.com_radius import (LEAST_NORM_REDISTRIBUTION, NO_BOUND,
+                                             SURFACE_MOMENT_SHARE)
+from balance_monitor.core.contact import Contact
+from balance_monitor.core.margin import signed_distance_m
+from balance_monitor.core.polygon import PolygonComputer
+from balance_monitor.core.qp_backends import SOLVER_NAMES
+from balance_monitor.tools.bench import scene
 from conftest import quaternion, RADIUS_STAGE_CYCLES_500_KG, random_contact_set
 import numpy as np
 from oracle import is_balanced, optimal_radius_n, radius_at_com_n

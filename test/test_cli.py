@@ -9,7 +9,7 @@ import re
 import subprocess
 import sys
 
-from balance_monitor.cli import main
+from balance_monitor.cli.main import main
 from conftest import REPOSITORY, SCENARIO_DIR
 import pytest
 import yaml

@@ -5,7 +5,7 @@
 from pathlib import Path
 from typing import Iterable, Tuple
 
-from balance_monitor.compare import compare_margins
+from balance_monitor.bag.margin_agreement import compare_margins
 import numpy as np
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores

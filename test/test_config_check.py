@@ -11,9 +11,9 @@ are checked against those, and every kind of bad input by its message.
 import json
 import math
 
-from balance_monitor.cli import main
-from balance_monitor.config import bundled_config
-from balance_monitor.robots import robots_directory, TALOS_URDF
+from balance_monitor.cli.main import main
+from balance_monitor.params.specs import bundled_config
+from balance_monitor.robot.robots import robots_directory, TALOS_URDF
 import numpy as np
 import pinocchio as pin
 import pytest

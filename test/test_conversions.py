@@ -5,23 +5,23 @@
 import math
 import re
 
-from balance_monitor.config import (bundled_config, ConfigError, contact_candidates,
-                                    ESTIMATOR_PARAMETERS, ParameterFileError, SOLVER_PARAMETERS,
-                                    stage_values)
-from balance_monitor.contact import Contact
-from balance_monitor.contact_estimator import ContactSwitch
-from balance_monitor.parameter_file import ParameterFile, read_parameter_file
-from balance_monitor.polygon import PolygonComputer
-from balance_monitor.region_tracker import RegionTracker
-from balance_monitor.topic_names import namespace_name, resolve_topic
+from balance_monitor.core.contact import Contact
+from balance_monitor.core.polygon import PolygonComputer
+from balance_monitor.params.parameter_file import ParameterFile, read_parameter_file
+from balance_monitor.params.specs import (bundled_config, ConfigError, contact_candidates,
+                                          ESTIMATOR_PARAMETERS, ParameterFileError,
+                                          SOLVER_PARAMETERS, stage_values)
+from balance_monitor.params.topic_names import namespace_name, resolve_topic
+from balance_monitor.pipeline.region_tracker import RegionTracker
+from balance_monitor.robot.contact_estimator import ContactSwitch
 from conftest import quaternion
 from geometry_msgs.msg import PoseArray
 from msg_conversions.common import MessageError, Stamp
 from msg_conversions.contacts import (contact_frames, contacts_from_cloud, contacts_to_cloud,
                                       FLOAT_FIELDS, INDEX_FIELD, read_contacts)
 from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR,
-                                         handler_cpu_values, Health, OK,
-                                         read_handler_cpu_us, STALE, WARN)
+                                         handler_cpu_values, Health, OK, read_handler_cpu_us,
+                                         STALE, WARN)
 from msg_conversions.factory import RclpyFactory
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np

@@ -4,8 +4,8 @@
 
 import re
 
-from balance_monitor.contact import Contact
-from balance_monitor.equilibrium import build_equilibrium, ContactRangeError
+from balance_monitor.core.contact import Contact
+from balance_monitor.core.equilibrium import build_equilibrium, ContactRangeError
 from conftest import random_contact_set
 import numpy as np
 import pytest

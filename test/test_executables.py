@@ -12,15 +12,15 @@ import sys
 import threading
 import time
 
-from balance_monitor.cli import main
-from balance_monitor.config import ParameterFileError
-from balance_monitor.latency_bench import _Feeder, format_latency
-from balance_monitor.margin import signed_distance_m
+from balance_monitor.cli.main import main
+from balance_monitor.core.margin import signed_distance_m
+from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.nodes.base import ros_arguments
-from balance_monitor.parameter_file import read_config
-from balance_monitor.polygon import PolygonComputer
-from balance_monitor.robot_model import RobotModel
-from balance_monitor.robots import talos_urdf
+from balance_monitor.params.parameter_file import read_config
+from balance_monitor.params.specs import ParameterFileError
+from balance_monitor.robot.robot_model import RobotModel
+from balance_monitor.robot.robots import talos_urdf
+from balance_monitor.tools.latency_bench import _Feeder, format_latency
 from geometry_msgs.msg import PoseStamped
 from msg_conversions.contacts import contacts_from_cloud
 from nav_msgs.msg import Odometry
@@ -366,10 +366,10 @@ def test_the_latency_table_says_what_the_file_makes_of_the_input_rate():
 
 
 def test_the_traffic_baseline_says_what_it_lacks(tmp_path):
-    command = [sys.executable, '-m', 'balance_monitor.traffic_baseline']
+    command = [sys.executable, '-m', 'balance_monitor.tools.traffic_baseline']
     alone = subprocess.run(command, capture_output=True, text=True, timeout=60)
     assert (alone.returncode, alone.stderr) == (
-        2, 'usage: python -m balance_monitor.traffic_baseline CONFIG [--ros-args ...]\n')
+        2, 'usage: python -m balance_monitor.tools.traffic_baseline CONFIG [--ros-args ...]\n')
     missing = subprocess.run(command + [str(tmp_path / 'none.yaml')], capture_output=True,
                              text=True, timeout=60)
     assert (missing.returncode, missing.stderr) == (

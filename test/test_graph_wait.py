@@ -2,7 +2,8 @@
 # Copyright 2026 The balance_monitor authors
 """Waiting for the nodes' and a recorder's subscriptions before a bag is played into them."""
 
-from balance_monitor.graph_wait import await_subscriptions, expected_subscriptions, GraphNotReady
+from balance_monitor.tools.graph_wait import (await_subscriptions, expected_subscriptions,
+                                              GraphNotReady)
 from conftest import REPOSITORY
 import pytest
 import rclpy

@@ -11,15 +11,15 @@ import sys
 import threading
 import time
 
-from balance_monitor import bag_tools
-from balance_monitor.bag_tools import BagToolError, play, PlayStopped
-from balance_monitor.cli import main
-from balance_monitor.compare import compare_margins
-from balance_monitor.demo import AGREEMENT_TOLERANCE_M, RECORDED
-from balance_monitor.graph_wait import await_subscriptions, expected_subscriptions
-from balance_monitor.parameter_file import read_parameter_file
-from balance_monitor.recording import make_recording
-from balance_monitor.replay import Replay
+from balance_monitor.bag import play_record as bag_tools
+from balance_monitor.bag.margin_agreement import compare_margins
+from balance_monitor.bag.play_record import BagToolError, play, PlayStopped
+from balance_monitor.bag.recording import make_recording
+from balance_monitor.bag.replay import Replay
+from balance_monitor.cli.main import main
+from balance_monitor.params.parameter_file import read_parameter_file
+from balance_monitor.tools.demo import AGREEMENT_TOLERANCE_M, RECORDED
+from balance_monitor.tools.graph_wait import await_subscriptions, expected_subscriptions
 from conftest import REPOSITORY
 import pytest
 import rclpy
@@ -204,9 +204,9 @@ def test_a_stopped_demo_stops_its_nodes_with_130(tmp_path):
     out = tmp_path / 'out'
     truth = make_recording(out / 'recording', CONFIG, 'single_support', rate_hz=100.0)
     (out / 'recording_truth.json').write_text(json.dumps(truth))
-    process = subprocess.Popen([sys.executable, '-m', 'balance_monitor.demo', '--out', str(out)],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'balance_monitor.tools.demo', '--out', str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     # The recorder writes once it found the nodes' topics, ~1 s before play starts (the
     # demo waits that long once the graph is complete); the recording lasts 4 s.
     deadline = time.monotonic() + 60.0

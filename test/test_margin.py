@@ -4,8 +4,8 @@
 
 import warnings
 
-from balance_monitor.margin import margin, signed_distance_m
-from balance_monitor.polygon import EquilibriumPolygon
+from balance_monitor.core.margin import margin, signed_distance_m
+from balance_monitor.core.polygon import EquilibriumPolygon
 import numpy as np
 import pytest
 

@@ -6,10 +6,10 @@ import contextlib
 import math
 import time
 
-from balance_monitor.chebyshev import ChebyshevSolver
-from balance_monitor.margin import signed_distance_m
+from balance_monitor.core.chebyshev import ChebyshevSolver
+from balance_monitor.core.margin import signed_distance_m
+from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.nodes.monitor import NODE_CLASSES
-from balance_monitor.polygon import PolygonComputer
 from geometry_msgs.msg import PointStamped, PoseArray
 from msg_conversions.contacts import contacts_from_cloud
 from msg_conversions.diagnostics import read_handler_cpu_us

@@ -10,9 +10,9 @@ import types
 
 from ament_flake8.main import main_with_errors as flake8_main
 from ament_pep257.main import main as pep257_main
-from balance_monitor.config import (CONTACT_PARAMETERS, ESTIMATOR_PARAMETERS, REGION_PARAMETERS,
-                                    SOLVER_PARAMETERS)
-from balance_monitor.qos import LATCHED_QOS, OUTPUT_QOS
+from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS
+from balance_monitor.params.specs import (CONTACT_PARAMETERS, ESTIMATOR_PARAMETERS,
+                                          REGION_PARAMETERS, SOLVER_PARAMETERS)
 from catkin_pkg.package import parse_package
 from conftest import REPOSITORY
 import pytest

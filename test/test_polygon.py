@@ -4,11 +4,11 @@
 
 import math
 
-from balance_monitor.bench import scene
-from balance_monitor.chebyshev import ChebyshevSolver
-from balance_monitor.contact import centroid_m, Contact
-from balance_monitor.margin import margin, signed_distance_m
-from balance_monitor.polygon import PolygonComputer
+from balance_monitor.core.chebyshev import ChebyshevSolver
+from balance_monitor.core.contact import centroid_m, Contact
+from balance_monitor.core.margin import margin, signed_distance_m
+from balance_monitor.core.polygon import PolygonComputer
+from balance_monitor.tools.bench import scene
 from conftest import quaternion, random_contact_set
 import numpy as np
 from oracle import is_balanced, optimal_radius_n, turns_left_at_every_vertex

@@ -2,8 +2,8 @@
 # Copyright 2026 The balance_monitor authors
 """Each backend on small problems with known answers, including in-place updates."""
 
-from balance_monitor.qp_backends import (BOUNDS, COST, FAILED, INFINITY, make_backend, MATRIX,
-                                         OPTIMAL, QpProblem, SOLVER_NAMES)
+from balance_monitor.core.qp_backends import (BOUNDS, COST, FAILED, INFINITY, make_backend, MATRIX,
+                                              OPTIMAL, QpProblem, SOLVER_NAMES)
 import numpy as np
 import pytest
 

@@ -5,8 +5,8 @@
 from pathlib import Path
 import re
 
-from balance_monitor.cli import main
-from balance_monitor.robots import robots_directory, TALOS_URDF
+from balance_monitor.cli.main import main
+from balance_monitor.robot.robots import robots_directory, TALOS_URDF
 import pytest
 
 README = Path(__file__).resolve().parents[1] / 'README.md'

@@ -2,10 +2,10 @@
 # Copyright 2026 The balance_monitor authors
 """The recording generator is physically consistent (checked by independent computations)."""
 
-from balance_monitor import recording
-from balance_monitor.recording import (default_timeline, generate_frames,
-                                       interpolate_waypoints, SceneError, sensor_wrench,
-                                       TalosScene, write_recording)
+from balance_monitor.bag import recording
+from balance_monitor.bag.recording import (default_timeline, generate_frames,
+                                           interpolate_waypoints, SceneError, sensor_wrench,
+                                           TalosScene, write_recording)
 from conftest import REPOSITORY
 import numpy as np
 import pinocchio as pin

@@ -13,11 +13,11 @@ import subprocess
 import sys
 import time
 
-from balance_monitor.cli import main
-from balance_monitor.margin import margin
-from balance_monitor.recording import make_recording, TalosScene
-from balance_monitor.replay import intervals_below, Replay, ReplayError, Series
-from balance_monitor.stages import EstimatorStage
+from balance_monitor.bag.recording import make_recording, TalosScene
+from balance_monitor.bag.replay import intervals_below, Replay, ReplayError, Series
+from balance_monitor.cli.main import main
+from balance_monitor.core.margin import margin
+from balance_monitor.pipeline.stages import EstimatorStage
 from conftest import REPOSITORY
 import numpy as np
 import pytest
@@ -425,7 +425,7 @@ def replay_process(bag: Path, out: Path) -> subprocess.Popen:
     """Start ``balance-monitor replay`` in a process group of its own (as a shell job is)."""
     # Python leaves SIGINT ignored if its parent ignored it (a background CI job): handle it.
     command = ('import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); '
-               'from balance_monitor.cli import main; sys.exit(main(sys.argv[1:]))')
+               'from balance_monitor.cli.main import main; sys.exit(main(sys.argv[1:]))')
     return subprocess.Popen([sys.executable, '-c', command, 'replay', str(bag), '-o', str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)

@@ -10,10 +10,10 @@ and checked against the hull of what touches the ground (scipy): contacts, regio
 import math
 from xml.etree import ElementTree
 
-from balance_monitor.config import bundled_config
-from balance_monitor.parameter_file import read_config
-from balance_monitor.pipeline import Pipeline
-from balance_monitor.robots import robots_directory
+from balance_monitor.params.parameter_file import read_config
+from balance_monitor.params.specs import bundled_config
+from balance_monitor.pipeline.pipeline import Pipeline
+from balance_monitor.robot.robots import robots_directory
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import read_contacts
 from msg_conversions.factory import RosbagsFactory

@@ -7,10 +7,10 @@ import math
 import re
 from xml.etree import ElementTree
 
-from balance_monitor.config import ALWAYS, ContactCandidate, FORCE
-from balance_monitor.contact_estimator import ContactEstimator, EstimatorInputError
-from balance_monitor.robot_model import quaternion_xyzw, RobotModel, RobotModelError
-from balance_monitor.robots import robots_directory, TALOS_URDF, talos_urdf
+from balance_monitor.params.specs import ALWAYS, ContactCandidate, FORCE
+from balance_monitor.robot.contact_estimator import ContactEstimator, EstimatorInputError
+from balance_monitor.robot.robot_model import quaternion_xyzw, RobotModel, RobotModelError
+from balance_monitor.robot.robots import robots_directory, TALOS_URDF, talos_urdf
 import numpy as np
 import pinocchio as pin
 import pytest

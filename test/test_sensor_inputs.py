@@ -7,8 +7,8 @@ import warnings
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from msg_conversions.common import MessageError, Stamp
-from msg_conversions.sensor_inputs import (JointStateReader, read_odometry_pose,
-                                           read_pose_stamped, read_wrench_stamped)
+from msg_conversions.sensor_inputs import (JointStateReader, read_odometry_pose, read_pose_stamped,
+                                           read_wrench_stamped)
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest

@@ -12,12 +12,13 @@ health with the CoM outside; the region's markers.
 import math
 import re
 
-from balance_monitor.contact import Contact, ContactError
-from balance_monitor.input_error import InputError
-from balance_monitor.parameter_file import read_parameter_file
-from balance_monitor.robot_model import RobotModelError
-from balance_monitor.robots import talos_urdf
-from balance_monitor.stages import build_estimator_stage, build_region_stage, build_solver_stage
+from balance_monitor.core.contact import Contact, ContactError
+from balance_monitor.core.errors import InputError
+from balance_monitor.params.parameter_file import read_parameter_file
+from balance_monitor.pipeline.stages import (build_estimator_stage, build_region_stage,
+                                             build_solver_stage)
+from balance_monitor.robot.robot_model import RobotModelError
+from balance_monitor.robot.robots import talos_urdf
 from conftest import RADIUS_STAGE_CYCLES_500_KG
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts

@@ -2,8 +2,8 @@
 # Copyright 2026 The balance_monitor authors
 """The face form of each cone equals its span form (4 corners x 4 pyramid edges)."""
 
-from balance_monitor.contact import Contact
-from balance_monitor.wrench_cone import span_generators, wrench_cone
+from balance_monitor.core.contact import Contact
+from balance_monitor.core.wrench_cone import span_generators, wrench_cone
 import numpy as np
 import pytest
 from scipy.optimize import nnls

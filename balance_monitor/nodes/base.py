@@ -3,7 +3,7 @@
 """
 What the three nodes share: parameters from specs, validated updates, health on /diagnostics.
 
-Parameters are declared from :mod:`balance_monitor.config` specs, with descriptors that carry
+Parameters are declared from :mod:`balance_monitor.params.specs` specs, with descriptors that carry
 the unit and the range. An update is checked by the same functions that check start-up values,
 plus the node's own :meth:`BalanceNode.check_parameters`; an invalid update is rejected with
 its reason and changes nothing. Health is published at 1 Hz (with ``handler_timing``, with
@@ -22,13 +22,14 @@ import time
 import traceback
 from typing import Any, Callable, Dict, Iterable, List, NamedTuple, Optional, Sequence, Tuple
 
-from balance_monitor.config import check_value, ConfigError, declared_spec, ParameterSpec
-from balance_monitor.input_error import InputError
+from balance_monitor.core.errors import InputError
 from balance_monitor.nodes.local_bus import LocalBus
-from balance_monitor.parameter_file import declared_by_rclpy, no_such_parameter, ParameterFile
-from balance_monitor.qos import LATCHED_QOS, sensor_data_qos
-from balance_monitor.stages import Stage
-from balance_monitor.stop_signals import stop_requests
+from balance_monitor.nodes.qos import LATCHED_QOS, sensor_data_qos
+from balance_monitor.nodes.stop_signals import stop_requests
+from balance_monitor.params.parameter_file import (declared_by_rclpy, no_such_parameter,
+                                                   ParameterFile)
+from balance_monitor.params.specs import check_value, ConfigError, declared_spec, ParameterSpec
+from balance_monitor.pipeline.stages import Stage
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
 from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR,
@@ -95,7 +96,7 @@ def _type_reason(name: str, spec: ParameterSpec, text: str) -> str:
 
 class BalanceNode(Node):
     """
-    A balance_monitor node: a :class:`~balance_monitor.stages.Stage` behind DDS.
+    A balance_monitor node: a :class:`~balance_monitor.pipeline.stages.Stage` behind DDS.
 
     :param node_name: default node name.
     :param bus: in-process delivery to the other nodes of ``monitor`` (None: DDS only).
@@ -410,7 +411,7 @@ def warn_of_parameters(nodes: Sequence[BalanceNode], args: Sequence[str]) -> Non
 
     A misspelt parameter (``frition``) is dropped by rclpy without a word, and leaves its
     default in place: in a parameter file (see
-    :meth:`~balance_monitor.parameter_file.ParameterFile.warnings`) or a ``-p`` override.
+    :meth:`~balance_monitor.params.parameter_file.ParameterFile.warnings`) or a ``-p`` override.
     """
     logger = nodes[0].get_logger()
     arguments = ros_arguments(args)
@@ -433,7 +434,7 @@ def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:
     Spin nodes on one EventsExecutor until Ctrl-C or shutdown (the Jazzy entry-point pattern).
 
     SIGINT and SIGTERM end the spin between callbacks (see
-    :func:`~balance_monitor.stop_signals.stop_requests`), within ``SPIN_TIMEOUT_S``.
+    :func:`~balance_monitor.nodes.stop_signals.stop_requests`), within ``SPIN_TIMEOUT_S``.
 
     :param make_nodes: yields the nodes, built after ``rclpy.init``.
     :param name: the executable's name, for the start-up error.

@@ -5,8 +5,8 @@ Delivery between the nodes of one process (``monitor``) without a DDS round trip
 
 Every output is still published over DDS for other processes. Inside the process, a node's
 output goes straight to the handlers of the other nodes that subscribe to it, breadth first in
-order of publication — the order :class:`balance_monitor.pipeline.Pipeline` uses, so ``monitor``
-and the offline replay handle a frame identically. Topics are keyed by resolved name.
+order of publication — the order :class:`balance_monitor.pipeline.pipeline.Pipeline` uses, so
+``monitor`` and the offline replay handle a frame identically. Topics are keyed by resolved name.
 """
 
 from collections import deque
