@@ -1,0 +1,546 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+``balance-monitor sim SCENE --ros``: the simulation's sensors on DDS, the real nodes' answers.
+
+:class:`RosBridge` is a :class:`~balance_monitor.sim.run.Consumer`: it publishes every sensor
+frame with its ``/clock`` (the nodes run with ``use_sim_time``), then the sensors
+(``qos_profile_sensor_data``): each wrench topic of the monitor's configuration
+(WrenchStamped), ``base_pose`` (PoseStamped, the free joint: ground truth), ``com_commanded``
+(PointStamped, the IK's CoM) and ``joint_states`` last, as the offline consumer feeds them;
+``robot_description`` is latched (reliable, transient-local, depth 1), and so is the fall
+(``sim/fall``, JSON). It subscribes to what the nodes answer: ``com`` (stamped with the
+frame it is for), ``region/margin``, ``region/commanded_margin``, ``com_target`` (followed by
+``track_target`` scenes), ``chebyshev/com_radius``, ``contacts`` and ``region/polygon``, and
+fills a :class:`~balance_monitor.sim.trace.MonitorTrace` as the offline consumer does.
+
+Lock-step (the default): after publishing a frame it spins until the nodes have answered it
+(``com`` with the frame's stamp, then its margin, or a region that gives none), so the run
+goes as fast as the nodes keep up and they see every frame, as offline. A frame not answered
+within :data:`RESEND_S` is published again (a best-effort sample lost; the nodes' first frame,
+while they still build the robot's model); none within ``answer_timeout_s`` is an error.
+With ``lock_step=False`` (``--realtime``) it only publishes and takes what has come: the run
+is paced by the wall clock, and margins are placed on the frames through ``com``'s stamps.
+
+By default the bridge starts the nodes itself: ``monitor --ros-args --params-file <the
+scene's monitor_config> -p use_sim_time:=true``, in the bridge's namespace, with its topic
+remaps, and stops them at the end. ``start_nodes=False``: the user starts them (``ros2
+launch balance_monitor sim.launch.py``); the bridge waits for their subscriptions.
+"""
+
+from collections import deque
+import functools
+import os
+import signal
+import subprocess
+import sys
+import time
+from typing import Callable, Deque, Dict, List, Optional, Sequence
+
+from balance_monitor.core.polygon import EquilibriumPolygon, FEASIBLE, STATUS_INFEASIBLE
+from balance_monitor.nodes.base import rcl_reason, RCLError, shutdown_watchdog
+from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
+from balance_monitor.params.parameter_file import read_config
+from balance_monitor.params.specs import (ESTIMATOR_PARAMETERS, REGION_PARAMETERS,
+                                          stage_values)
+from balance_monitor.robot.robot_model import RobotModel
+from balance_monitor.sim.offline import fall_json, FALL_TOPIC, Recorder
+from balance_monitor.sim.run import StartInfo
+from balance_monitor.sim.scene import Scene, SceneError
+from balance_monitor.sim.simulation import Fall, SensorFrame
+from balance_monitor.sim.trace import MonitorTrace, Region
+from balance_monitor.tools.graph_wait import expected_subscriptions
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import (Point, PointStamped, PolygonStamped, Pose, PoseStamped,
+                               PoseWithCovariance, Quaternion, Vector3, Wrench, WrenchStamped)
+from msg_conversions.contacts import read_contacts
+from msg_conversions.serialized import read_float64, read_point_stamped
+from nav_msgs.msg import Odometry
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState, PointCloud2
+from std_msgs.msg import Float64, Header, String
+
+NODE_NAME = 'balance_monitor_sim'
+# Sensor samples kept by the publishers (sensor data's depth).
+SENSOR_DEPTH = 5
+# The nodes' answers are kept this deep here: none is lost while the bridge publishes.
+ANSWER_DEPTH = 100
+# A frame not answered this long is published again [s] (wall).
+RESEND_S = 0.5
+# The longest wait for one frame's answer [s]; the first frame's includes the nodes' start.
+ANSWER_TIMEOUT_S = 10.0
+FIRST_ANSWER_TIMEOUT_S = 60.0
+# The longest wait for the nodes' subscriptions [s]; when the user starts them, longer.
+GRAPH_TIMEOUT_S = 60.0
+EXTERNAL_GRAPH_TIMEOUT_S = 300.0
+# After the graph has every subscription, the endpoints' pairs must match too [s].
+SETTLE_S = 0.5
+# How long the nodes may take to stop at the end [s].
+STOP_TIMEOUT_S = 20.0
+# Spins of a frame without waiting (realtime): callbacks taken at most.
+NONBLOCKING_SPINS = 50
+# Not in lock-step, a frame goes into the trace this much simulated time later [s]: its
+# answers have come by then.
+REALTIME_LAG_S = 0.25
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       history=HistoryPolicy.KEEP_LAST)
+ANSWER_QOS = QoSProfile(depth=ANSWER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                        history=HistoryPolicy.KEEP_LAST)
+
+
+class BridgeError(RuntimeError):
+    """The nodes did not start or stopped answering; the message says which and why."""
+
+
+def _stamp_ns(seconds: float) -> int:
+    return int(round(seconds * 1e9))
+
+
+def _time(stamp_ns: int) -> Time:
+    return Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
+
+
+def _point(xyz) -> Point:
+    x, y, z = (float(value) for value in xyz)
+    return Point(x=x, y=y, z=z)
+
+
+def _vector(xyz) -> Vector3:
+    x, y, z = (float(value) for value in xyz)
+    return Vector3(x=x, y=y, z=z)
+
+
+def sensor_messages(frame: SensorFrame, commanded_com_m, world_frame: str,
+                    odometry: bool = False) -> list:
+    """
+    Return one frame's messages, ``(topic, message)`` in the order they are published.
+
+    Every header is stamped with the frame's simulated time: ``/clock``, the wrenches (each in
+    its sensor's frame), ``base_pose`` and ``com_commanded`` (world frame), ``joint_states``
+    (positions by URDF joint name).
+
+    :param commanded_com_m: the controller's CoM, world frame [m].
+    :param world_frame: the monitor's ``world_frame``.
+    :param odometry: ``base_pose`` as a nav_msgs/Odometry (the monitor's ``base_pose_type``).
+    """
+    stamp = _time(_stamp_ns(frame.stamp_s))
+    messages = [('/clock', Clock(clock=stamp))]
+    for topic, wrench in frame.wrenches.items():
+        messages.append((topic, WrenchStamped(
+            header=Header(stamp=stamp, frame_id=wrench.frame_id),
+            wrench=Wrench(force=_vector(wrench.force_n), torque=_vector(wrench.torque_nm)))))
+    x, y, z, w = (float(value) for value in frame.base_orientation_xyzw)
+    pose = Pose(position=_point(frame.base_position_m),
+                orientation=Quaternion(x=x, y=y, z=z, w=w))
+    world = Header(stamp=stamp, frame_id=world_frame)
+    messages.append(('base_pose', Odometry(header=world, child_frame_id='',
+                                           pose=PoseWithCovariance(pose=pose))
+                     if odometry else PoseStamped(header=world, pose=pose)))
+    messages.append(('com_commanded', PointStamped(header=world,
+                                                   point=_point(commanded_com_m))))
+    messages.append(('joint_states', JointState(
+        header=Header(stamp=stamp, frame_id=''), name=list(frame.joint_names),
+        position=[float(value) for value in frame.joint_positions_rad])))
+    return messages
+
+
+def node_arguments(ros_args: Sequence[str], namespace: str) -> List[str]:
+    """
+    Return the ``--ros-args`` the started nodes get from the bridge's command line.
+
+    The namespace (the bridge's, as resolved), the plain topic remaps and the log level;
+    not node-name remaps (``__node``: they would rename all three of ``monitor``), parameters
+    or remaps for a named node (``balance_monitor_sim:...``).
+    """
+    forwarded = [] if namespace == '/' else ['-r', f'__ns:={namespace}']
+    tokens = iter(ros_args)
+    ros_section = False
+    for token in tokens:
+        if token == '--ros-args':
+            ros_section = True
+        elif token == '--':
+            ros_section = False
+        elif ros_section and token in ('-r', '--remap'):
+            rule = next(tokens, '')
+            source = rule.partition(':=')[0]
+            if rule and not source.startswith('__') and ':' not in source:
+                forwarded += ['-r', rule]
+        elif ros_section and token == '--log-level':
+            forwarded += ['--log-level', next(tokens, 'info')]
+    if '--log-level' not in forwarded:
+        forwarded += ['--log-level', 'warn']
+    return forwarded
+
+
+# The nodes' outputs the bridge takes (a trace, a bag): topic -> (rclpy type, ROS type name).
+ANSWER_TYPES = {
+    'contacts': (PointCloud2, 'sensor_msgs/msg/PointCloud2'),
+    'com': (PointStamped, 'geometry_msgs/msg/PointStamped'),
+    'com_target': (PointStamped, 'geometry_msgs/msg/PointStamped'),
+    'chebyshev/radius': (Float64, 'std_msgs/msg/Float64'),
+    'chebyshev/com_radius': (Float64, 'std_msgs/msg/Float64'),
+    'region/polygon': (PolygonStamped, 'geometry_msgs/msg/PolygonStamped'),
+    'region/margin': (Float64, 'std_msgs/msg/Float64'),
+    'region/target_margin': (Float64, 'std_msgs/msg/Float64'),
+    'region/commanded_margin': (Float64, 'std_msgs/msg/Float64'),
+}
+MARGIN_TOPICS = ('region/margin', 'region/target_margin', 'region/commanded_margin')
+
+
+class _Answers:
+    """
+    What the nodes answered, placed on the frames by stamp [ns].
+
+    ``com`` carries its frame's stamp; ``region/margin`` (an unstamped Float64) belongs to the
+    ``com`` received last before it, as the region stage publishes it on that ``com``. The
+    other answers belong to the frame the bridge published last in lock-step (the nodes
+    answer one frame at a time, and some of a frame's answers come before its ``com``), else
+    to the last ``com``'s frame.
+    """
+
+    def __init__(self, lock_step: bool):
+        """Start with no answer."""
+        self.lock_step = lock_step
+        self.current_ns: Optional[int] = None   # the frame published last
+        self.last_com_ns: Optional[int] = None
+        # stamp [ns] -> topic -> value
+        self.by_stamp: Dict[int, Dict[str, object]] = {}
+        # A margin came after the last com.
+        self.margin_after_com = False
+        self.target_m: Optional[np.ndarray] = None
+        self.com_radius_m = 0.0
+        self.region: Optional[Region] = None
+        # The latest region gives no margin (it is empty).
+        self.region_empty = False
+
+    def owner(self, topic: str) -> Optional[int]:
+        """Return the stamp of the frame an answer on ``topic`` belongs to (None: none yet)."""
+        if topic == 'region/margin' or not self.lock_step:
+            return self.last_com_ns
+        return self.current_ns
+
+    def on_com(self, stamp_ns: int, com_m: np.ndarray) -> None:
+        """Take a ``com``: the frame it is stamped with is being answered."""
+        self.last_com_ns = stamp_ns
+        self.margin_after_com = False
+        self.by_stamp.setdefault(stamp_ns, {})['com'] = com_m
+
+    def on_margin(self, topic: str, value: float) -> None:
+        """Take one of the margins."""
+        stamp_ns = self.owner(topic)
+        if stamp_ns is not None:
+            self.by_stamp.setdefault(stamp_ns, {})[topic] = value
+        if topic == 'region/margin':
+            self.margin_after_com = True
+
+    def answered(self, stamp_ns: int) -> bool:
+        """Whether the nodes answered a frame: its com, then its margin or an empty region."""
+        return self.last_com_ns == stamp_ns and (self.margin_after_com or self.region_empty)
+
+
+class RosBridge:
+    """
+    The simulation's consumer on DDS (see the module's description).
+
+    :param scene: the scene (its ``monitor_config`` is the nodes' parameter file).
+    :param ros_args: the command line's ROS arguments (``--ros-args ...``): namespace, remaps.
+    :param start_nodes: start ``monitor`` (else the user starts the nodes).
+    :param lock_step: wait for each frame's answer (else only publish: ``--realtime``).
+    :param recorder: where the inputs and the nodes' answers are written (a
+        :class:`~balance_monitor.sim.offline.Recorder`), or None.
+    :param answer_timeout_s: the longest wait for a frame's answer [s].
+    :param log: prints a progress line (the nodes' start).
+    :raises SceneError: the monitor's parameter file is invalid.
+    """
+
+    def __init__(self, scene: Scene, ros_args: Sequence[str] = (), start_nodes: bool = True,
+                 lock_step: bool = True, recorder: Optional[Recorder] = None,
+                 answer_timeout_s: float = ANSWER_TIMEOUT_S,
+                 log: Callable[[str], None] = lambda line: None):
+        """Read the nodes' configuration (DDS is joined in :meth:`start`)."""
+        self.scene = scene
+        self.ros_args = list(ros_args)
+        self.start_nodes = start_nodes
+        self.lock_step = lock_step
+        self.recorder = recorder
+        self.answer_timeout_s = answer_timeout_s
+        self.log = log
+        try:
+            parameters = read_config(scene.monitor_config)
+            estimator = stage_values(ESTIMATOR_PARAMETERS,
+                                     parameters['contact_estimator'].__getitem__)
+            region = stage_values(REGION_PARAMETERS, parameters['balance_region'].__getitem__)
+        except ValueError as error:
+            raise SceneError(f'{scene.path.name}: monitor_config {scene.monitor_config}: '
+                             f'{error}') from None
+        self.world_frame = estimator['world_frame']
+        self.odometry = estimator['base_pose_type'] == 'odometry'
+        self.contact_names = tuple(parameters['contact_estimator'].get('contacts.names', ()))
+        self._gravity_mps2 = float(region['gravity'])
+        self._mass_kg = float(region['mass'])
+        self.trace = MonitorTrace()
+        self.answers = _Answers(lock_step)
+        self.timings_s = {'publish': 0.0, 'wait': 0.0, 'bag': 0.0}
+        self.resent = 0
+        self.frames = 0
+        self.context: Optional[Context] = None
+        self.node: Optional[Node] = None
+        self.executor: Optional[EventsExecutor] = None
+        self.nodes_process: Optional[subprocess.Popen] = None
+        self._publishers: Dict[str, object] = {}
+        self._contacts_data: Optional[bytes] = None
+        # Frames not yet in the trace (not in lock-step: their answers may still come).
+        self._pending: Deque[tuple] = deque()
+
+    # --- start ---------------------------------------------------------------------------
+
+    def start(self, info: StartInfo) -> None:
+        """
+        Join DDS, start the nodes (or wait for them), publish ``robot_description``.
+
+        :raises ValueError: ROS arguments rcl does not take (the message says which).
+        :raises BridgeError: the nodes did not come up.
+        """
+        self.context = Context()
+        try:
+            rclpy.init(args=['balance-monitor', *self.ros_args], context=self.context,
+                       signal_handler_options=SignalHandlerOptions.NO)
+        except RCLError as error:
+            self.context = None
+            raise ValueError(f'--ros-args: {rcl_reason(error)}') from None
+        self.node = Node(NODE_NAME, context=self.context)
+        self.executor = EventsExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        if not self._mass_kg:   # the nodes take it from robot_description, and so does this
+            self._mass_kg = RobotModel(info.urdf_xml).mass_kg
+        self._advertise(info)
+        namespace = self.node.get_namespace()
+        if self.start_nodes:
+            command = [sys.executable, '-c',
+                       'import sys; from balance_monitor.nodes.monitor import main; '
+                       'sys.exit(main())',
+                       '--ros-args', '--params-file', str(self.scene.monitor_config),
+                       '-p', 'use_sim_time:=true', *node_arguments(self.ros_args, namespace)]
+            # Its own process group: a Ctrl-C at the terminal is the bridge's to pass on.
+            self.nodes_process = subprocess.Popen(command, start_new_session=True)
+        started = time.monotonic()
+        self._await_graph(expected_subscriptions(self.scene.monitor_config, (), True,
+                                                 namespace))
+        self.log(f'live: the nodes subscribe after {time.monotonic() - started:.1f} s')
+        self._publish('robot_description', String(data=info.urdf_xml), 0)
+
+    def _advertise(self, info: StartInfo) -> None:
+        node, sensors = self.node, sensor_data_qos(SENSOR_DEPTH)
+        self._publishers['/clock'] = node.create_publisher(Clock, '/clock', CLOCK_QOS)
+        for geometry in info.scene.contact_geometries:
+            if geometry.wrench_topic:
+                self._publishers[geometry.wrench_topic] = node.create_publisher(
+                    WrenchStamped, geometry.wrench_topic, sensors)
+        self._publishers['base_pose'] = node.create_publisher(
+            Odometry if self.odometry else PoseStamped, 'base_pose', sensors)
+        self._publishers['com_commanded'] = node.create_publisher(PointStamped,
+                                                                  'com_commanded', OUTPUT_QOS)
+        self._publishers['joint_states'] = node.create_publisher(JointState, 'joint_states',
+                                                                 sensors)
+        self._publishers['robot_description'] = node.create_publisher(
+            String, 'robot_description', LATCHED_QOS)
+        self._publishers[FALL_TOPIC] = node.create_publisher(String, FALL_TOPIC, LATCHED_QOS)
+        for topic, (message_type, _) in ANSWER_TYPES.items():
+            node.create_subscription(
+                message_type, topic, functools.partial(self._on_answer, topic),
+                LATCHED_QOS if topic == 'region/polygon' else ANSWER_QOS, raw=True)
+
+    def _nodes_failed(self) -> Optional[str]:
+        process = self.nodes_process
+        if process is not None and process.poll() is not None:
+            return f'monitor ended with status {process.returncode}'
+        return None
+
+    def _await_graph(self, expected: Dict[str, int]) -> None:
+        """Spin until the nodes' subscriptions are in the graph, then SETTLE_S more."""
+        timeout_s = GRAPH_TIMEOUT_S if self.start_nodes else EXTERNAL_GRAPH_TIMEOUT_S
+        started = time.monotonic()
+        announced = self.start_nodes
+        while True:
+            failed = self._nodes_failed()
+            if failed:
+                raise BridgeError(f'the nodes did not start: {failed}')
+            found = {topic: self.node.count_subscribers(topic) for topic in expected}
+            short = sorted(topic for topic, count in expected.items() if found[topic] < count)
+            if not short:
+                break
+            waited_s = time.monotonic() - started
+            if waited_s > timeout_s:
+                raise BridgeError(f'after {timeout_s:g} s the nodes still do not subscribe to '
+                                  + ', '.join(f'{topic} ({found[topic]} of {expected[topic]})'
+                                              for topic in short))
+            if not announced and waited_s > 2.0:
+                announced = True
+                self.log(f'live: waiting for the nodes (monitor --ros-args --params-file '
+                         f'{self.scene.monitor_config} -p use_sim_time:=true) to subscribe '
+                         f'to {", ".join(short)}')
+            self.executor.spin_once(timeout_sec=0.05)
+        self._spin_for(SETTLE_S)
+
+    def _spin_for(self, duration_s: float) -> None:
+        deadline = time.monotonic() + duration_s
+        while (left := deadline - time.monotonic()) > 0.0:
+            self.executor.spin_once(timeout_sec=min(left, 0.05))
+
+    # --- answers -------------------------------------------------------------------------
+
+    def _on_answer(self, topic: str, data: bytes) -> None:
+        answers = self.answers
+        if topic == 'com':
+            reading = read_point_stamped(data, topic)
+            answers.on_com(reading.stamp.sec * 10**9 + reading.stamp.nanosec, reading.point_m)
+        elif topic in MARGIN_TOPICS:
+            answers.on_margin(topic, read_float64(data, topic))
+        elif topic == 'chebyshev/com_radius':
+            answers.com_radius_m = read_float64(data, topic)
+        elif topic == 'com_target':
+            answers.target_m = read_point_stamped(data, topic).point_m
+        elif topic == 'contacts':
+            self._contacts_data = data
+        elif topic == 'region/polygon':
+            self._on_polygon(deserialize_message(data, PolygonStamped))
+        if self.recorder is not None:
+            started = time.perf_counter()
+            owner = answers.owner(topic)
+            self.recorder.write_outputs(0 if owner is None else owner, [(topic, bytes(data))])
+            self.timings_s['bag'] += time.perf_counter() - started
+
+    def _on_polygon(self, message: PolygonStamped) -> None:
+        vertices = np.array([[point.x, point.y] for point in message.polygon.points],
+                            dtype=float).reshape(-1, 2)
+        self.answers.region_empty = len(vertices) == 0
+        contacts = ()
+        if self._contacts_data is not None:   # the contact set the polygon was computed for
+            contacts = read_contacts(self._contacts_data, self.contact_names).contacts
+        polygon = EquilibriumPolygon(FEASIBLE if len(vertices) else STATUS_INFEASIBLE,
+                                     vertices)
+        self.answers.region = Region(polygon, tuple(contacts), self._mass_kg,
+                                     self._gravity_mps2)
+
+    # --- frames --------------------------------------------------------------------------
+
+    def _publish(self, topic: str, message, stamp_ns: int) -> None:
+        publisher = self._publishers.get(topic)
+        if publisher is None:   # a wrench topic the scene's geometries did not name
+            publisher = self._publishers[topic] = self.node.create_publisher(
+                type(message), topic, sensor_data_qos(SENSOR_DEPTH))
+        publisher.publish(message)
+        if self.recorder is not None:
+            started = time.perf_counter()
+            self.recorder.write_input(topic, _type_name(message), stamp_ns,
+                                      serialize_message(message))
+            self.timings_s['bag'] += time.perf_counter() - started
+
+    def on_frame(self, frame: SensorFrame, commanded_com_m: np.ndarray) -> Optional[np.ndarray]:
+        """Publish a frame; in lock-step, spin until the nodes answered it. Return the target."""
+        stamp_ns = _stamp_ns(frame.stamp_s)
+        self.answers.current_ns = stamp_ns
+        started = time.perf_counter()
+        messages = sensor_messages(frame, commanded_com_m, self.world_frame, self.odometry)
+        for topic, message in messages:
+            self._publish(topic, message, stamp_ns)
+        published = time.perf_counter()
+        self.timings_s['publish'] += published - started
+        if self.lock_step:
+            self._await_answer(stamp_ns, messages)
+        else:
+            for _ in range(NONBLOCKING_SPINS):
+                self.executor.spin_once(timeout_sec=0.0)
+        self.timings_s['wait'] += time.perf_counter() - published
+        answers = self.answers
+        self._pending.append((frame.stamp_s, stamp_ns, np.array(commanded_com_m, dtype=float),
+                              answers.target_m, answers.com_radius_m, answers.region))
+        lag_s = 0.0 if self.lock_step else REALTIME_LAG_S
+        while self._pending and self._pending[0][0] <= frame.stamp_s - lag_s:
+            self._trace(*self._pending.popleft())
+        self.frames += 1
+        return answers.target_m
+
+    def _await_answer(self, stamp_ns: int, messages: list) -> None:
+        answers = self.answers
+        timeout_s = FIRST_ANSWER_TIMEOUT_S if self.frames == 0 else self.answer_timeout_s
+        started = time.monotonic()
+        resend_at = started + RESEND_S
+        while not answers.answered(stamp_ns):
+            now = time.monotonic()
+            failed = self._nodes_failed()
+            if failed:
+                raise BridgeError(f'the nodes stopped: {failed}')
+            if now - started > timeout_s:
+                raise BridgeError(f'the nodes did not answer the frame of t = '
+                                  f'{stamp_ns * 1e-9:.3f} s within {timeout_s:g} s (no com '
+                                  'with its stamp, or no region/margin after it)')
+            if now >= resend_at:   # a sample lost, or the nodes not ready for it yet
+                for topic, message in messages:
+                    self._publishers[topic].publish(message)
+                self.resent += 1
+                resend_at = now + RESEND_S
+            self.executor.spin_once(timeout_sec=min(0.05, max(resend_at - now, 0.0)))
+
+    def _trace(self, time_s: float, stamp_ns: int, commanded_m, target_m, com_radius_m,
+               region) -> None:
+        entry = self.answers.by_stamp.get(stamp_ns, {})
+        self.trace.append(time_s, entry.get('region/margin'),
+                          entry.get('region/commanded_margin'), entry.get('com'), target_m,
+                          commanded_m, com_radius_m, region)
+
+    def margins_by_stamp(self) -> Dict[int, float]:
+        """Return every ``region/margin`` the nodes published, by its frame's stamp [ns] [m]."""
+        return {stamp_ns: entry['region/margin']
+                for stamp_ns, entry in self.answers.by_stamp.items() if 'region/margin' in entry}
+
+    def on_fall(self, fall: Fall) -> None:
+        """Publish the ground-truth fall on ``sim/fall`` (latched JSON)."""
+        self._publish(FALL_TOPIC, String(data=fall_json(fall)), _stamp_ns(fall.time_s))
+
+    # --- end -----------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Take the last answers (not in lock-step), stop the nodes started here, leave DDS."""
+        with shutdown_watchdog(STOP_TIMEOUT_S + 10.0):
+            try:
+                if self.executor is not None and not self.lock_step and \
+                        rclpy.ok(context=self.context):
+                    self._spin_for(2 * REALTIME_LAG_S)
+            except (KeyboardInterrupt, ExternalShutdownException):
+                pass
+            finally:
+                while self._pending:
+                    self._trace(*self._pending.popleft())
+                self._stop_nodes()
+                if self.executor is not None:
+                    self.executor.shutdown()
+                if self.node is not None:
+                    self.node.destroy_node()
+                if self.context is not None:
+                    rclpy.try_shutdown(context=self.context)
+
+    def _stop_nodes(self) -> None:
+        process = self.nodes_process
+        if process is None or process.poll() is not None:
+            return
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=STOP_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+
+
+def _type_name(message) -> str:
+    """Return a rclpy message's type name, ``package/msg/Name``."""
+    return f'{type(message).__module__.split(".")[0]}/msg/{type(message).__name__}'
