@@ -34,6 +34,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from typing import Callable, Deque, Dict, List, Optional, Sequence
 
@@ -44,18 +45,17 @@ from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import (ESTIMATOR_PARAMETERS, REGION_PARAMETERS,
                                           stage_values)
 from balance_monitor.robot.robot_model import RobotModel
+from balance_monitor.sim.messages import CLOCK_TYPE, FrameEncoder
 from balance_monitor.sim.offline import fall_json, FALL_TOPIC, Recorder
 from balance_monitor.sim.run import StartInfo
 from balance_monitor.sim.scene import Scene, SceneError
 from balance_monitor.sim.simulation import Fall, SensorFrame
 from balance_monitor.sim.trace import MonitorTrace, Region
 from balance_monitor.tools.graph_wait import expected_subscriptions
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import (Point, PointStamped, PolygonStamped, Pose, PoseStamped,
-                               PoseWithCovariance, Quaternion, Vector3, Wrench, WrenchStamped)
+from geometry_msgs.msg import PointStamped, PolygonStamped
 from msg_conversions.contacts import read_contacts
+from msg_conversions.factory import RclpyFactory
 from msg_conversions.serialized import read_float64, read_point_stamped
-from nav_msgs.msg import Odometry
 import numpy as np
 import rclpy
 from rclpy.context import Context
@@ -65,9 +65,8 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
 from rclpy.signals import SignalHandlerOptions
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState, PointCloud2
-from std_msgs.msg import Float64, Header, String
+from sensor_msgs.msg import PointCloud2
+from std_msgs.msg import Float64, String
 
 NODE_NAME = 'balance_monitor_sim'
 # Sensor samples kept by the publishers (sensor data's depth).
@@ -86,8 +85,6 @@ EXTERNAL_GRAPH_TIMEOUT_S = 300.0
 SETTLE_S = 0.5
 # How long the nodes may take to stop at the end [s].
 STOP_TIMEOUT_S = 20.0
-# Spins of a frame without waiting (realtime): callbacks taken at most.
-NONBLOCKING_SPINS = 50
 # Not in lock-step, a frame goes into the trace this much simulated time later [s]: its
 # answers have come by then.
 REALTIME_LAG_S = 0.25
@@ -99,58 +96,6 @@ ANSWER_QOS = QoSProfile(depth=ANSWER_DEPTH, reliability=ReliabilityPolicy.RELIAB
 
 class BridgeError(RuntimeError):
     """The nodes did not start or stopped answering; the message says which and why."""
-
-
-def _stamp_ns(seconds: float) -> int:
-    return int(round(seconds * 1e9))
-
-
-def _time(stamp_ns: int) -> Time:
-    return Time(sec=stamp_ns // 10**9, nanosec=stamp_ns % 10**9)
-
-
-def _point(xyz) -> Point:
-    x, y, z = (float(value) for value in xyz)
-    return Point(x=x, y=y, z=z)
-
-
-def _vector(xyz) -> Vector3:
-    x, y, z = (float(value) for value in xyz)
-    return Vector3(x=x, y=y, z=z)
-
-
-def sensor_messages(frame: SensorFrame, commanded_com_m, world_frame: str,
-                    odometry: bool = False) -> list:
-    """
-    Return one frame's messages, ``(topic, message)`` in the order they are published.
-
-    Every header is stamped with the frame's simulated time: ``/clock``, the wrenches (each in
-    its sensor's frame), ``base_pose`` and ``com_commanded`` (world frame), ``joint_states``
-    (positions by URDF joint name).
-
-    :param commanded_com_m: the controller's CoM, world frame [m].
-    :param world_frame: the monitor's ``world_frame``.
-    :param odometry: ``base_pose`` as a nav_msgs/Odometry (the monitor's ``base_pose_type``).
-    """
-    stamp = _time(_stamp_ns(frame.stamp_s))
-    messages = [('/clock', Clock(clock=stamp))]
-    for topic, wrench in frame.wrenches.items():
-        messages.append((topic, WrenchStamped(
-            header=Header(stamp=stamp, frame_id=wrench.frame_id),
-            wrench=Wrench(force=_vector(wrench.force_n), torque=_vector(wrench.torque_nm)))))
-    x, y, z, w = (float(value) for value in frame.base_orientation_xyzw)
-    pose = Pose(position=_point(frame.base_position_m),
-                orientation=Quaternion(x=x, y=y, z=z, w=w))
-    world = Header(stamp=stamp, frame_id=world_frame)
-    messages.append(('base_pose', Odometry(header=world, child_frame_id='',
-                                           pose=PoseWithCovariance(pose=pose))
-                     if odometry else PoseStamped(header=world, pose=pose)))
-    messages.append(('com_commanded', PointStamped(header=world,
-                                                   point=_point(commanded_com_m))))
-    messages.append(('joint_states', JointState(
-        header=Header(stamp=stamp, frame_id=''), name=list(frame.joint_names),
-        position=[float(value) for value in frame.joint_positions_rad])))
-    return messages
 
 
 def node_arguments(ros_args: Sequence[str], namespace: str) -> List[str]:
@@ -282,8 +227,7 @@ class RosBridge:
         except ValueError as error:
             raise SceneError(f'{scene.path.name}: monitor_config {scene.monitor_config}: '
                              f'{error}') from None
-        self.world_frame = estimator['world_frame']
-        self.odometry = estimator['base_pose_type'] == 'odometry'
+        self.encoder = FrameEncoder(estimator['world_frame'], estimator['base_pose_type'])
         self.contact_names = tuple(parameters['contact_estimator'].get('contacts.names', ()))
         self._gravity_mps2 = float(region['gravity'])
         self._mass_kg = float(region['mass'])
@@ -296,10 +240,15 @@ class RosBridge:
         self.node: Optional[Node] = None
         self.executor: Optional[EventsExecutor] = None
         self.nodes_process: Optional[subprocess.Popen] = None
+        self._factory = RclpyFactory()
         self._publishers: Dict[str, object] = {}
         self._contacts_data: Optional[bytes] = None
         # Frames not yet in the trace (not in lock-step: their answers may still come).
         self._pending: Deque[tuple] = deque()
+        # Not in lock-step, a thread spins the node; the recorder is shared with it.
+        self._spinner: Optional[threading.Thread] = None
+        self._stop_spinning = threading.Event()
+        self._recorder_lock = threading.Lock()
 
     # --- start ---------------------------------------------------------------------------
 
@@ -336,21 +285,27 @@ class RosBridge:
         self._await_graph(expected_subscriptions(self.scene.monitor_config, (), True,
                                                  namespace))
         self.log(f'live: the nodes subscribe after {time.monotonic() - started:.1f} s')
-        self._publish('robot_description', String(data=info.urdf_xml), 0)
+        self._publish('robot_description', 'std_msgs/msg/String',
+                      serialize_message(String(data=info.urdf_xml)), 0)
+        if not self.lock_step:
+            self._spinner = threading.Thread(target=self._spin_until_stopped,
+                                             name='balance_monitor_sim_spin', daemon=True)
+            self._spinner.start()
+
+    def _spin_until_stopped(self) -> None:
+        try:
+            while not self._stop_spinning.is_set() and rclpy.ok(context=self.context):
+                self.executor.spin_once(timeout_sec=0.05)
+        except ExternalShutdownException:
+            pass
 
     def _advertise(self, info: StartInfo) -> None:
-        node, sensors = self.node, sensor_data_qos(SENSOR_DEPTH)
-        self._publishers['/clock'] = node.create_publisher(Clock, '/clock', CLOCK_QOS)
-        for geometry in info.scene.contact_geometries:
-            if geometry.wrench_topic:
-                self._publishers[geometry.wrench_topic] = node.create_publisher(
-                    WrenchStamped, geometry.wrench_topic, sensors)
-        self._publishers['base_pose'] = node.create_publisher(
-            Odometry if self.odometry else PoseStamped, 'base_pose', sensors)
+        """Create the inputs' publishers (the sensors' on first use) and the subscriptions."""
+        node = self.node
+        self._publishers['/clock'] = node.create_publisher(
+            self._factory.message_class(CLOCK_TYPE), '/clock', CLOCK_QOS)
         self._publishers['com_commanded'] = node.create_publisher(PointStamped,
                                                                   'com_commanded', OUTPUT_QOS)
-        self._publishers['joint_states'] = node.create_publisher(JointState, 'joint_states',
-                                                                 sensors)
         self._publishers['robot_description'] = node.create_publisher(
             String, 'robot_description', LATCHED_QOS)
         self._publishers[FALL_TOPIC] = node.create_publisher(String, FALL_TOPIC, LATCHED_QOS)
@@ -414,10 +369,8 @@ class RosBridge:
         elif topic == 'region/polygon':
             self._on_polygon(deserialize_message(data, PolygonStamped))
         if self.recorder is not None:
-            started = time.perf_counter()
             owner = answers.owner(topic)
-            self.recorder.write_outputs(0 if owner is None else owner, [(topic, bytes(data))])
-            self.timings_s['bag'] += time.perf_counter() - started
+            self._write('write_outputs', 0 if owner is None else owner, [(topic, bytes(data))])
 
     def _on_polygon(self, message: PolygonStamped) -> None:
         vertices = np.array([[point.x, point.y] for point in message.polygon.points],
@@ -433,33 +386,36 @@ class RosBridge:
 
     # --- frames --------------------------------------------------------------------------
 
-    def _publish(self, topic: str, message, stamp_ns: int) -> None:
+    def _publish(self, topic: str, msgtype: str, data: bytes, stamp_ns: int) -> None:
+        """Publish one serialized input (a sensor's with sensor data QoS); record it."""
         publisher = self._publishers.get(topic)
-        if publisher is None:   # a wrench topic the scene's geometries did not name
+        if publisher is None:
             publisher = self._publishers[topic] = self.node.create_publisher(
-                type(message), topic, sensor_data_qos(SENSOR_DEPTH))
-        publisher.publish(message)
+                self._factory.message_class(msgtype), topic, sensor_data_qos(SENSOR_DEPTH))
+        publisher.publish(data)
         if self.recorder is not None:
+            self._write('write_input', topic, msgtype, stamp_ns, data)
+
+    def _write(self, method: str, *args) -> None:
+        """Call one of the recorder's methods (from either thread, one at a time)."""
+        with self._recorder_lock:
             started = time.perf_counter()
-            self.recorder.write_input(topic, _type_name(message), stamp_ns,
-                                      serialize_message(message))
+            getattr(self.recorder, method)(*args)
             self.timings_s['bag'] += time.perf_counter() - started
 
     def on_frame(self, frame: SensorFrame, commanded_com_m: np.ndarray) -> Optional[np.ndarray]:
         """Publish a frame; in lock-step, spin until the nodes answered it. Return the target."""
-        stamp_ns = _stamp_ns(frame.stamp_s)
-        self.answers.current_ns = stamp_ns
         started = time.perf_counter()
-        messages = sensor_messages(frame, commanded_com_m, self.world_frame, self.odometry)
-        for topic, message in messages:
-            self._publish(topic, message, stamp_ns)
+        encoded = self.encoder.encode(frame, commanded_com_m)
+        stamp_ns = encoded.time_ns
+        self.answers.current_ns = stamp_ns
+        messages = encoded.messages
+        for topic, msgtype, data in messages:
+            self._publish(topic, msgtype, data, stamp_ns)
         published = time.perf_counter()
         self.timings_s['publish'] += published - started
         if self.lock_step:
             self._await_answer(stamp_ns, messages)
-        else:
-            for _ in range(NONBLOCKING_SPINS):
-                self.executor.spin_once(timeout_sec=0.0)
         self.timings_s['wait'] += time.perf_counter() - published
         answers = self.answers
         self._pending.append((frame.stamp_s, stamp_ns, np.array(commanded_com_m, dtype=float),
@@ -485,8 +441,8 @@ class RosBridge:
                                   f'{stamp_ns * 1e-9:.3f} s within {timeout_s:g} s (no com '
                                   'with its stamp, or no region/margin after it)')
             if now >= resend_at:   # a sample lost, or the nodes not ready for it yet
-                for topic, message in messages:
-                    self._publishers[topic].publish(message)
+                for topic, _, data in messages:
+                    self._publishers[topic].publish(data)
                 self.resent += 1
                 resend_at = now + RESEND_S
             self.executor.spin_once(timeout_sec=min(0.05, max(resend_at - now, 0.0)))
@@ -505,7 +461,8 @@ class RosBridge:
 
     def on_fall(self, fall: Fall) -> None:
         """Publish the ground-truth fall on ``sim/fall`` (latched JSON)."""
-        self._publish(FALL_TOPIC, String(data=fall_json(fall)), _stamp_ns(fall.time_s))
+        self._publish(FALL_TOPIC, 'std_msgs/msg/String',
+                      serialize_message(String(data=fall_json(fall))), round(fall.time_s * 1e9))
 
     # --- end -----------------------------------------------------------------------------
 
@@ -513,12 +470,14 @@ class RosBridge:
         """Take the last answers (not in lock-step), stop the nodes started here, leave DDS."""
         with shutdown_watchdog(STOP_TIMEOUT_S + 10.0):
             try:
-                if self.executor is not None and not self.lock_step and \
-                        rclpy.ok(context=self.context):
-                    self._spin_for(2 * REALTIME_LAG_S)
-            except (KeyboardInterrupt, ExternalShutdownException):
+                if self._spinner is not None:
+                    time.sleep(2 * REALTIME_LAG_S)   # the last frames' answers, spun there
+            except KeyboardInterrupt:
                 pass
             finally:
+                self._stop_spinning.set()
+                if self._spinner is not None:
+                    self._spinner.join()
                 while self._pending:
                     self._trace(*self._pending.popleft())
                 self._stop_nodes()
@@ -539,8 +498,3 @@ class RosBridge:
         except subprocess.TimeoutExpired:
             os.killpg(process.pid, signal.SIGKILL)
             process.wait()
-
-
-def _type_name(message) -> str:
-    """Return a rclpy message's type name, ``package/msg/Name``."""
-    return f'{type(message).__module__.split(".")[0]}/msg/{type(message).__name__}'
