@@ -12,7 +12,7 @@ frame with its ``/clock`` (the nodes run with ``use_sim_time``), then the sensor
 (``sim/fall``, JSON). It subscribes to what the nodes answer: ``com`` (stamped with the
 frame it is for), ``region/margin``, ``region/commanded_margin``, ``com_target`` (followed by
 ``track_target`` scenes), ``chebyshev/com_radius``, ``contacts`` and ``region/polygon``, and
-fills a :class:`~balance_monitor.sim.trace.MonitorTrace` as the offline consumer does.
+fills a :class:`~balance_monitor.sim.monitor_trace.MonitorTrace` as the offline consumer does.
 
 Lock-step (the default): after publishing a frame it spins until the nodes have answered it
 (``com`` with the frame's stamp, then its margin, or a region that gives none), so the run
@@ -50,7 +50,7 @@ from balance_monitor.sim.offline import fall_json, FALL_TOPIC, Recorder
 from balance_monitor.sim.run import StartInfo
 from balance_monitor.sim.scene import Scene, SceneError
 from balance_monitor.sim.simulation import Fall, SensorFrame
-from balance_monitor.sim.trace import MonitorTrace, Region
+from balance_monitor.sim.monitor_trace import MonitorTrace, Region
 from balance_monitor.tools.graph_wait import expected_subscriptions
 from geometry_msgs.msg import PointStamped, PolygonStamped
 from msg_conversions.contacts import read_contacts
@@ -197,7 +197,8 @@ class RosBridge:
     The simulation's consumer on DDS (see the module's description).
 
     :param scene: the scene (its ``monitor_config`` is the nodes' parameter file).
-    :param ros_args: the command line's ROS arguments (``--ros-args ...``): namespace, remaps.
+    :param ros_args: the command line's ROS arguments (``--ros-args ...``; a leading program
+        name, as rclpy takes them, is ignored): namespace, remaps.
     :param start_nodes: start ``monitor`` (else the user starts the nodes).
     :param lock_step: wait for each frame's answer (else only publish: ``--realtime``).
     :param recorder: where the inputs and the nodes' answers are written (a
@@ -213,7 +214,9 @@ class RosBridge:
                  log: Callable[[str], None] = lambda line: None):
         """Read the nodes' configuration (DDS is joined in :meth:`start`)."""
         self.scene = scene
-        self.ros_args = list(ros_args)
+        # From --ros-args on: a command line's program name (rclpy's argv[0]) is left out.
+        self.ros_args = list(ros_args[1:] if ros_args and not ros_args[0].startswith('-')
+                             else ros_args)
         self.start_nodes = start_nodes
         self.lock_step = lock_step
         self.recorder = recorder

@@ -1,0 +1,309 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""The simulation live: the ROS bridge, the real nodes on its sensors, sim.launch.py."""
+
+import os
+import runpy
+import sys
+import threading
+import time
+import types
+
+from balance_monitor.sim import load_scene
+from balance_monitor.sim import ros_bridge
+from balance_monitor.sim.offline import PipelineConsumer
+from balance_monitor.sim.ros_bridge import _Answers, BridgeError, node_arguments, RosBridge
+from balance_monitor.sim.run import SimulationRun
+from balance_monitor.tools.graph_wait import expected_subscriptions
+from conftest import REPOSITORY
+from msg_conversions.factory import RclpyFactory
+import numpy as np
+import pytest
+from rcl_interfaces.srv import ListParameters
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+SCENES = REPOSITORY / 'config' / 'sim'
+LAUNCH_FILE = REPOSITORY / 'launch' / 'sim.launch.py'
+# Live and offline margins of the same frames: the same inputs through the same stages.
+AGREEMENT_M = 2e-4
+
+
+# --- without DDS -------------------------------------------------------------------------
+
+def test_the_nodes_get_the_namespace_and_topic_remaps_but_no_node_name():
+    args = ['--ros-args', '-r', '__ns:=/ignored', '-r', 'joint_states:=/robot/joints',
+            '-r', '__node:=sim', '-r', 'balance_monitor_sim:base_pose:=/x', '-p', 'a:=1',
+            '--log-level', 'info']
+    assert node_arguments(args, '/robot1') == [
+        '-r', '__ns:=/robot1', '-r', 'joint_states:=/robot/joints', '--log-level', 'info']
+    # Outside a --ros-args section nothing is rclpy's; warnings only by default.
+    assert node_arguments(['-r', 'a:=b'], '/') == ['--log-level', 'warn']
+
+
+def test_a_frame_is_answered_by_its_com_then_a_margin_or_an_empty_region():
+    answers = _Answers(lock_step=True)
+    answers.current_ns = 2
+    answers.on_margin('region/margin', 0.05)   # before any com: placed nowhere
+    assert not answers.answered(2) and answers.by_stamp == {}
+    answers.on_com(2, np.zeros(3))
+    assert not answers.answered(2)   # its margin has not come yet
+    answers.on_margin('region/target_margin', 0.07)
+    assert not answers.answered(2)
+    answers.on_margin('region/margin', 0.04)
+    assert answers.answered(2) and not answers.answered(4)
+    assert answers.by_stamp[2]['region/margin'] == 0.04
+    answers.current_ns = 4
+    answers.on_margin('region/target_margin', 0.06)   # lock-step: the frame published last
+    assert answers.by_stamp[4] == {'region/target_margin': 0.06}
+    answers.on_com(4, np.zeros(3))
+    assert not answers.answered(4)
+    answers.region_empty = True   # no region: no margin is coming
+    assert answers.answered(4)
+    # Not in lock-step, every answer goes to the last com's frame.
+    free = _Answers(lock_step=False)
+    free.current_ns = 8
+    free.on_com(6, np.zeros(3))
+    free.on_margin('region/commanded_margin', 0.01)
+    assert free.by_stamp[6]['region/commanded_margin'] == 0.01 and 8 not in free.by_stamp
+
+
+class _Recorded:
+    """A stand-in for a launch class: keeps what it was built with."""
+
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+class _LaunchConfiguration(_Recorded):
+    def perform(self, context) -> str:
+        return context[self.args[0]]
+
+
+class _FindPackageShare(_Recorded):
+    def perform(self, context) -> str:
+        assert self.args == ('balance_monitor',)
+        return context['__share__']
+
+
+def _launch_modules() -> dict:
+    """Return stand-ins for launch and launch_ros (not on PyPI), Jazzy's names only."""
+    classes = {name: type(name, (_Recorded,), {}) for name in (
+        'LaunchDescription', 'DeclareLaunchArgument', 'OpaqueFunction', 'Shutdown', 'Node')}
+    classes['LaunchConfiguration'] = _LaunchConfiguration
+    classes['FindPackageShare'] = _FindPackageShare
+    members = {'launch': ['LaunchDescription'],
+               'launch.actions': ['DeclareLaunchArgument', 'OpaqueFunction', 'Shutdown'],
+               'launch.substitutions': ['LaunchConfiguration'], 'launch_ros': [],
+               'launch_ros.actions': ['Node'], 'launch_ros.substitutions': ['FindPackageShare']}
+    modules = {}
+    for module_name, names in members.items():
+        module = modules[module_name] = types.ModuleType(module_name)
+        module.__dict__.update({name: classes[name] for name in names})
+    return modules
+
+
+def _launch_file() -> dict:
+    """Return the launch file's globals, its imports of launch and launch_ros stand-ins."""
+    stubs = _launch_modules()
+    saved = {name: sys.modules.get(name) for name in stubs}
+    sys.modules.update(stubs)
+    try:
+        return runpy.run_path(str(LAUNCH_FILE))
+    finally:
+        for name, module in saved.items():
+            if module is None:
+                sys.modules.pop(name)
+            else:
+                sys.modules[name] = module
+
+
+def launched(share, arguments: dict) -> list:
+    """
+    Return ``(executable, namespace, arguments, parameters, on_exit)`` of each node started.
+
+    The launch file is evaluated as ``ros2 launch`` would, with ``name:=value`` arguments.
+    """
+    entities = _launch_file()['generate_launch_description']().args[0]
+    declared = {entity.args[0]: entity.kwargs for entity in entities
+                if type(entity).__name__ == 'DeclareLaunchArgument'}
+    assert set(arguments) <= set(declared), 'undeclared arguments'
+    context = {name: arguments.get(name, declaration['default_value'])
+               for name, declaration in declared.items()}
+    for name, declaration in declared.items():
+        assert declaration.get('choices') is None or context[name] in declaration['choices']
+    context['__share__'] = str(share)
+    started = []
+    for entity in entities:
+        if type(entity).__name__ == 'OpaqueFunction':
+            for node in entity.kwargs['function'](context, *entity.kwargs.get('args', ())):
+                assert node.kwargs['package'] == 'balance_monitor' and 'name' not in node.kwargs
+                on_exit = node.kwargs.get('on_exit')
+                started.append((node.kwargs['executable'], node.kwargs['namespace'],
+                                node.kwargs.get('arguments', []),
+                                node.kwargs.get('parameters', []),
+                                type(on_exit).__name__ if on_exit is not None else None))
+    return started
+
+
+def test_the_launch_file_starts_the_simulation_and_the_monitor_on_its_parameter_file():
+    # The source tree is laid out as the share directory: config/sim/*.yaml, config/*.yaml.
+    slope_wall = str(SCENES / 'slope_wall.yaml')
+    talos = str(load_scene(slope_wall).monitor_config)
+    sim, monitor = launched(REPOSITORY, {})
+    assert sim == ('balance-monitor', '', ['sim', slope_wall, '--ros', '--external-nodes',
+                                           '--realtime'], [], 'Shutdown')
+    assert monitor == ('monitor', '', [], [talos, {'use_sim_time': True}], None)
+    sim, monitor = launched(REPOSITORY, {'scene': 'slope_wall_track', 'namespace': 'robot1',
+                                         'realtime': 'false', 'duration': '3.0'})
+    assert sim[:3] == ('balance-monitor', 'robot1', [
+        'sim', str(SCENES / 'slope_wall_track.yaml'), '--ros', '--external-nodes',
+        '--duration', '3.0'])
+    assert monitor[1] == 'robot1' and monitor[3][0] == str(
+        load_scene(SCENES / 'slope_wall_track.yaml').monitor_config)
+    # A scene given by its path, relative to the current directory.
+    here = os.getcwd()
+    os.chdir(REPOSITORY)
+    try:
+        sim, _ = launched('/nonexistent', {'scene': 'config/sim/flat_tip.yaml'})
+    finally:
+        os.chdir(here)
+    assert sim[2][1] == str(SCENES / 'flat_tip.yaml')
+    with pytest.raises(RuntimeError, match=r'scene:=slope_wal: no scene file .*installed '
+                                           r'scenes: .*slope_wall'):
+        launched(REPOSITORY, {'scene': 'slope_wal'})
+    # A parameter file beside the scenes is none.
+    with pytest.raises(RuntimeError, match=r'installed scenes: (?!.*talos_wall)'):
+        launched(REPOSITORY, {'scene': 'talos_wall'})
+    with pytest.raises(AssertionError):
+        launched(REPOSITORY, {'realtime': 'yes'})
+
+
+def test_the_launch_file_finds_the_parameter_file_of_every_scene_as_the_simulation_does():
+    monitor_config = _launch_file()['monitor_config']
+    scenes = [path for path in sorted(SCENES.glob('*.yaml'))
+              if 'monitor_config:' in path.read_text()]
+    assert len(scenes) >= 4
+    for path in scenes:
+        assert monitor_config(str(path)) == str(load_scene(path).monitor_config), path.name
+
+
+# --- with DDS ----------------------------------------------------------------------------
+
+def _run(scene, consumer, duration_s: float, realtime: bool = False):
+    return SimulationRun(scene, consumer, duration_s=duration_s, realtime=realtime).run()
+
+
+def _list_parameters_while(running: threading.Event, answered: list) -> None:
+    """Ask the bridge's node for its parameters while it runs (as ``ros2 param list``)."""
+    context = Context()
+    rclpy.init(context=context)
+    node = Node('test_sim_param_client', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        client = node.create_client(ListParameters,
+                                    f'/{ros_bridge.NODE_NAME}/list_parameters')
+        deadline = time.monotonic() + 120.0
+        while running.is_set() and not answered and time.monotonic() < deadline:
+            if not client.service_is_ready():
+                executor.spin_once(timeout_sec=0.1)
+                continue
+            future = client.call_async(ListParameters.Request())
+            until = time.monotonic() + 10.0
+            while running.is_set() and not future.done() and time.monotonic() < until:
+                executor.spin_once(timeout_sec=0.1)
+            if future.done():
+                answered.extend(future.result().result.names)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_live_nodes_and_the_offline_stages_give_the_same_margins():
+    scene = load_scene(SCENES / 'slope_wall.yaml')
+    duration_s = 2.5
+    offline = PipelineConsumer(scene)
+    _run(scene, offline, duration_s)
+    bridge = RosBridge(scene)   # starts monitor with the scene's parameter file
+    running, answered = threading.Event(), []
+    running.set()
+    asker = threading.Thread(target=_list_parameters_while, args=(running, answered))
+    asker.start()
+    try:
+        result = _run(scene, bridge, duration_s)
+    finally:
+        running.clear()
+        asker.join()
+    assert bridge.nodes_process.returncode == 0   # stopped cleanly by the bridge
+    # The bridge's node was spun while it ran: its parameter services answered.
+    assert 'use_sim_time' in answered
+    live, offline_trace = bridge.trace, offline.trace
+    frames = len(result.times_s)
+    assert frames == round(duration_s / 0.002) and len(live) == len(offline_trace) == frames
+    live_stamps = np.round(live.times_s * 1e9).astype(np.int64)
+    assert np.array_equal(live_stamps, np.round(offline_trace.times_s * 1e9).astype(np.int64))
+    live_margin, offline_margin = live.margin_m, offline_trace.margin_m
+    both = ~np.isnan(live_margin) & ~np.isnan(offline_margin)
+    # Lock-step: the nodes answered every frame the offline stages did (the first may go
+    # unanswered while they wait for their first inputs).
+    assert both.sum() >= np.sum(~np.isnan(offline_margin)) - 5 and both.sum() > 0.9 * frames
+    difference = np.abs(live_margin[both] - offline_margin[both])
+    assert difference.max() <= AGREEMENT_M, (
+        f'largest difference {difference.max() * 1e3:.3f} mm at t = '
+        f'{live.times_s[both][np.argmax(difference)]:.3f} s')
+    # The margins move (the CoM goes toward the wall): agreeing is not trivial.
+    assert np.ptp(offline_margin[both]) > 0.01
+    # What the nodes measured is what the stages did: the same CoM at every frame.
+    assert np.nanmax(np.abs(live.com_m - offline_trace.com_m)) < 1e-9
+    # The same stamps as the margins' through com: the bridge's own table agrees.
+    assert set(bridge.margins_by_stamp()) <= set(live_stamps.tolist())
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_nodes_that_never_answer_end_the_run_with_an_error(monkeypatch):
+    # Subscribers to every input (the graph is complete) that publish nothing: the bridge must
+    # not wait for ever.
+    scene = load_scene(SCENES / 'flat_tip.yaml')
+    monkeypatch.setattr(ros_bridge, 'FIRST_ANSWER_TIMEOUT_S', 3.0)
+    context = Context()
+    rclpy.init(context=context)
+    silent = Node('silent_nodes', context=context)
+    factory = RclpyFactory()
+    types_by_topic = {'robot_description': 'std_msgs/msg/String',
+                      'joint_states': 'sensor_msgs/msg/JointState',
+                      'base_pose': 'geometry_msgs/msg/PoseStamped',
+                      'com_commanded': 'geometry_msgs/msg/PointStamped'}
+    for topic, count in expected_subscriptions(scene.monitor_config, (), True).items():
+        message_type = factory.message_class(types_by_topic.get(
+            topic.lstrip('/'), 'geometry_msgs/msg/WrenchStamped'))
+        for _ in range(count):
+            silent.create_subscription(message_type, topic, lambda message: None, 10)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(silent)
+    spinning = threading.Event()
+    spinning.set()
+
+    def spin():
+        while spinning.is_set():
+            executor.spin_once(timeout_sec=0.05)
+    spinner = threading.Thread(target=spin)
+    spinner.start()
+    try:
+        bridge = RosBridge(scene, start_nodes=False)
+        with pytest.raises(BridgeError, match=r'did not answer the frame of t = 0\.002 s '
+                                              r'within 3 s'):
+            _run(scene, bridge, 1.0)
+        assert bridge.resent >= 2   # the frame was published again meanwhile
+    finally:
+        spinning.clear()
+        spinner.join()
+        executor.shutdown()
+        silent.destroy_node()
+        rclpy.try_shutdown(context=context)
