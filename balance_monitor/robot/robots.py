@@ -5,9 +5,9 @@ The robot models of example-robot-data, located where it was installed.
 
 Two installations are known, looked at in this order:
 
-- the ament index (``AMENT_PREFIX_PATH``): example-robot-data built in a colcon workspace, or
-  any prefix that registers it (robotpkg's, the PyPI wheel's ``cmeel.prefix``); its models are
-  in ``<prefix>/share/example-robot-data/robots``;
+- the ament index (``AMENT_PREFIX_PATH``): example-robot-data built from source in a colcon
+  workspace (its CMake install registers it, as in the wheel's ``cmeel.prefix``); its models
+  are in ``<prefix>/share/example-robot-data/robots``;
 - the ``example-robot-data`` wheel from PyPI (rosdistro has no key for it, so this is what
   a Jazzy user installs with pip), found through its distribution metadata, its models in
   ``cmeel.prefix/share/example-robot-data/robots`` of the wheel.
