@@ -9,6 +9,7 @@ import re
 from balance_monitor.cli.main import build_parser, main
 from balance_monitor.params import parameter_docs
 from balance_monitor.params.specs import CONTACT_PARAMETERS, NODE_PARAMETERS
+from balance_monitor.params.topic_names import INPUT_TOPICS, OUTPUT_TOPICS
 from balance_monitor.robot.robots import robots_directory, TALOS_URDF
 import pytest
 
@@ -16,8 +17,6 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 README = REPOSITORY / 'README.md'
 DOCS = REPOSITORY / 'docs'
 PARAMETERS = DOCS / 'parameters.md'
-# Written by whoever packages the project; it may come later than the rest.
-NOT_YET_REQUIRED = {DOCS / 'dependencies.md'}
 README_MAX_LINES = 300
 
 
@@ -119,6 +118,27 @@ def test_every_parameter_of_the_specs_has_its_row_in_each_of_its_nodes_tables():
                 assert float(cells[2]) == spec.default and ('.' in cells[2] or 'e' in cells[2])
 
 
+def test_the_readme_key_parameters_are_parameters():
+    names = {parameter_docs.table_name(spec) for specs in NODE_PARAMETERS.values()
+             for spec in specs} | {parameter_docs.table_name(spec) for spec in CONTACT_PARAMETERS}
+    rows = re.findall(r'^\| (`[^|]+) \|', section(README, 'Key parameters'), re.MULTILINE)
+    shown = [name for row in rows for name in re.findall(r'`([^`]+)`', row)]
+    assert len(shown) >= 8
+    # A short name after the first of a row ('half_width') stands for the same contact's.
+    unknown = [name for name in shown if name not in names
+               and f'contacts.<name>.{name}' not in names]
+    assert not unknown
+
+
+def test_the_topic_tables_list_every_topic_of_the_nodes():
+    readme = re.findall(r'^\| `([^`]+)` \|', section(README, 'Topics'), re.MULTILINE)
+    interface = section(DOCS / 'ros-interface.md', 'Topics')
+    expected = INPUT_TOPICS + OUTPUT_TOPICS + ('/diagnostics',)
+    assert sorted(readme) == sorted(expected)
+    missing = [topic for topic in expected if f'`{topic}`' not in interface]
+    assert not missing
+
+
 def sub_commands() -> list:
     parser = build_parser()
     action = next(action for action in parser._actions
@@ -148,8 +168,6 @@ def test_relative_links_resolve(path):
             continue
         file_name, _, anchor = target.partition('#')
         linked = (path.parent / file_name).resolve()
-        if linked in NOT_YET_REQUIRED:
-            continue
         if not linked.exists():
             broken.append(target)
         elif anchor and linked.suffix == '.md':
