@@ -7,7 +7,7 @@ OUT := out
 
 ROS_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 
-.PHONY: venv demo scenarios test bench clean
+.PHONY: venv demo scenarios test bench docs clean
 
 venv: $(STAMP)
 
@@ -29,6 +29,9 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/balance-monitor bench
+
+docs: $(STAMP)
+	$(BIN)/python -m balance_monitor.params.parameter_docs docs/parameters.md
 
 clean:
 	rm -rf $(VENV) $(OUT) build install log

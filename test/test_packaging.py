@@ -213,8 +213,8 @@ def test_the_rviz_configuration_shows_what_the_nodes_publish_with_qos_they_offer
             qos.reliability == ReliabilityPolicy.RELIABLE
 
 
-def test_readme_documents_every_parameter():
-    readme = (REPOSITORY / 'README.md').read_text()
+def test_the_parameter_reference_documents_every_parameter():
+    readme = (REPOSITORY / 'docs' / 'parameters.md').read_text()
     specs = ESTIMATOR_PARAMETERS + CONTACT_PARAMETERS + SOLVER_PARAMETERS + REGION_PARAMETERS
     missing = [spec.name for spec in specs
                if f"| `{spec.name.replace('{name}', '<name>')}` |" not in readme]
