@@ -197,8 +197,8 @@ class RosBridge:
     The simulation's consumer on DDS (see the module's description).
 
     :param scene: the scene (its ``monitor_config`` is the nodes' parameter file).
-    :param ros_args: the command line's ROS arguments (``--ros-args ...``; a leading program
-        name, as rclpy takes them, is ignored): namespace, remaps.
+    :param ros_args: the command line's ROS arguments, ``--ros-args ...`` (a leading program
+        name is ignored, a missing ``--ros-args`` implied): namespace, remaps.
     :param start_nodes: start ``monitor`` (else the user starts the nodes).
     :param lock_step: wait for each frame's answer (else only publish: ``--realtime``).
     :param recorder: where the inputs and the nodes' answers are written (a
@@ -214,9 +214,12 @@ class RosBridge:
                  log: Callable[[str], None] = lambda line: None):
         """Read the nodes' configuration (DDS is joined in :meth:`start`)."""
         self.scene = scene
-        # From --ros-args on: a command line's program name (rclpy's argv[0]) is left out.
-        self.ros_args = list(ros_args[1:] if ros_args and not ros_args[0].startswith('-')
-                             else ros_args)
+        # From --ros-args on: a command line's program name (rclpy's argv[0]) is left out, and
+        # the --ros-args that argparse took (the CLI's REMAINDER) is put back.
+        tokens = list(ros_args[1:] if ros_args and not ros_args[0].startswith('-')
+                      else ros_args)
+        self.ros_args = tokens if not tokens or tokens[0] == '--ros-args' else \
+            ['--ros-args', *tokens]
         self.start_nodes = start_nodes
         self.lock_step = lock_step
         self.recorder = recorder
