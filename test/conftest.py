@@ -5,7 +5,7 @@
 from pathlib import Path
 
 from balance_monitor.core.contact import Contact
-from balance_monitor.core.scenario import load_scenario
+from balance_monitor.params.scenario_file import load_scenario
 import numpy as np
 import pytest
 

@@ -12,6 +12,7 @@ from balance_monitor.params.specs import (bundled_config, ConfigError, contact_c
                                           ESTIMATOR_PARAMETERS, ParameterFileError,
                                           SOLVER_PARAMETERS, stage_values)
 from balance_monitor.params.topic_names import namespace_name, resolve_topic
+from balance_monitor.pipeline.health import DroppedInputs, ERROR, Health, OK, STALE, WARN
 from balance_monitor.pipeline.region_tracker import RegionTracker
 from balance_monitor.robot.contact_estimator import ContactSwitch
 from conftest import quaternion
@@ -19,9 +20,7 @@ from geometry_msgs.msg import PoseArray
 from msg_conversions.common import MessageError, Stamp
 from msg_conversions.contacts import (contact_frames, contacts_from_cloud, contacts_to_cloud,
                                       FLOAT_FIELDS, INDEX_FIELD, read_contacts)
-from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR,
-                                         handler_cpu_values, Health, OK, read_handler_cpu_us,
-                                         STALE, WARN)
+from msg_conversions.diagnostics import diagnostic_array, handler_cpu_values, read_handler_cpu_us
 from msg_conversions.factory import RclpyFactory
 from msg_conversions.region import MarkerBuilder, MarkerScene
 import numpy as np

@@ -17,7 +17,7 @@ from balance_monitor.bag.recording import make_recording, TalosScene
 from balance_monitor.bag.replay import intervals_below, Replay, ReplayError, Series
 from balance_monitor.cli.main import main
 from balance_monitor.core.margin import margin
-from balance_monitor.pipeline.stages import EstimatorStage
+from balance_monitor.pipeline.estimator_stage import EstimatorStage
 from conftest import REPOSITORY
 import numpy as np
 import pytest

@@ -7,7 +7,7 @@ import math
 import re
 from xml.etree import ElementTree
 
-from balance_monitor.params.specs import ALWAYS, ContactCandidate, FORCE
+from balance_monitor.robot.candidates import ALWAYS, ContactCandidate, FORCE
 from balance_monitor.robot.contact_estimator import ContactEstimator, EstimatorInputError
 from balance_monitor.robot.robot_model import quaternion_xyzw, RobotModel, RobotModelError
 from balance_monitor.robot.robots import robots_directory, TALOS_URDF, talos_urdf

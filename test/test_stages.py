@@ -15,14 +15,15 @@ import re
 from balance_monitor.core.contact import Contact, ContactError
 from balance_monitor.core.errors import InputError
 from balance_monitor.params.parameter_file import read_parameter_file
-from balance_monitor.pipeline.stages import (build_estimator_stage, build_region_stage,
-                                             build_solver_stage)
+from balance_monitor.pipeline.estimator_stage import build_estimator_stage
+from balance_monitor.pipeline.health import ERROR, OK, STALE, WARN
+from balance_monitor.pipeline.region_stage import build_region_stage
+from balance_monitor.pipeline.solver_stage import build_solver_stage
 from balance_monitor.robot.robot_model import RobotModelError
 from balance_monitor.robot.robots import talos_urdf
 from conftest import RADIUS_STAGE_CYCLES_500_KG
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
-from msg_conversions.diagnostics import ERROR, OK, STALE, WARN
 from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import point_stamped_cdr, read_float64, read_point_stamped
 import numpy as np

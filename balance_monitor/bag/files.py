@@ -1,15 +1,22 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
 """
-The recordings the package reads: rosbag2 folders or files (MCAP or sqlite3), with rosbags.
+The recordings the package reads and writes: rosbag2 folders or files (MCAP or sqlite3).
 
 rosbags opens ROS 1 bags too, but their messages are ROS 1-serialized, not the CDR that the
-stages read and DDS carries: they are refused, with the command that converts them.
+stages read and DDS carries: they are refused, with the command that converts them. A bag the
+package writes is written under a temporary name (:func:`written_whole`), so that a failed or
+interrupted run leaves none.
 """
 
+import contextlib
 from pathlib import Path
+import shutil
 import struct
+import tempfile
+from typing import Iterator
 
+from balance_monitor.core.errors import BalanceMonitorError
 from rosbags.highlevel import AnyReader, AnyReaderError
 from rosbags.rosbag2 import ReaderError
 from rosbags.serde import SerdeError
@@ -21,7 +28,7 @@ CORRUPT = (ReaderError, AnyReaderError, SerdeError, struct.error, EOFError, KeyE
 STORAGE_SUFFIXES = ('.mcap', '.db3')
 
 
-class UnreadableRecording(ValueError):
+class UnreadableRecording(BalanceMonitorError, ValueError):
     """A recording cannot be read; the message is one line naming it and why."""
 
 
@@ -54,3 +61,25 @@ def open_rosbag2(bag: Path, typestore) -> AnyReader:
                                   f'(rosbags-convert --src {bag} --dst {converted}, installed '
                                   'with balance_monitor) and use that')
     return reader
+
+
+@contextlib.contextmanager
+def written_whole(out: Path) -> Iterator[Path]:
+    """
+    Give a folder named as ``out`` inside a hidden sibling; move it to ``out`` on success.
+
+    If the block raises (an error, Ctrl-C), the sibling and what it holds are removed, and
+    ``out`` is never created: a half-written bag would look like a whole one. The folder has
+    ``out``'s name because rosbags names a bag's files after its folder (``out/out.mcap``).
+
+    :param out: the folder to create (the block creates it; its parents are made here, as
+        rosbags makes them).
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f'.{out.name}.partial-', dir=out.parent))
+    try:
+        yield staging / out.name
+        (staging / out.name).rename(out)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)

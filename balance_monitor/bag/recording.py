@@ -23,9 +23,10 @@ import math
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from balance_monitor.bag.output_folder import written_whole
+from balance_monitor.bag.files import written_whole
 from balance_monitor.core.contact import Contact
 from balance_monitor.core.equilibrium import build_equilibrium, least_norm_solution
+from balance_monitor.core.errors import BalanceMonitorError
 from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.core.qp_backends import DaqpBackend, INFINITY, OPTIMAL, QpProblem
@@ -111,7 +112,7 @@ class Frame:
     balanced: bool
 
 
-class SceneError(ValueError):
+class SceneError(BalanceMonitorError, ValueError):
     """A parameter file that does not describe the Talos scene; the message says why."""
 
 

@@ -21,7 +21,7 @@ import time
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 from balance_monitor.bag.files import CORRUPT
-from balance_monitor.bag.output_folder import written_whole
+from balance_monitor.bag.files import written_whole
 from balance_monitor.bag.replay_source import (corrupt_recording, ESTIMATOR, open_bag, ReplayError,
                                                run_estimator)
 from balance_monitor.core.margin import DEFAULT_THIN_MARGIN_M, Margin
@@ -29,10 +29,11 @@ from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import BASE_POSE_TYPES, ConfigError, STAGE_NAMES
 from balance_monitor.params.topic_names import (INPUT_TOPICS, is_topic_name, namespace_name,
                                                 resolve_topic)
+from balance_monitor.pipeline.health import DroppedInputs, LEVEL_NAMES
 from balance_monitor.pipeline.pipeline import Pipeline, Rejection
 from msg_conversions.common import Stamp
 from msg_conversions.contacts import contact_name, read_contacts
-from msg_conversions.diagnostics import diagnostic_array, DroppedInputs, LEVEL_NAMES
+from msg_conversions.diagnostics import diagnostic_array
 from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import read_float64
 import numpy as np

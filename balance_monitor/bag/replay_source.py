@@ -20,8 +20,9 @@ import traceback
 from typing import Collection, Iterator, List, Mapping, NamedTuple, Optional, Tuple
 
 from balance_monitor.bag.files import CORRUPT, open_rosbag2, UnreadableRecording
+from balance_monitor.core.errors import BalanceMonitorError
+from balance_monitor.pipeline.health import Health
 from balance_monitor.pipeline.pipeline import Pipeline, Rejection
-from msg_conversions.diagnostics import Health
 from msg_conversions.factory import RosbagsFactory
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
@@ -33,7 +34,7 @@ BATCH_SIZE = 128
 _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
-class ReplayError(ValueError):
+class ReplayError(BalanceMonitorError, ValueError):
     """The replay cannot run; the message is one line naming what is wrong."""
 
 

@@ -10,7 +10,9 @@ FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
 ``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML] [--pin]
 [--stall-ms MS] [--handler-times]``
 (the live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
-OUT``, ``balance-monitor play BAG`` and ``balance-monitor record OUT --topics ...``.
+OUT``, ``balance-monitor play BAG``, ``balance-monitor record OUT --topics ...`` and
+``balance-monitor sim SCENE.yaml [-o OUT] [--duration S] [--ros] [--realtime] [--report
+FILE.json] [--plot DIR]`` (MuJoCo with the monitor in the loop).
 Bad input exits with status 2 and one line on standard error.
 """
 
@@ -24,21 +26,16 @@ import sys
 from typing import Optional, Sequence
 
 from balance_monitor.core.analysis import analysis_summary, analysis_to_dict, analyze
-from balance_monitor.core.errors import InputError
+from balance_monitor.core.errors import (EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_INTERRUPTED,
+                                         EXIT_NOT_BALANCED, EXIT_TERMINATED, InputError)
 from balance_monitor.core.margin import DEFAULT_THIN_MARGIN_M
 from balance_monitor.core.polygon import DEFAULT_PRECISION_M
 from balance_monitor.core.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
-from balance_monitor.core.scenario import load_scenario, ScenarioError
+from balance_monitor.core.scenario import ScenarioError
 from balance_monitor.nodes.stop_signals import sigterm_as_interrupt, Terminated
+from balance_monitor.params.scenario_file import load_scenario
 from balance_monitor.params.specs import bundled_config
 from balance_monitor.tools.bench import format_table, MIN_SECONDS, run_benchmarks
-
-# analyze, check-config: the set balances no CoM (or the solver failed to say)
-EXIT_NOT_BALANCED = 1
-EXIT_BAD_INPUT = 2
-EXIT_INTERRUPTED = 130   # 128 + SIGINT, as shells report a Ctrl-C
-EXIT_TERMINATED = 143   # 128 + SIGTERM
-EXIT_BROKEN_PIPE = 141   # 128 + SIGPIPE: the output's reader closed it
 
 
 class _Parser(argparse.ArgumentParser):
@@ -218,25 +215,75 @@ def build_parser() -> argparse.ArgumentParser:
     replay_parser.add_argument('--thin-margin', type=float, default=DEFAULT_THIN_MARGIN_M,
                                metavar='M', help='margins below M [m] are reported as thin '
                                f'(default {DEFAULT_THIN_MARGIN_M})')
+    sim_parser = commands.add_parser(
+        'sim', help='simulate a scene (MuJoCo) with the monitor in the loop')
+    sim_parser.add_argument('scene', help='scene YAML file (config/sim/*.yaml)')
+    sim_parser.add_argument('-o', '--out', default=None,
+                            help='bag folder to write (new): sensors, outputs, sim/fall')
+    sim_parser.add_argument('--duration', type=_positive, default=None, metavar='S',
+                            help="simulated time [s] (default: the scene's)")
+    sim_parser.add_argument('--ros', action='store_true',
+                            help='publish on DDS to the real nodes (default: the stages in '
+                                 'this process)')
+    sim_parser.add_argument('--realtime', action='store_true',
+                            help='pace the simulation to the wall clock')
+    sim_parser.add_argument('--report', default=None, metavar='FILE.json',
+                            help='write the JSON report')
+    sim_parser.add_argument('--plot', default=None, metavar='DIR',
+                            help='write PNG plots (top views, margins)')
+    sim_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                            help='storage of the bag written (default: mcap)')
+    _add_ros_args(sim_parser)
     play_parser = commands.add_parser('play', help='publish a bag into DDS at recorded timing')
     play_parser.add_argument('bag', help='rosbag2 folder or file')
     play_parser.add_argument('--rate', type=_positive, default=1.0, help='speed factor')
     play_parser.add_argument('--loop', action='store_true', help='play again at the end')
     play_parser.add_argument('--topics', nargs='+', default=None, metavar='T',
-                             help='publish only these topics (default: all)')
+                             help='publish only these topics (default: all); each is published '
+                                  "under the node's namespace but for /clock, /diagnostics, "
+                                  '/tf and /tf_static')
+    play_parser.add_argument('--clock', nargs='?', type=_positive, const=100.0, default=None,
+                             metavar='HZ',
+                             help="publish the bag's time on /clock HZ times a second of wall "
+                                  'time (default HZ: 100), as ros2 bag play --clock: held at '
+                                  "the bag's start until the first message, then running at "
+                                  "--rate, never past the next message's time")
+    _add_ros_args(play_parser)
     record_parser = commands.add_parser('record', help='record topics from DDS to MCAP')
     record_parser.add_argument('out', help='bag folder to create')
-    record_parser.add_argument('--topics', nargs='+', required=True, help='topics to record')
+    record_parser.add_argument('--topics', nargs='+', required=True,
+                               help="topics to record (relative ones under the node's "
+                                    'namespace)')
     record_parser.add_argument('--duration', type=_positive, default=None, metavar='S',
                                help='stop after S seconds (default: at Ctrl-C)')
+    _add_ros_args(record_parser)
     return parser
+
+
+def _add_ros_args(parser: argparse.ArgumentParser) -> None:
+    """Give a sub-command that runs a node ``--ros-args``: all that follows is rclpy's."""
+    # REMAINDER: argparse keeps whatever follows (-r, -p, --params-file, ...) for rclpy, up to
+    # a '--' that ends the section, as in any ROS executable.
+    parser.add_argument('--ros-args', nargs=argparse.REMAINDER, action='extend', default=None,
+                        dest='ros_args', metavar='ARG',
+                        help="the node's ROS arguments, to the end or to '--': -r "
+                             '__ns:=/robot1, -r FROM:=TO, -p use_sim_time:=true, '
+                             '--params-file FILE, --log-level LEVEL')
+
+
+def _rclpy_args(arguments) -> list:
+    """Return the command line rclpy is initialised with: the ``--ros-args`` given, if any."""
+    if arguments.ros_args is None:
+        return ['balance-monitor']
+    return ['balance-monitor', '--ros-args', *arguments.ros_args]
 
 
 def run_play(arguments) -> int:
     """Run ``play``; return the exit status."""
     from balance_monitor.bag.play_record import play, PlayStopped
     try:
-        sent = play(Path(arguments.bag), arguments.rate, arguments.loop, topics=arguments.topics)
+        sent = play(Path(arguments.bag), arguments.rate, arguments.loop, topics=arguments.topics,
+                    clock_hz=arguments.clock, args=_rclpy_args(arguments))
     except PlayStopped as stopped:   # Ctrl-C or SIGTERM: how a play is often ended
         sent = stopped.sent
     print(f'published {sent} messages')
@@ -246,7 +293,8 @@ def run_play(arguments) -> int:
 def run_record(arguments) -> int:
     """Run ``record``; return the exit status."""
     from balance_monitor.bag.play_record import record
-    counts = record(Path(arguments.out), arguments.topics, arguments.duration)
+    counts = record(Path(arguments.out), arguments.topics, arguments.duration,
+                    args=_rclpy_args(arguments))
     if counts is None:
         print('balance-monitor record: interrupted while looking for the topics: nothing '
               'written', file=sys.stderr)
@@ -297,12 +345,35 @@ def run_replay(arguments) -> int:
     if arguments.report:
         Path(arguments.report).write_text(json.dumps(report, indent=2))
     if arguments.plot:
-        from balance_monitor.tools.replay_plots import save_replay_plots
+        from balance_monitor.tools.plots import save_replay_plots
         save_replay_plots(Path(arguments.plot), replay.timeline, replay.thin_margin_m)
         for time_s in replay.missed_snapshot_times_s:
             print(f'balance-monitor replay: --plot-at {time_s:g}: no frame had a margin from '
                   'then on (no region): no top view', file=sys.stderr)
     print(replay_summary(report, Path(arguments.out)))
+    return 0
+
+
+def run_sim(arguments) -> int:
+    """Run ``sim``; return the exit status."""
+    from balance_monitor.sim.report import report_summary
+    from balance_monitor.tools.simulate import simulate
+    if arguments.report:
+        _check_writable('--report', Path(arguments.report).resolve().parent)
+    if arguments.plot:
+        _check_writable('--plot', Path(arguments.plot).resolve(), create=True)
+    if arguments.ros_args is not None and not arguments.ros:
+        raise ValueError('--ros-args: the nodes run over DDS only with --ros')
+    outcome = simulate(Path(arguments.scene), Path(arguments.out) if arguments.out else None,
+                       arguments.duration, arguments.ros, arguments.realtime,
+                       arguments.ros_args or (), arguments.storage,
+                       log=lambda line: print(line, file=sys.stderr))
+    if arguments.report:
+        Path(arguments.report).write_text(json.dumps(outcome.report, indent=2))
+    if arguments.plot and outcome.trace is not None and len(outcome.trace):
+        from balance_monitor.tools.sim_plots import save_sim_plots
+        save_sim_plots(Path(arguments.plot), outcome.result, outcome.trace)
+    print(report_summary(outcome.report, arguments.out))
     return 0
 
 
@@ -453,7 +524,8 @@ def main(argv=None) -> int:
     arguments = build_parser().parse_args(argv)
     commands = {'analyze': run_analyze, 'check-config': run_check_config, 'bench': run_bench,
                 'latency': run_latency, 'make-recording': run_make_recording,
-                'replay': run_replay, 'play': run_play, 'record': run_record}
+                'replay': run_replay, 'play': run_play, 'record': run_record,
+                'sim': run_sim}
     try:
         with sigterm_as_interrupt():   # SIGTERM cleans up as Ctrl-C does
             return commands[arguments.command](arguments)

@@ -12,10 +12,11 @@ from dataclasses import dataclass
 import math
 from typing import Sequence
 
+from balance_monitor.core.errors import BalanceMonitorError
 import numpy as np
 
 
-class ContactError(ValueError):
+class ContactError(BalanceMonitorError, ValueError):
     """A contact is ill-defined; ``contact`` and ``field_name`` say where."""
 
     def __init__(self, contact: str, field_name: str, reason: str):

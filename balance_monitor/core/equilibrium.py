@@ -21,7 +21,7 @@ import math
 from typing import Optional, Sequence
 
 from balance_monitor.core.contact import Contact
-from balance_monitor.core.errors import InputError
+from balance_monitor.core.errors import BalanceMonitorError, InputError
 from balance_monitor.core.wrench_cone import wrench_cone, WrenchCone
 import numpy as np
 from scipy.linalg import lapack
@@ -34,7 +34,7 @@ EMPTY_CONTACT_SET = 'the contact set is empty: no wrench can balance gravity'
 MAX_LEVER_M = 1e150
 
 
-class EmptyContactSetError(ValueError):
+class EmptyContactSetError(BalanceMonitorError, ValueError):
     """Raised when an equilibrium model is asked for with no contact."""
 
 

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
 """
-Scenario files: one contact set with the robot's mass, in YAML.
+Scenarios: one contact set with the robot's mass, as a scenario file (YAML) gives it.
 
 Example::
 
@@ -23,17 +23,16 @@ Every field is required; unknown keys are errors (a typo must not silently becom
 
 from dataclasses import dataclass
 import math
-from pathlib import Path
 
 from balance_monitor.core.contact import Contact, ContactError
-from balance_monitor.params.yaml_file import read_yaml, YamlFileError
+from balance_monitor.core.errors import BalanceMonitorError
 
 SCENARIO_KEYS = ('name', 'mass', 'gravity', 'com_height', 'contacts')
 CONTACT_KEYS = ('name', 'position', 'orientation', 'friction', 'half_length', 'half_width',
                 'max_normal_force')
 
 
-class ScenarioError(ValueError):
+class ScenarioError(BalanceMonitorError, ValueError):
     """A scenario file is unreadable or invalid; the message names file, contact and field."""
 
     def __init__(self, path, reason: str, contact: str = '', field_name: str = ''):
@@ -145,18 +144,3 @@ def parse_scenario(document, path='<scenario>') -> Scenario:
     return Scenario(name=document['name'], mass_kg=mass_kg, gravity_mps2=gravity_mps2,
                     com_height_m=_positive(path, 'com_height', document['com_height']),
                     contacts=contacts)
-
-
-def load_scenario(path) -> Scenario:
-    """
-    Read and validate a scenario file.
-
-    :param path: the YAML file.
-    :raises ScenarioError: when the file is unreadable or invalid.
-    """
-    path = Path(path)
-    try:
-        document = read_yaml(path, 'scenario file')
-    except YamlFileError as error:
-        raise ScenarioError(path, str(error)) from None
-    return parse_scenario(document, path)

@@ -10,13 +10,13 @@ Subscribes ``contacts`` (the polygon is recomputed only when the set changes bey
 ``robot_description`` (its mass counts while ``mass`` is 0). Publishes ``region/polygon``
 (PolygonStamped, transient-local), the margins (Float64 [m], positive inside) and
 ``region/markers`` at most at ``markers_rate``. The work is
-:class:`balance_monitor.pipeline.stages.RegionStage`'s.
+:class:`balance_monitor.pipeline.region_stage.RegionStage`'s.
 """
 
 from balance_monitor.nodes.base import BalanceNode, run
 from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS
 from balance_monitor.params.specs import REGION_PARAMETERS, stage_values
-from balance_monitor.pipeline.stages import build_region_stage, build_region_tracker
+from balance_monitor.pipeline.region_stage import build_region_stage, build_region_tracker
 from geometry_msgs.msg import PointStamped, PolygonStamped
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64

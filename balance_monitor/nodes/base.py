@@ -29,11 +29,11 @@ from balance_monitor.nodes.stop_signals import stop_requests
 from balance_monitor.params.parameter_file import (declared_by_rclpy, no_such_parameter,
                                                    ParameterFile)
 from balance_monitor.params.specs import check_value, ConfigError, declared_spec, ParameterSpec
-from balance_monitor.pipeline.stages import Stage
+from balance_monitor.pipeline.health import DroppedInputs, ERROR, Health, STALE
+from balance_monitor.pipeline.stage import Stage
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
-from msg_conversions.diagnostics import (diagnostic_array, DroppedInputs, ERROR,
-                                         handler_cpu_values, Health, STALE)
+from msg_conversions.diagnostics import diagnostic_array, handler_cpu_values
 from msg_conversions.factory import RclpyFactory
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
@@ -96,7 +96,7 @@ def _type_reason(name: str, spec: ParameterSpec, text: str) -> str:
 
 class BalanceNode(Node):
     """
-    A balance_monitor node: a :class:`~balance_monitor.pipeline.stages.Stage` behind DDS.
+    A balance_monitor node: a :class:`~balance_monitor.pipeline.stage.Stage` behind DDS.
 
     :param node_name: default node name.
     :param bus: in-process delivery to the other nodes of ``monitor`` (None: DDS only).

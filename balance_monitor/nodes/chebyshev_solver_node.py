@@ -9,14 +9,14 @@ every contact set (with ``max_solve_rate``, at most that often, unless the conta
 publishes ``com_target`` (PointStamped, the contacts' stamp),
 ``chebyshev/radius`` (r [N]) and ``chebyshev/com_radius`` (r_com [m], 0 when no guarantee
 holds). An infeasible set publishes both radii as 0 and no target. The work is
-:class:`balance_monitor.pipeline.stages.SolverStage`'s.
+:class:`balance_monitor.pipeline.solver_stage.SolverStage`'s.
 """
 
 from balance_monitor.core.chebyshev import ChebyshevSolver
 from balance_monitor.nodes.base import BalanceNode, run
 from balance_monitor.nodes.qos import OUTPUT_QOS
 from balance_monitor.params.specs import SOLVER_PARAMETERS, stage_values
-from balance_monitor.pipeline.stages import build_solver_stage
+from balance_monitor.pipeline.solver_stage import build_solver_stage
 from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64

@@ -8,7 +8,7 @@ Subscribes ``robot_description`` (unless ``urdf_path`` is set), ``joint_states``
 ``odometry``) and each force-activated contact's ``wrench_topic``.
 Publishes, on every joint state and stamped with it: ``contacts`` (PointCloud2, see
 :mod:`msg_conversions.contacts`), ``contacts/frames`` (PoseArray) and ``com`` (PointStamped).
-The work is :class:`balance_monitor.pipeline.stages.EstimatorStage`'s.
+The work is :class:`balance_monitor.pipeline.estimator_stage.EstimatorStage`'s.
 """
 
 from pathlib import Path
@@ -17,7 +17,7 @@ from balance_monitor.nodes.base import BalanceNode, run
 from balance_monitor.nodes.qos import OUTPUT_QOS
 from balance_monitor.params.specs import (contact_candidates, contact_names, CONTACT_PARAMETERS,
                                           ESTIMATOR_PARAMETERS, FORCE)
-from balance_monitor.pipeline.stages import build_estimator_stage
+from balance_monitor.pipeline.estimator_stage import build_estimator_stage
 from balance_monitor.robot.robot_model import RobotModelError
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, WrenchStamped
 from nav_msgs.msg import Odometry

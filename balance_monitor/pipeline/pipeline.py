@@ -17,8 +17,10 @@ from typing import Any, Callable, Collection, Dict, Iterable, List, Mapping, Seq
 from balance_monitor.core.errors import InputError
 from balance_monitor.params.specs import FORCE, STAGE_NAMES
 from balance_monitor.params.topic_names import INPUT_TOPICS, OUTPUT_TOPICS
-from balance_monitor.pipeline.stages import (build_estimator_stage, build_region_stage,
-                                             build_solver_stage, Output, Stage)
+from balance_monitor.pipeline.estimator_stage import build_estimator_stage
+from balance_monitor.pipeline.region_stage import build_region_stage
+from balance_monitor.pipeline.solver_stage import build_solver_stage
+from balance_monitor.pipeline.stage import Output, Stage
 from msg_conversions.factory import MessageFactory
 
 

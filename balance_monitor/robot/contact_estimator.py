@@ -18,7 +18,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 from balance_monitor.core.contact import Contact
 from balance_monitor.core.errors import InputError
-from balance_monitor.params.specs import ALWAYS, ContactCandidate
+from balance_monitor.robot.candidates import ALWAYS, ContactCandidate
 from balance_monitor.robot.robot_model import quaternion_xyzw, RobotModel, RobotModelError
 import numpy as np
 

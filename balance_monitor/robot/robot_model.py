@@ -19,6 +19,7 @@ from typing import Dict, Optional, Sequence, Tuple
 from xml.etree import ElementTree
 
 from balance_monitor.core.contact import rotation_from_quaternion
+from balance_monitor.core.errors import BalanceMonitorError
 import numpy as np
 import pinocchio as pin
 
@@ -57,7 +58,7 @@ def quaternion_xyzw(rotation: np.ndarray) -> Tuple[float, float, float, float]:
     return tuple(value / norm for value in quaternion)
 
 
-class RobotModelError(ValueError):
+class RobotModelError(BalanceMonitorError, ValueError):
     """The URDF or an input to the model is invalid; the message says what and where."""
 
 

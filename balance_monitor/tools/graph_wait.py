@@ -13,6 +13,7 @@ their own, then a moment more for the pairs of endpoints to match each other.
 import time
 from typing import Callable, Dict, Mapping, Optional, Sequence
 
+from balance_monitor.core.errors import BalanceMonitorError
 from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.topic_names import OUTPUT_TOPICS, resolve_topic
 from balance_monitor.pipeline.pipeline import Pipeline
@@ -27,7 +28,7 @@ POLL_S = 0.05
 SETTLE_S = 1.0
 
 
-class GraphNotReady(RuntimeError):
+class GraphNotReady(BalanceMonitorError, RuntimeError):
     """The graph did not come together; the message says which subscriptions are missing."""
 
 

@@ -45,6 +45,7 @@ import threading
 import time
 from typing import Callable, Dict, Iterable, List, Set, Tuple
 
+from balance_monitor.core.errors import BalanceMonitorError
 from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
@@ -89,7 +90,7 @@ STAMP_MATCH_TOLERANCE_S = 1e-6
 STOP_POLL_S = 0.1
 
 
-class LatencyBenchError(ValueError):
+class LatencyBenchError(BalanceMonitorError, ValueError):
     """The benchmark cannot run: a node ended, or the nodes never answered."""
 
 

@@ -12,7 +12,8 @@ from pathlib import Path
 import sys
 
 from balance_monitor.core.analysis import analysis_to_dict, analyze
-from balance_monitor.core.scenario import load_scenario, ScenarioError
+from balance_monitor.core.scenario import ScenarioError
+from balance_monitor.params.scenario_file import load_scenario
 from balance_monitor.tools.plots import save_top_view
 
 
