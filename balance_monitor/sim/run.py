@@ -15,6 +15,7 @@ fallen robot goes through the floor: what follows is of no interest).
 """
 
 from array import array
+from collections import deque
 from dataclasses import dataclass, field
 import time
 from typing import Dict, List, Optional, Protocol, Tuple
@@ -25,6 +26,10 @@ import numpy as np
 
 # Simulated time kept after the fall [s].
 AFTER_FALL_S = 0.25
+# A track_target scene follows the target answered to the frame this many frames before
+# (20 ms at 500 Hz: a monitor over DDS answers within a few ms, its target at most at its
+# 100 Hz solve rate). Fixed, so that a run is the same however the answers travel.
+TARGET_LAG_FRAMES = 10
 
 
 @dataclass(frozen=True)
@@ -144,11 +149,14 @@ class SimulationRun:
     :param after_fall_s: simulated time kept after the fall [s].
     :param simulation: an already settled simulation of the scene (default: built in
         :meth:`run`).
+    :param target_lag_frames: the answer to frame k is followed from frame k + this on (the
+        consumer may give lagged answers itself: then 0).
     """
 
     def __init__(self, scene: Scene, consumer: Consumer, duration_s: Optional[float] = None,
                  realtime: bool = False, after_fall_s: float = AFTER_FALL_S,
-                 simulation: Optional[Simulation] = None):
+                 simulation: Optional[Simulation] = None,
+                 target_lag_frames: int = TARGET_LAG_FRAMES):
         """Check the arguments (the simulation is built in :meth:`run`)."""
         if duration_s is not None and not 0.0 < duration_s < float('inf'):
             raise SceneError(f'--duration: expected a time > 0 [s], got {duration_s}')
@@ -158,6 +166,7 @@ class SimulationRun:
         self.realtime = realtime
         self.after_fall_s = after_fall_s
         self.simulation = simulation
+        self.target_lag_frames = target_lag_frames
 
     def run(self) -> RunResult:
         """Simulate; return the ground truth. Raise SceneError if the robot does not settle."""
@@ -183,6 +192,7 @@ class SimulationRun:
         times = array('d')
         measured, commanded, targets = _Samples(), _Samples(), _Samples()
         target = None
+        answers = deque()
         no_target = (np.nan, np.nan, np.nan)
         end_s = self.duration_s - 0.5 * scene.timestep_s
         fall_reported = False
@@ -206,9 +216,10 @@ class SimulationRun:
             commanded_com = sim.commanded_com_m.copy()
             read = clock()
             sensors_s += read - after
-            answer = consumer.on_frame(frame, commanded_com)
+            answers.append(consumer.on_frame(frame, commanded_com))
             consumed = clock()
             consumer_s += consumed - read
+            answer = answers.popleft() if len(answers) > self.target_lag_frames else None
             if answer is not None:
                 target = np.asarray(answer, dtype=float)
                 if scene.track_target:

@@ -1,0 +1,114 @@
+# SPDX-License-Identifier: Apache-2.0
+# Copyright 2026 The balance_monitor authors
+"""
+Plots of a simulation (``balance-monitor sim --plot DIR``).
+
+``top_view_start.png``, ``top_view_first_negative.png``, ``top_view_fall.png``: the seed
+paper's Fig. 2 from the simulation (the monitor's region and contacts, the CoM target green
+with its r_com circle, the commanded CoM yellow, the measured CoM blue) at the first frame
+with a region, at the first negative margin and at the ground-truth fall, each drawn when
+the run has it. ``margin.png``: the measured and the commanded CoM's margins and r_com
+against simulated time, the first negative margin and the fall marked.
+"""
+
+from pathlib import Path
+from typing import List, Optional
+
+from balance_monitor.sim.monitor_trace import MonitorTrace
+from balance_monitor.sim.run import RunResult
+from balance_monitor.tools.plots import (COMMANDED_COLOUR, draw_top_view, MEASURED_COLOUR, plt,
+                                         TARGET_COLOUR)
+import numpy as np
+
+FALL_COLOUR = 'tab:red'
+
+
+def _finite(point) -> Optional[np.ndarray]:
+    point = np.asarray(point, dtype=float)
+    return point if np.all(np.isfinite(point)) else None
+
+
+def snapshot_indices(result: RunResult, trace: MonitorTrace) -> dict:
+    """Return the frames to draw: label -> index (start, first negative margin, fall)."""
+    count = len(trace)
+    with_region = [index for index in range(count) if trace.region_at(index) is not None]
+    if not with_region:
+        return {}
+    indices = {'start': with_region[0]}
+    negative = np.flatnonzero(trace.margin_m < 0.0)
+    if len(negative):
+        indices['first negative'] = int(negative[0])
+    if result.fall is not None:
+        at_fall = min(int(np.searchsorted(trace.times_s, result.fall.time_s - 1e-9)),
+                      count - 1)
+        # The region at the fall (or the last before it, if the monitor had none then).
+        before = [index for index in with_region if index <= at_fall]
+        indices['fall'] = before[-1] if before else at_fall
+    return indices
+
+
+def save_sim_plots(directory: Path, result: RunResult, trace: MonitorTrace) -> List[Path]:
+    """
+    Write the simulation's plots into ``directory`` (created); return the files.
+
+    :param result: the ground truth of the run.
+    :param trace: what the monitor said at each frame.
+    """
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
+    fall = result.fall
+    for label, index in snapshot_indices(result, trace).items():
+        frame = trace.frame(index)
+        region = frame.region
+        title = f'{result.scene.name}: {label}, t = {frame.time_s:.3f} s'
+        if label == 'fall':
+            title += f' ({fall.cause.value} of {fall.contact})'
+        if np.isfinite(frame.margin_m):
+            title += f', margin {frame.margin_m * 1e3:.1f} mm'
+        path = directory / f'top_view_{label.replace(" ", "_")}.png'
+        figure, axes = plt.subplots(figsize=(6.5, 6.0), dpi=110)
+        try:
+            draw_top_view(axes, region.polygon, region.contacts, _finite(frame.target_m),
+                          frame.com_radius_m, _finite(frame.com_m),
+                          _finite(frame.commanded_m), title=title)
+            figure.tight_layout()
+            figure.savefig(path)
+        finally:
+            plt.close(figure)
+        written.append(path)
+    path = directory / 'margin.png'
+    _margins(path, result, trace)
+    written.append(path)
+    return written
+
+
+def _margins(path: Path, result: RunResult, trace: MonitorTrace) -> None:
+    figure, axes = plt.subplots(figsize=(10.0, 5.0), dpi=110)
+    try:
+        times = trace.times_s
+        margins = trace.margin_m
+        axes.plot(times, margins, color=MEASURED_COLOUR, label='margin of the measured CoM')
+        axes.plot(times, trace.commanded_margin_m, color=COMMANDED_COLOUR,
+                  label='margin of the commanded CoM')
+        axes.plot(times, trace.com_radius_m, color=TARGET_COLOUR, linestyle='--',
+                  label='r_com (guaranteed radius)')
+        axes.axhline(0.0, color='black', linewidth=0.8)
+        negative = np.flatnonzero(margins < 0.0)
+        if len(negative):
+            axes.axvline(times[negative[0]], color=MEASURED_COLOUR, linestyle=':',
+                         label=f'first negative margin, t = {times[negative[0]]:.3f} s')
+        fall = result.fall
+        if fall is not None:
+            axes.axvline(fall.time_s, color=FALL_COLOUR,
+                         label=f'fall ({fall.cause.value} of {fall.contact}), '
+                               f't = {fall.time_s:.3f} s')
+        axes.set_xlabel('simulated time [s]')
+        axes.set_ylabel('distance [m]')
+        axes.grid(True, alpha=0.3)
+        axes.legend(fontsize=7, loc='lower left')
+        axes.set_title(f'{result.scene.name}: balance margins and the ground-truth fall')
+        figure.tight_layout()
+        figure.savefig(path)
+    finally:
+        plt.close(figure)
