@@ -233,6 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
                             help='write PNG plots (top views, margins)')
     sim_parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
                             help='storage of the bag written (default: mcap)')
+    sim_parser.add_argument('--external-nodes', action='store_true',
+                            help='with --ros: the nodes are started by the user (ros2 launch '
+                                 'balance_monitor sim.launch.py), not by this command')
     _add_ros_args(sim_parser)
     play_parser = commands.add_parser('play', help='publish a bag into DDS at recorded timing')
     play_parser.add_argument('bag', help='rosbag2 folder or file')
@@ -354,6 +357,10 @@ def run_replay(arguments) -> int:
     return 0
 
 
+# sim --ros: the nodes failed (did not start, stopped answering).
+EXIT_SIM_FAILED = 1
+
+
 def run_sim(arguments) -> int:
     """Run ``sim``; return the exit status."""
     from balance_monitor.sim.report import report_summary
@@ -362,12 +369,24 @@ def run_sim(arguments) -> int:
         _check_writable('--report', Path(arguments.report).resolve().parent)
     if arguments.plot:
         _check_writable('--plot', Path(arguments.plot).resolve(), create=True)
-    if arguments.ros_args is not None and not arguments.ros:
-        raise ValueError('--ros-args: the nodes run over DDS only with --ros')
-    outcome = simulate(Path(arguments.scene), Path(arguments.out) if arguments.out else None,
-                       arguments.duration, arguments.ros, arguments.realtime,
-                       arguments.ros_args or (), arguments.storage,
-                       log=lambda line: print(line, file=sys.stderr))
+    for option, given in (('--ros-args', arguments.ros_args is not None),
+                          ('--external-nodes', arguments.external_nodes)):
+        if given and not arguments.ros:
+            raise ValueError(f'{option}: the nodes run over DDS only with --ros')
+    try:
+        outcome = simulate(Path(arguments.scene), Path(arguments.out) if arguments.out else None,
+                           arguments.duration, arguments.ros, arguments.realtime,
+                           arguments.ros_args or (), arguments.storage,
+                           start_nodes=not arguments.external_nodes,
+                           log=lambda line: print(line, file=sys.stderr))
+    except RuntimeError as error:
+        if not arguments.ros:   # a defect: with its traceback
+            raise
+        from balance_monitor.sim.ros_bridge import BridgeError
+        if not isinstance(error, BridgeError):
+            raise
+        print(f'balance-monitor sim: {error}', file=sys.stderr)
+        return EXIT_SIM_FAILED
     if arguments.report:
         Path(arguments.report).write_text(json.dumps(outcome.report, indent=2))
     if arguments.plot and outcome.trace is not None and len(outcome.trace):

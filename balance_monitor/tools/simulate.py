@@ -45,6 +45,7 @@ class SimulationOutcome:
 def simulate(scene_path: Path, out: Optional[Path] = None, duration_s: Optional[float] = None,
              ros: bool = False, realtime: bool = False, ros_args: Sequence[str] = (),
              storage: str = 'mcap', parallel: Optional[bool] = None,
+             start_nodes: bool = True,
              log: Callable[[str], None] = lambda line: None) -> SimulationOutcome:
     """
     Simulate a scene with the monitor in the loop.
@@ -58,6 +59,8 @@ def simulate(scene_path: Path, out: Optional[Path] = None, duration_s: Optional[
     :param storage: the bag's storage, ``mcap`` or ``sqlite3``.
     :param parallel: offline, the physics in a second process (:mod:`~balance_monitor.sim.forked`;
         the same run either way); None: when this process may use two CPUs.
+    :param start_nodes: ``ros``: start the nodes (else the user has: ``ros2 launch
+        balance_monitor sim.launch.py``).
     :param log: prints a progress line.
     :raises SceneError: a bad scene, a robot that does not settle (one line naming why).
     :raises FileExistsError: ``out`` exists.
@@ -67,7 +70,8 @@ def simulate(scene_path: Path, out: Optional[Path] = None, duration_s: Optional[
         raise FileExistsError(f'{out}: already exists (never overwritten)')
     if ros:
         from balance_monitor.sim.ros_bridge import RosBridge
-        consumer = RosBridge(scene, ros_args, lock_step=not realtime, log=log)
+        consumer = RosBridge(scene, ros_args, start_nodes=start_nodes, lock_step=not realtime,
+                             log=log)
     else:
         consumer = PipelineConsumer(scene)
     if not ros and (parallel if parallel is not None else usable_cpus() >= 2):
