@@ -2,6 +2,7 @@
 # Copyright 2026 The balance_monitor authors
 """play -> live nodes -> record, against the offline replay of the same recording."""
 
+import contextlib
 import json
 import os
 from pathlib import Path
@@ -20,14 +21,16 @@ from balance_monitor.cli.main import main
 from balance_monitor.params.parameter_file import read_parameter_file
 from balance_monitor.tools.demo import AGREEMENT_TOLERANCE_M, RECORDED
 from balance_monitor.tools.graph_wait import await_subscriptions, expected_subscriptions
-from conftest import REPOSITORY
+from helpers import REPOSITORY
 import pytest
 import rclpy
 from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+from std_msgs.msg import String
 
 BIN = Path(sys.executable).parent
 CONFIG = REPOSITORY / 'config' / 'talos.yaml'
@@ -150,7 +153,9 @@ def test_ctrl_c_while_record_looks_for_its_topics_ends_it_with_130(tmp_path):
     process = subprocess.Popen([str(BIN / 'balance-monitor'), 'record', str(tmp_path / 'out'),
                                 '--topics', 'nobody_publishes_this'], stderr=subprocess.PIPE,
                                text=True)
-    time.sleep(2.0)
+    with graph_probe() as (node, executor):   # looking for its topic once its node is up
+        assert spin_until(executor, lambda: ('balance_monitor_record', '/') in
+                          node.get_node_names_and_namespaces(), 60.0, process)
     process.send_signal(signal.SIGINT)
     started = time.monotonic()
     code = process.wait(timeout=20)
@@ -158,6 +163,32 @@ def test_ctrl_c_while_record_looks_for_its_topics_ends_it_with_130(tmp_path):
     assert code == 130
     assert 'interrupted while looking for the topics: nothing written' in process.stderr.read()
     assert not (tmp_path / 'out').exists()
+
+
+@contextlib.contextmanager
+def graph_probe():
+    """Yield a node of a private context and its executor."""
+    context = Context()
+    rclpy.init(context=context)
+    node = Node('live_replay_probe', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    try:
+        yield node, executor
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def spin_until(executor, condition, timeout_s: float, process: subprocess.Popen) -> bool:
+    """Spin until ``condition()``; False at the deadline or when ``process`` ended."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() >= deadline or process.poll() is not None:
+            return condition()
+        executor.spin_once(timeout_sec=0.05)
+    return True
 
 
 def slow_bag(path: Path) -> Path:
@@ -178,7 +209,10 @@ def test_ctrl_c_or_sigterm_ends_play_at_once_with_what_it_sent(tmp_path, signal_
     process = subprocess.Popen([str(BIN / 'balance-monitor'), 'play',
                                 str(slow_bag(tmp_path / 'bag'))],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(5.0)   # past the 3 s wait for subscribers: the first message is out
+    with graph_probe() as (node, executor):   # the first message is out; the next in 10 s
+        received = []
+        node.create_subscription(String, 'chatter', received.append, 10)
+        assert spin_until(executor, lambda: received, 60.0, process)
     process.send_signal(signal_number)
     started = time.monotonic()
     out, err = process.communicate(timeout=40)

@@ -4,17 +4,24 @@
 ``balance-monitor play`` and ``record``: rosbag2 into DDS and back, where ``ros2 bag`` is absent.
 
 ``play`` publishes a bag's messages (serialized, as recorded) at their recorded timing, with
-each topic's recorded QoS (``robot_description`` transient-local). ``record`` subscribes to
-topics and writes what it hears, serialized as received, to MCAP with rosbags, stamped with
-the receive time (as ``ros2 bag record`` does).
+each topic's recorded QoS (``robot_description`` transient-local), under its node's namespace
+(see :data:`ROOT_TOPICS`), and with ``clock_hz`` the bag's time on ``/clock``. ``record``
+subscribes to topics and writes what it hears, serialized as received, to MCAP with rosbags,
+stamped with the receive time (as ``ros2 bag record`` does).
+
+Each takes a ``--ros-args`` command line (namespace, remappings, parameters such as
+``use_sim_time``) and spins its node while it works, so that its parameter services answer
+(``ros2 param list``) and the stop signals are read between callbacks.
 """
 
 import contextlib
 from pathlib import Path
+import re
 import time
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, Optional, Sequence
 
 from balance_monitor.bag.files import open_rosbag2, UnreadableRecording
+from balance_monitor.core.errors import BalanceMonitorError
 from balance_monitor.nodes.qos import sensor_data_qos
 from balance_monitor.nodes.stop_signals import stop_requests
 from balance_monitor.params.topic_names import is_topic_name
@@ -22,11 +29,14 @@ from msg_conversions.factory import RclpyFactory
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
+from rosgraph_msgs.msg import Clock
 
 LATCHED_TOPICS = ('robot_description', 'region/polygon')
 DISCOVERY_TIMEOUT_S = 10.0
@@ -35,6 +45,18 @@ DISCOVERY_TIMEOUT_S = 10.0
 RECORD_QUEUE_DEPTH = 1000
 # How often a wait for the next message's time looks for a stop request [s].
 STOP_POLL_S = 0.1
+# How often a play that is behind its bag's timing (it then never waits) serves its node's
+# services all the same [s].
+SERVICE_POLL_S = 0.01
+# Topics that stay in the root namespace however the play's node is namespaced, as ROS keeps
+# them there; play publishes all others under its namespace (``-r __ns:=/robot1``: a bag's
+# /joint_states on /robot1/joint_states).
+ROOT_TOPICS = ('/clock', '/diagnostics', '/parameter_events', '/rosout', '/tf', '/tf_static')
+# /clock as ros2 bag play publishes it: the latest time only; a reliable publisher is heard by
+# best-effort (rclpy's and rclcpp's time sources) and reliable subscriptions alike.
+CLOCK_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
+                       reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.VOLATILE)
 
 
 class PlayStopped(KeyboardInterrupt):
@@ -52,7 +74,7 @@ class PlayStopped(KeyboardInterrupt):
         self.sent = sent
 
 
-class BagToolError(ValueError):
+class BagToolError(BalanceMonitorError, ValueError):
     """play or record cannot run; the message is one line."""
 
 
@@ -77,12 +99,126 @@ def _stop_requests(own_context: bool):
     return stop_requests() if own_context else contextlib.nullcontext(lambda: False)
 
 
+def _init(context: Context, args: Optional[Sequence[str]]) -> None:
+    """
+    Initialise a tool's own context with its ``--ros-args``, leaving the signals to it.
+
+    :raises BagToolError: arguments rcl cannot take (an unknown ROS argument, a malformed
+        remapping or parameter, an unreadable parameter file).
+    """
+    try:
+        rclpy.init(args=list(args or ()), context=context,
+                   signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.UnknownROSArgsError as error:
+        raise BagToolError(f'unknown ROS arguments: {error}') from None
+    except _rclpy.RCLError as error:
+        text = ' '.join(str(error).split())
+        text = re.sub(r'(, at /\S+:\d+)+', '', text).removeprefix('failed to initialize rcl: ')
+        raise BagToolError(f'--ros-args: {text}') from None
+
+
+def _played_name(topic: str) -> str:
+    """Return the name play publishes a recorded topic under: relative but for ROOT_TOPICS."""
+    full = '/' + topic.lstrip('/')
+    return full if full in ROOT_TOPICS else full[1:]
+
+
+def _time_message(time_ns: int):
+    """Return a builtin_interfaces/Time of nanoseconds."""
+    message = Clock()
+    message.clock.sec, message.clock.nanosec = divmod(int(time_ns), 10**9)
+    return message.clock
+
+
+class _Pacer:
+    """
+    Waits for each message's time at ``rate``, serving the play's node meanwhile.
+
+    The node is spun at least every ``SERVICE_POLL_S`` (so its services answer within about
+    that, even when the play is behind and never waits), and through every wait of that
+    length or longer; shorter waits between frames (2 ms at 500 Hz) are slept, as a spin costs
+    a fraction of a millisecond. With a clock publisher the bag's time is published at
+    ``clock_hz`` [Hz of wall time]: held at the bag's start until the play starts, then
+    running at ``rate``, never past the next message's time (so never out of the bag's span).
+    """
+
+    def __init__(self, executor, stop_requested, start_ns: int, rate: float,
+                 clock=None, clock_hz: Optional[float] = None):
+        """Hold the clock at the bag's start until :meth:`start`."""
+        self.executor = executor
+        self.stop_requested = stop_requested
+        self.rate = rate
+        self.clock = clock
+        self.clock_period_s = 1.0 / clock_hz if clock_hz else None
+        self.start_ns = start_ns
+        self.start_wall: Optional[float] = None
+        self.next_ns = start_ns
+        now = time.monotonic()
+        self.next_tick = now
+        self.next_spin = now
+
+    def start(self) -> None:
+        """Start (or start again) the bag's time now."""
+        self.start_wall = time.monotonic()
+        self.next_ns = self.start_ns
+
+    def _bag_time_ns(self, now: float) -> int:
+        if self.start_wall is None:
+            return self.start_ns
+        return min(self.next_ns, self.start_ns + int((now - self.start_wall) * self.rate * 1e9))
+
+    def _serve(self, now: float, until: float) -> None:
+        """Publish the clock if it is due; serve the node, or sleep, until ``until`` at most."""
+        if self.clock is not None:
+            if now >= self.next_tick:
+                self.clock.publish(Clock(clock=_time_message(self._bag_time_ns(now))))
+                self.next_tick = max(self.next_tick + self.clock_period_s, now)
+            until = min(until, self.next_tick)
+        until = min(until, now + STOP_POLL_S)
+        if now >= self.next_spin or until - now >= SERVICE_POLL_S:
+            self.executor.spin_once(timeout_sec=max(0.0, until - now))
+            self.next_spin = time.monotonic() + SERVICE_POLL_S
+        elif until > now:
+            time.sleep(min(until, self.next_spin) - now)
+
+    def wait_for(self, time_ns: int) -> bool:
+        """Wait until a message of the bag's time ``time_ns`` is due; False at a stop request."""
+        self.next_ns = time_ns
+        due = self.start_wall + (time_ns - self.start_ns) * 1e-9 / self.rate
+        try:
+            while not self.stop_requested():
+                now = time.monotonic()
+                if now >= due:
+                    if now >= self.next_spin or (self.clock is not None and
+                                                 now >= self.next_tick):
+                        self._serve(now, now)
+                    return True
+                self._serve(now, due)
+        except ExternalShutdownException:   # the caller's context was shut down
+            pass
+        return False
+
+    def await_subscribers(self, publishers, timeout_s: float = 3.0) -> None:
+        """Wait until every publisher is matched (the first messages would be lost otherwise)."""
+        deadline = time.monotonic() + timeout_s
+        while not self.stop_requested() and any(
+                publisher.get_subscription_count() == 0 for publisher in publishers):
+            now = time.monotonic()
+            if now >= deadline:
+                break
+            self._serve(now, min(deadline, now + 0.05))
+
+
 def play(bag: Path, rate: float = 1.0, loop: bool = False,
-         context: Optional[Context] = None, topics: Optional[Sequence[str]] = None) -> int:
+         context: Optional[Context] = None, topics: Optional[Sequence[str]] = None,
+         clock_hz: Optional[float] = None, args: Optional[Sequence[str]] = None) -> int:
     """
     Publish a bag at its recorded timing (times ``1 / rate``); return the messages sent.
 
-    SIGINT or SIGTERM stops it between messages (with its own rclpy context).
+    Its node (``balance_monitor_play``) is spun while it plays: its services answer. A
+    recorded topic is published under the node's namespace, but for :data:`ROOT_TOPICS`;
+    remappings apply to it as to any name. SIGINT or SIGTERM stops it between messages (with
+    its own rclpy context).
 
     :param bag: rosbag2 folder or file.
     :param rate: playback speed factor (2: twice as fast).
@@ -90,28 +226,43 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
     :param context: rclpy context (initialised here when None).
     :param topics: publish only these (a robot's bag holds many topics, some of types this
         machine lacks); None: all.
-    :raises BagToolError: unreadable bag, a topic it lacks, or a message type rclpy does
-        not know.
+    :param clock_hz: publish the bag's time on ``/clock`` this often [Hz of wall time], as
+        ``ros2 bag play --clock`` does (a recorded /clock is then not played); None: not.
+    :param args: the command line rclpy is initialised with (``--ros-args ...``), when
+        ``context`` is None; None: no ROS arguments.
+    :raises BagToolError: unreadable bag, a topic it lacks, a message type rclpy does not
+        know, or ROS arguments rcl cannot take.
     :raises PlayStopped: SIGINT or SIGTERM before the end.
     """
     if not rate > 0.0:
         raise BagToolError(f'--rate must be positive, got {rate}')
+    if clock_hz is not None and not clock_hz > 0.0:
+        raise BagToolError(f'--clock must be positive, got {clock_hz}')
     typestore = get_typestore(Stores.ROS2_JAZZY)
     factory = RclpyFactory()
     own_context = context is None
     context = context or Context()
-    if own_context:
-        rclpy.init(context=context)
-    node = Node('balance_monitor_play', context=context)
     sent = 0
     with _stop_requests(own_context) as stop_requested:
+        if own_context:
+            _init(context, args)
+        node = executor = None
         try:
+            node = Node('balance_monitor_play', context=context)
+            # Not the EventsExecutor: it enables faulthandler in the caller's process, which
+            # fails where standard error is no file (pytest's capture); the pacer's spins are
+            # few (about 100 a second).
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(node)
             try:
                 reader = open_rosbag2(Path(bag), typestore)
             except UnreadableRecording as error:
                 raise BagToolError(str(error)) from None
             try:
                 connections = _chosen(bag, reader.connections, topics)
+                if clock_hz is not None:
+                    connections = [connection for connection in connections
+                                   if '/' + connection.topic.lstrip('/') != '/clock']
                 publishers = {}
                 for connection in connections:
                     try:
@@ -121,13 +272,16 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
                                            f'on {connection.topic} (--topics leaves it out)'
                                            ) from None
                     publishers[connection.id] = node.create_publisher(
-                        message_type, connection.topic, _recorded_qos(connection))
-                _await_subscribers(publishers.values(), stop_requested)
+                        message_type, _played_name(connection.topic), _recorded_qos(connection))
+                clock = None if clock_hz is None else node.create_publisher(
+                    Clock, '/clock', CLOCK_QOS)
+                pacer = _Pacer(executor, stop_requested, reader.start_time, rate, clock,
+                               clock_hz)
+                pacer.await_subscribers(publishers.values())
                 while rclpy.ok(context=context) and not stop_requested():
-                    start_wall, start_bag = time.monotonic(), reader.start_time
+                    pacer.start()
                     for connection, time_ns, raw in reader.messages(connections=connections):
-                        due = start_wall + (time_ns - start_bag) * 1e-9 / rate
-                        if not _sleep_until(due, stop_requested):
+                        if not pacer.wait_for(time_ns):
                             break
                         publishers[connection.id].publish(bytes(raw))
                         sent += 1
@@ -135,8 +289,13 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
                         break
             finally:
                 reader.close()
+        except ExternalShutdownException:   # the caller's context was shut down
+            pass
         finally:
-            node.destroy_node()
+            if executor is not None:
+                executor.shutdown()
+            if node is not None:
+                node.destroy_node()
             if own_context:
                 rclpy.try_shutdown(context=context)
         if stop_requested():
@@ -158,54 +317,47 @@ def _chosen(bag: Path, connections: Sequence, topics: Optional[Sequence[str]]) -
             if '/' + connection.topic.lstrip('/') in wanted]
 
 
-def _await_subscribers(publishers, stop_requested, timeout_s: float = 3.0) -> None:
-    """Wait until every publisher is matched (the first messages would be lost otherwise)."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and not stop_requested() and any(
-            publisher.get_subscription_count() == 0 for publisher in publishers):
-        time.sleep(0.05)
-
-
-def _sleep_until(deadline: float, stop_requested) -> bool:
-    """Sleep until ``deadline`` (time.monotonic); return False if a stop is requested first."""
-    while not stop_requested():
-        delay = deadline - time.monotonic()
-        if delay <= 0.0:
-            return True
-        time.sleep(min(delay, STOP_POLL_S))
-    return False
-
-
 def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
-           context: Optional[Context] = None) -> Optional[Dict[str, int]]:
+           context: Optional[Context] = None,
+           args: Optional[Sequence[str]] = None) -> Optional[Dict[str, int]]:
     """
     Record topics to a new MCAP bag until ``duration_s`` passes or SIGINT/SIGTERM.
 
+    Its node (``balance_monitor_record``) is spun all along: its services answer. Each
+    message is stamped with the node's clock when received: the system time, or with
+    ``use_sim_time`` the latest /clock (0 until one is heard), as ``ros2 bag record`` does.
+
     :param out: bag folder to create (must not exist).
-    :param topics: topic names (relative ones resolve in the root namespace; a topic named
-        twice is recorded once).
+    :param topics: topic names (relative ones resolve in the node's namespace, ``/`` unless
+        ``args`` give one, and remappings apply; a topic named twice is recorded once).
     :param duration_s: stop after this long [s] (None: until interrupted).
     :param context: rclpy context (initialised here when None).
-    :return: messages written per topic; None when stopped while the topics were still
-        being looked for (nothing is written then).
+    :param args: the command line rclpy is initialised with (``--ros-args ...``), when
+        ``context`` is None; None: no ROS arguments.
+    :return: messages written per topic (full names); None when stopped while the topics
+        were still being looked for (nothing is written then).
     :raises BagToolError: no topic, a name that is not a topic's, output exists, a topic
-        never appeared within 10 s, or its type is not installed here.
+        never appeared within 10 s, its type is not installed here, or ROS arguments rcl
+        cannot take.
     """
-    names = _full_names(topics)
+    _check_topic_names(topics)
     out = Path(out)
     if out.exists():
         raise BagToolError(f'{out}: already exists')
     typestore = get_typestore(Stores.ROS2_JAZZY)
     own_context = context is None
     context = context or Context()
-    if own_context:
-        rclpy.init(context=context)
-    node = Node('balance_monitor_record', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    counts = dict.fromkeys(names, 0)
+    counts = None
     with _stop_requests(own_context) as stop_requested:
+        if own_context:
+            _init(context, args)
+        node = executor = None
         try:
+            node = Node('balance_monitor_record', context=context)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(node)
+            names = list(dict.fromkeys(node.resolve_topic_name(topic) for topic in topics))
+            counts = dict.fromkeys(names, 0)
             types = _discover(node, executor, names, stop_requested)
             if types is None:   # stopped before anything was written
                 return None
@@ -220,40 +372,45 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
                     raise BagToolError(f'cannot record {name}: rosbags does not know its type '
                                        f'{types[name]}')
             writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
+            clock = node.get_clock()
             with writer:
                 connections = {name: writer.add_connection(name, types[name], typestore=typestore)
                                for name in names}
                 for name in names:
-                    latched = name.lstrip('/') in LATCHED_TOPICS
+                    latched = any(name == '/' + topic or name.endswith('/' + topic)
+                                  for topic in LATCHED_TOPICS)
                     qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                                      durability=DurabilityPolicy.TRANSIENT_LOCAL) if latched \
                         else sensor_data_qos(RECORD_QUEUE_DEPTH)
 
                     def write(raw, name=name):
-                        writer.write(connections[name], time.time_ns(), raw)
+                        writer.write(connections[name], clock.now().nanoseconds, raw)
                         counts[name] += 1
                     node.create_subscription(factory.message_class(types[name]), name, write, qos,
                                              raw=True)
                 deadline = None if duration_s is None else time.monotonic() + duration_s
                 while not stop_requested() and rclpy.ok(context=context) and (
                         deadline is None or time.monotonic() < deadline):
-                    executor.spin_once(timeout_sec=0.1)
+                    executor.spin_once(timeout_sec=STOP_POLL_S if deadline is None else
+                                       max(0.0, min(STOP_POLL_S, deadline - time.monotonic())))
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
-            executor.shutdown()
-            node.destroy_node()
+            if executor is not None:
+                executor.shutdown()
+            if node is not None:
+                node.destroy_node()
             if own_context:
                 rclpy.try_shutdown(context=context)
     return counts
 
 
-def _full_names(topics: Sequence[str]) -> List[str]:
+def _check_topic_names(topics: Sequence[str]) -> None:
     """
-    Return the full names of topics to record, each once, in order.
+    Check the names of topics to record, before a node is there to resolve them.
 
     :raises BagToolError: none, or a name that is not a topic's: a private one (``~/x``) too,
-        as no node's name is there to resolve it under.
+        as the recorder's node is no topic's owner.
     """
     if not topics:
         raise BagToolError('no topic to record')
@@ -261,7 +418,6 @@ def _full_names(topics: Sequence[str]) -> List[str]:
         if not is_topic_name(topic) or topic.startswith('~'):
             raise BagToolError(f'{topic!r} is not a topic name to record (letters, digits and '
                                'underscores between slashes, relative or absolute)')
-    return list(dict.fromkeys('/' + topic.lstrip('/') for topic in topics))
 
 
 def _discover(node: Node, executor, names: Sequence[str],
