@@ -8,12 +8,18 @@
    waits until all of them are in the DDS graph, and ``play`` feeds them the recording.
 3. Offline: replays the recording (``OUT/replay``, ``OUT/report.json``, ``OUT/plots``).
 4. Checks that the live and offline margins agree, and prints a short summary.
+5. Simulates ``config/sim/slope_wall.yaml`` (Talos in MuJoCo, pushed toward the wall until it
+   falls) with ``balance-monitor sim``, offline and live (``--ros``: the real nodes over DDS,
+   in lock-step) at once (``OUT/sim/offline``, ``OUT/sim/live``: report, plots, bag), and
+   checks that their margins agree frame by frame.
 
-Usage: ``python -m balance_monitor.tools.demo --out DIR``. Exit status 1 when they disagree.
+Usage: ``python -m balance_monitor.tools.demo --out DIR``. Exit status 1 when live and
+offline disagree, or a simulation fails.
 """
 
 import argparse
 import json
+import math
 from pathlib import Path
 import shutil
 import signal
@@ -25,16 +31,19 @@ from balance_monitor.bag.margin_agreement import compare_margins
 from balance_monitor.bag.play_record import play
 from balance_monitor.bag.recording import make_recording
 from balance_monitor.bag.replay import Replay
-from balance_monitor.cli.main import EXIT_INTERRUPTED
+from balance_monitor.core.errors import EXIT_INTERRUPTED
 from balance_monitor.nodes.stop_signals import sigterm_as_interrupt
 from balance_monitor.params.specs import bundled_config
 from balance_monitor.tools.graph_wait import (await_subscriptions, expected_subscriptions,
                                               GraphNotReady)
-from balance_monitor.tools.replay_plots import save_replay_plots
+from balance_monitor.tools.plots import save_replay_plots
+from msg_conversions.serialized import read_float64
 import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
 
 NODES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 RECORDED = ('com', 'contacts', 'com_target', 'chebyshev/com_radius', 'region/margin',
@@ -45,6 +54,10 @@ GRAPH_TIMEOUT_S = 60.0
 # Live and offline polygons may come from different noisy samples when the live graph drops
 # messages: margins then differ by the sensor noise, far below the polygon's 1 mm precision.
 AGREEMENT_TOLERANCE_M = 2e-4
+SIM_SCENE = 'sim/slope_wall.yaml'
+# The simulation's frames go to the live nodes in lock-step: each margin comes from the same
+# inputs through the same stages as offline.
+SIM_AGREEMENT_M = 2e-4
 
 
 def _recording(out: Path, config: Path) -> Path:
@@ -92,6 +105,66 @@ def _live(bag: Path, live: Path, config: Path) -> None:
             process.wait(timeout=20)
 
 
+def _bag_margins(bag: Path) -> dict:
+    """Return a simulation bag's ``region/margin`` by log time, its frame's stamp [ns] [m]."""
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        connections = [connection for connection in reader.connections
+                       if connection.topic == '/region/margin']
+        return {time_ns: read_float64(raw, 'region/margin')
+                for _, time_ns, raw in reader.messages(connections=connections)}
+
+
+def _simulation(out: Path) -> int:
+    """Simulate slope_wall offline and live at once; print what they said; return the status."""
+    scene = bundled_config(SIM_SCENE)
+    folder = out / 'sim'
+    shutil.rmtree(folder, ignore_errors=True)
+    command = [str(Path(sys.executable).parent / 'balance-monitor'), 'sim', str(scene)]
+    processes = {}
+    started = time.perf_counter()
+    try:
+        for mode, options in (('offline', []), ('live', ['--ros'])):
+            (folder / mode).mkdir(parents=True)
+            with open(folder / mode / 'log.txt', 'w') as log:   # its summary and warnings
+                processes[mode] = subprocess.Popen(
+                    [*command, '-o', str(folder / mode / 'bag'), '--report',
+                     str(folder / mode / 'report.json'), '--plot', str(folder / mode / 'plots'),
+                     *options], stdout=log, stderr=subprocess.STDOUT)
+        for mode, process in processes.items():
+            if process.wait() != 0:
+                lines = (folder / mode / 'log.txt').read_text().strip().splitlines()
+                print(f'demo: balance-monitor sim ({mode}) ended with status '
+                      f'{process.returncode}: {lines[-1] if lines else ""}', file=sys.stderr)
+                return 1
+    finally:
+        for process in processes.values():
+            if process.poll() is None:   # interrupted: the live one stops its nodes
+                process.send_signal(signal.SIGINT)
+                process.wait(timeout=30)
+    wall_s = time.perf_counter() - started
+    report = json.loads((folder / 'offline' / 'report.json').read_text())
+    offline = _bag_margins(folder / 'offline' / 'bag')
+    live = _bag_margins(folder / 'live' / 'bag')
+    both = sorted(set(offline) & set(live))
+    largest_m = max((abs(offline[stamp] - live[stamp]) for stamp in both), default=math.inf)
+    fall, margin = report['fall'], report['margin']
+    print(f'sim: {scene.stem} (Talos in MuJoCo), {report["simulated_s"]:.2f} s simulated '
+          f'offline and live (monitor over DDS, lock-step) at once in {wall_s:.1f} s')
+    print(f'sim offline: margin below zero from t = {margin["first_negative_s"]:.3f} s, fall '
+          f'(ground truth: {fall["cause"]} of {fall["contact"]}) at t = {fall["time_s"]:.3f} s, '
+          f'{report["lead_time_s"]:.3f} s later'
+          if fall['detected'] and report['lead_time_s'] is not None else
+          f'sim offline: margin min {margin["min"] * 1e3:.1f} mm, fall: '
+          f'{fall["cause"] or "none"}')
+    print(f'sim live vs offline: {len(both)} margins of the same frames (of {len(offline)} '
+          f'offline), largest difference {largest_m * 1e3:.3f} mm')
+    print(f'wrote {folder}/offline and {folder}/live (report.json, plots, bag)')
+    if len(both) < 0.99 * len(offline) or largest_m > SIM_AGREEMENT_M:
+        print("demo: the simulation's live and offline margins disagree", file=sys.stderr)
+        return 1
+    return 0
+
+
 def main(argv=None) -> int:
     """Run the demo; return the exit status (130 when stopped by Ctrl-C or SIGTERM)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
@@ -132,10 +205,11 @@ def _demo(out: Path) -> int:
           f'{agreement.tolerance_m * 1e3:.1f} mm (largest difference '
           f'{agreement.max_difference_m * 1e3:.3f} mm)')
     print(f'wrote {out}/replay, {out}/live, {out}/report.json and {out}/plots')
+    status = 0
     if not agreement.agree:
         print('demo: live and offline margins disagree', file=sys.stderr)
-        return 1
-    return 0
+        status = 1
+    return _simulation(out) or status
 
 
 if __name__ == '__main__':
