@@ -48,9 +48,11 @@ FIELDS = {
     'estimator': "com_error_max_m: the monitor's CoM against the simulator's, horizontal [m]",
     'target': 'track_target scenes: converged_s, max_distance_m (true CoM to target after '
               'convergence, horizontal), min_com_radius_m, min_margin_m after convergence',
-    'friction': "limited, gap_m (mu's region beyond the monitor's at the first negative "
-                'margin, [m]), gap_along_path_m (the CoM travel from there until it leaves '
-                "mu's region), mu_first_negative_s, mu_margin_at_fall_m",
+    'friction': "limited, gap_m (mu's region beyond the monitor's at the CoM of the first "
+                'negative margin, else of the lowest, [m]), at_s (that frame), '
+                "gap_along_path_m (the CoM travel from there until it leaves mu's region), "
+                "mu_first_negative_s, mu_margin_at_fall_m (the CoM at the fall in mu's "
+                'region)',
     'speed_x_realtime': 'simulated time over wall time, settling excluded',
     'timings_s': 'wall time by part [s]',
 }
@@ -62,6 +64,12 @@ def _xyz(row) -> Optional[list]:
 
 def _round(value, digits: int = 6):
     return None if value is None or not math.isfinite(value) else round(float(value), digits)
+
+
+def surface_friction(scene) -> Dict[str, float]:
+    """Return each initial contact's Coulomb mu: that of the surface it touches in the scene."""
+    surfaces = {surface.name: surface.friction for surface in scene.surfaces}
+    return {placement.name: surfaces[placement.surface] for placement in scene.contacts}
 
 
 def mu_region(region: Region, surface_friction: Dict[str, float],
@@ -188,24 +196,27 @@ def _friction_part(result: RunResult, trace: MonitorTrace, first: Optional[int],
     """
     Return the gap between the monitor's region and mu's where the CoM path leaves the first.
 
-    Both are computed on the contacts of the first negative margin (the controller holds
+    At the first negative margin, or, if it never went negative, at the lowest margin (before
+    the fall). Both regions are computed on the contacts of that frame (the controller holds
     them until the fall).
     """
-    part = {'limited': None, 'gap_m': None, 'gap_along_path_m': None,
+    part = {'limited': None, 'gap_m': None, 'gap_along_path_m': None, 'at_s': None,
             'mu_first_negative_s': None, 'mu_margin_at_fall_m': None}
+    margins = trace.margin_m[:fall_index + 1 if fall_index is not None else len(trace)]
+    if first is None and np.any(~np.isnan(margins)):
+        first = int(np.nanargmin(margins))
     region = trace.region_at(first) if first is not None else None
     if region is None:
         return part
-    scene = result.scene
-    surfaces = {surface.name: surface.friction for surface in scene.surfaces}
-    friction = {placement.name: surfaces[placement.surface] for placement in scene.contacts}
-    polygon = mu_region(region, friction, PolygonComputer(solver, precision_m))
+    polygon = mu_region(region, surface_friction(result.scene),
+                        PolygonComputer(solver, precision_m))
     path = trace.com_m[:, :2]
     exit_point = path[first]
     inside = signed_distance_m(polygon, exit_point)
     if inside is None:
         return part
     gap = inside - signed_distance_m(region.polygon, exit_point)
+    part['at_s'] = _round(trace.times_s[first], 4)
     part['gap_m'] = _round(max(gap, 0.0))
     part['limited'] = bool(gap > FRICTION_LIMITED_M)
     end = fall_index + 1 if fall_index is not None else len(path)
@@ -247,7 +258,7 @@ def report_summary(report: dict, out: Optional[str] = None) -> str:
         if friction['gap_m'] is not None:
             along = friction['gap_along_path_m']
             lines.append(f'friction: mu region {friction["gap_m"] * 1e3:.1f} mm beyond the '
-                         "monitor's at the first negative margin"
+                         f"monitor's at t = {friction['at_s']:.3f} s"
                          + (f', left {along * 1e3:.1f} mm further along the path'
                             if along is not None else '')
                          + (' (friction-limited)' if friction['limited'] else

@@ -7,20 +7,24 @@ Plots of a simulation (``balance-monitor sim --plot DIR``).
 paper's Fig. 2 from the simulation (the monitor's region and contacts, the CoM target green
 with its r_com circle, the commanded CoM yellow, the measured CoM blue) at the first frame
 with a region, at the first negative margin and at the ground-truth fall, each drawn when
-the run has it. ``margin.png``: the measured and the commanded CoM's margins and r_com
+the run has it, with the region of the surfaces' own friction (mu, where the monitor has
+mu / sqrt(2)) dashed. ``margin.png``: the measured and the commanded CoM's margins and r_com
 against simulated time, the first negative margin and the fall marked.
 """
 
 from pathlib import Path
 from typing import List, Optional
 
+from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.sim.monitor_trace import MonitorTrace
+from balance_monitor.sim.report import mu_region, surface_friction
 from balance_monitor.sim.run import RunResult
 from balance_monitor.tools.plots import (COMMANDED_COLOUR, draw_top_view, MEASURED_COLOUR, plt,
                                          TARGET_COLOUR)
 import numpy as np
 
 FALL_COLOUR = 'tab:red'
+MU_COLOUR = 'tab:purple'
 
 
 def _finite(point) -> Optional[np.ndarray]:
@@ -58,6 +62,7 @@ def save_sim_plots(directory: Path, result: RunResult, trace: MonitorTrace) -> L
     directory.mkdir(parents=True, exist_ok=True)
     written = []
     fall = result.fall
+    friction, computer = surface_friction(result.scene), PolygonComputer()
     for label, index in snapshot_indices(result, trace).items():
         frame = trace.frame(index)
         region = frame.region
@@ -72,6 +77,7 @@ def save_sim_plots(directory: Path, result: RunResult, trace: MonitorTrace) -> L
             draw_top_view(axes, region.polygon, region.contacts, _finite(frame.target_m),
                           frame.com_radius_m, _finite(frame.com_m),
                           _finite(frame.commanded_m), title=title)
+            _draw_mu_region(axes, mu_region(region, friction, computer))
             figure.tight_layout()
             figure.savefig(path)
         finally:
@@ -81,6 +87,16 @@ def save_sim_plots(directory: Path, result: RunResult, trace: MonitorTrace) -> L
     _margins(path, result, trace)
     written.append(path)
     return written
+
+
+def _draw_mu_region(axes, polygon) -> None:
+    """Outline the region of the surfaces' own mu (the monitor's is mu / sqrt(2))."""
+    vertices = polygon.vertices_m
+    if len(vertices) >= 3:
+        closed = np.vstack([vertices, vertices[:1]])
+        axes.plot(closed[:, 0], closed[:, 1], color=MU_COLOUR, linestyle='--', linewidth=1.0,
+                  label="region with the surfaces' mu")
+        axes.legend(fontsize=7, loc='best')
 
 
 def _margins(path: Path, result: RunResult, trace: MonitorTrace) -> None:
