@@ -218,7 +218,8 @@ def test_cli_writes_report_plots_and_bag(tmp_path, capsys):
     assert 'scene flat_tip: 0.20 s simulated' in printed and 'fall (ground truth): none' in printed
     document = json.loads(report.read_text())
     for field in ('scene', 'fall', 'margin', 'lead_time_s', 'com_at_first_negative',
-                  'com_at_fall', 'target', 'friction', 'speed_x_realtime', 'timings_s'):
+                  'com_at_fall', 'target', 'friction', 'friction_gap_m', 'speed_x_realtime',
+                  'timings_s'):
         assert field in document
     assert document['fall']['detected'] is False and document['lead_time_s'] is None
     assert document['margin']['frames'] == 100 and document['margin']['min'] > 0.0

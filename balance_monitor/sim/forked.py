@@ -138,6 +138,7 @@ def run_forked(scene: Scene, consumer, duration_s: Optional[float] = None,
     consumer_s = waiting_s = 0.0
     clock = time.perf_counter
     started = None
+    cpu_started = time.process_time()
     try:
         while True:
             before = clock()
@@ -155,6 +156,7 @@ def run_forked(scene: Scene, consumer, duration_s: Optional[float] = None,
                     answers.append(consumer.on_encoded(payload))
                 elif kind == 'start':
                     started = clock()
+                    cpu_started = time.process_time()
                     waiting_s = 0.0
                     consumer.start(payload)
                 elif kind == 'fall':
@@ -163,8 +165,11 @@ def run_forked(scene: Scene, consumer, duration_s: Optional[float] = None,
                     wall_s = clock() - (started if started is not None else before)
                     timings = dict(payload.timings_s)
                     timings['sending'] = timings.pop('consumer')
+                    # Each process's CPU time: on an idle machine the run takes the larger.
+                    timings['cpu_physics_process'] = timings.pop('cpu')
                     timings.update(consumer=consumer_s + clock() - received,
-                                   waiting=waiting_s)
+                                   waiting=waiting_s,
+                                   cpu_consumer_process=time.process_time() - cpu_started)
                     return replace(payload, wall_s=wall_s, timings_s=timings)
                 else:
                     error, text = payload

@@ -53,7 +53,10 @@ FIELDS = {
                 "gap_along_path_m (the CoM travel from there until it leaves mu's region), "
                 "mu_first_negative_s, mu_margin_at_fall_m (the CoM at the fall in mu's "
                 'region)',
+    'friction_gap_m': "friction's gap_m, at the top level",
     'speed_x_realtime': 'simulated time over wall time, settling excluded',
+    'speed_x_realtime_cpu': "simulated time over the busiest process's CPU time: the speed "
+                            'on an idle machine (the physics and the stages each have a CPU)',
     'timings_s': 'wall time by part [s]',
 }
 
@@ -130,6 +133,10 @@ def build_report(result: RunResult, trace: Optional[MonitorTrace],
     timings['settling'] = round(result.settle_wall_s, 3)
     speed = result.speed_x_realtime
     report['speed_x_realtime'] = round(speed, 3) if speed else None
+    # What the machine would give idle: simulated time over the busiest process's CPU time.
+    cpu_s = max((value for name, value in result.timings_s.items()
+                 if name.startswith('cpu')), default=0.0)
+    report['speed_x_realtime_cpu'] = round(result.simulated_s / cpu_s, 3) if cpu_s else None
     report['timings_s'] = timings
     report.update(extra or {})
     return report
@@ -167,6 +174,7 @@ def _monitor_part(result: RunResult, trace: MonitorTrace, fall_index: Optional[i
         'target': _target_part(result, trace, count),
         'friction': _friction_part(result, trace, first, fall_index, solver, precision_m),
     }
+    part['friction_gap_m'] = part['friction']['gap_m']
     return part
 
 
@@ -278,6 +286,7 @@ def report_summary(report: dict, out: Optional[str] = None) -> str:
     parts = ', '.join(f'{name} {value:.2f}' for name, value in timings.items()
                       if name not in ('wall', 'settling'))
     lines.append(f'speed: {report["speed_x_realtime"]:.2f}x real time '
-                 f'({timings["wall"]:.2f} s wall; {parts} s)'
+                 f'({report["speed_x_realtime_cpu"]:.2f}x by CPU time; '
+                 f'{timings["wall"]:.2f} s wall; {parts} s)'
                  if report['speed_x_realtime'] else 'speed: n/a')
     return '\n'.join(lines)

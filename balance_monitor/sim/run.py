@@ -102,7 +102,8 @@ class RunResult:
     :ivar settle_wall_s: wall time of building and settling [s].
     :ivar timings_s: wall time by part [s]: ``physics`` (MuJoCo, steps without the controller),
         ``controller`` (its updates), ``sensors`` (reading them), ``consumer`` (the stages or
-        the bridge: see the consumer's own ``timings_s``), ``pacing`` (``realtime`` waits).
+        the bridge: see the consumer's own ``timings_s``), ``pacing`` (``realtime`` waits);
+        ``cpu``: this process's CPU time (what the run costs, however loaded the machine).
     """
 
     scene: Scene
@@ -199,6 +200,7 @@ class SimulationRun:
         step_s = sensors_s = consumer_s = pacing_s = 0.0
         clock = time.perf_counter
         started = clock()
+        cpu_started = time.process_time()
         steps = 0
         while sim.time_s < end_s:
             before = clock()
@@ -234,10 +236,12 @@ class SimulationRun:
                     time.sleep(ahead_s)
                 pacing_s += clock() - consumed
         wall_s = clock() - started
+        cpu_s = time.process_time() - cpu_started
         return RunResult(
             scene=scene, fall=sim.fall, events=list(sim.events),
             times_s=np.array(times, dtype=float), measured_com_m=measured.rows(),
             commanded_com_m=commanded.rows(), target_m=targets.rows(),
             simulated_s=sim.time_s, wall_s=wall_s, settle_wall_s=settle_wall_s,
             timings_s={'physics': step_s - update.total_s, 'controller': update.total_s,
-                       'sensors': sensors_s, 'consumer': consumer_s, 'pacing': pacing_s})
+                       'sensors': sensors_s, 'consumer': consumer_s, 'pacing': pacing_s,
+                       'cpu': cpu_s})
