@@ -19,7 +19,8 @@ Lock-step (the default): after publishing a frame it spins until the nodes have 
 goes as fast as the nodes keep up and they see every frame, as offline. A frame not answered
 within :data:`RESEND_S` is published again (a best-effort sample lost; the nodes' first frame,
 while they still build the robot's model); none within ``answer_timeout_s`` is an error.
-With ``lock_step=False`` (``--realtime``) it only publishes and takes what has come: the run
+With ``lock_step=False`` (``--realtime``) it awaits the first frame's answer only (the
+nodes are ready), then publishes and takes what has come (a thread spins the node): the run
 is paced by the wall clock, and margins are placed on the frames through ``com``'s stamps.
 
 By default the bridge starts the nodes itself: ``monitor --ros-args --params-file <the
@@ -293,10 +294,6 @@ class RosBridge:
         self.log(f'live: the nodes subscribe after {time.monotonic() - started:.1f} s')
         self._publish('robot_description', 'std_msgs/msg/String',
                       serialize_message(String(data=info.urdf_xml)), 0)
-        if not self.lock_step:
-            self._spinner = threading.Thread(target=self._spin_until_stopped,
-                                             name='balance_monitor_sim_spin', daemon=True)
-            self._spinner.start()
 
     def _spin_until_stopped(self) -> None:
         try:
@@ -420,8 +417,14 @@ class RosBridge:
             self._publish(topic, msgtype, data, stamp_ns)
         published = time.perf_counter()
         self.timings_s['publish'] += published - started
-        if self.lock_step:
+        if self.lock_step or self.frames == 0:
+            # Not in lock-step the first frame is awaited too: the nodes are ready (they built
+            # the robot's model) before the run goes at the wall clock's pace.
             self._await_answer(stamp_ns, messages)
+            if not self.lock_step:
+                self._spinner = threading.Thread(target=self._spin_until_stopped,
+                                                 name='balance_monitor_sim_spin', daemon=True)
+                self._spinner.start()
         self.timings_s['wait'] += time.perf_counter() - published
         answers = self.answers
         self._pending.append((frame.stamp_s, stamp_ns, np.array(commanded_com_m, dtype=float),
