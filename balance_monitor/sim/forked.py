@@ -22,11 +22,12 @@ import time
 import traceback
 from typing import Optional
 
-from balance_monitor.sim.messages import FrameEncoder
+from balance_monitor.sim.messages import EncodedFrame, FrameEncoder
 from balance_monitor.sim.run import (AFTER_FALL_S, RunResult, SimulationRun, StartInfo,
                                      TARGET_LAG_FRAMES)
 from balance_monitor.sim.scene import Scene, SceneError
 from balance_monitor.sim.simulation import Fall, SensorFrame
+from msg_conversions.common import Stamp
 import numpy as np
 
 # Frames sent together: fewer, larger sends cost both processes less.
@@ -55,6 +56,7 @@ class _Forwarder:
         # Answers received and not yet followed; how many were received in all.
         self.answers = deque()
         self.received = 0
+        self.layout = ()
 
     def flush(self) -> None:
         if self.batch:
@@ -66,7 +68,16 @@ class _Forwarder:
 
     def on_frame(self, frame: SensorFrame, commanded_com_m: np.ndarray) -> Optional[np.ndarray]:
         """Send the frame; return the answer to the frame ``lag_frames`` before, if due."""
-        self.batch.append(('frame', self.encoder.encode(frame, commanded_com_m)))
+        encoded = self.encoder.encode(frame, commanded_com_m)
+        # Sent as plain tuples, the topics and types once: unpickling a frame's dataclasses
+        # and arrays cost the stages' process more than some of the stages.
+        layout = tuple((topic, msgtype) for topic, msgtype, _ in encoded.messages)
+        if layout != self.layout:
+            self.layout = layout
+            self.batch.append(('layout', layout))
+        self.batch.append(('frame', (encoded.time_ns,
+                                     tuple(data for _, _, data in encoded.messages),
+                                     tuple(encoded.commanded_com_m.tolist()))))
         self.frames += 1
         due = self.frames - self.lag_frames   # the frame (1-based) whose answer is followed
         if not self.answered or due <= 0:
@@ -135,6 +146,7 @@ def run_forked(scene: Scene, consumer, duration_s: Optional[float] = None,
         signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
     there.close()
     answered = scene.track_target
+    layout = ()
     consumer_s = waiting_s = 0.0
     clock = time.perf_counter
     started = None
@@ -153,7 +165,13 @@ def run_forked(scene: Scene, consumer, duration_s: Optional[float] = None,
             answers = []
             for kind, payload in batch:
                 if kind == 'frame':
-                    answers.append(consumer.on_encoded(payload))
+                    time_ns, datas, commanded = payload
+                    answers.append(consumer.on_encoded(EncodedFrame(
+                        time_ns, Stamp(time_ns // 10**9, time_ns % 10**9),
+                        [(topic, msgtype, data) for (topic, msgtype), data
+                         in zip(layout, datas)], np.array(commanded))))
+                elif kind == 'layout':
+                    layout = payload
                 elif kind == 'start':
                     started = clock()
                     cpu_started = time.process_time()
