@@ -14,6 +14,7 @@ import sys
 import time
 
 from balance_monitor.bag.recording import make_recording
+from balance_monitor.cli.main import main
 from helpers import REPOSITORY
 import pytest
 from rcl_interfaces.srv import DescribeParameters, ListParameters
@@ -205,3 +206,19 @@ def test_record_answers_its_services_and_takes_a_namespace_and_sim_time(recordin
     assert stamps, 'nothing recorded'
     # Stamped with the played /clock (use_sim_time), not the system time.
     assert start_ns <= min(stamps) and max(stamps) <= end_ns
+
+
+@pytest.mark.parametrize('command', ['play', 'record'])
+@pytest.mark.parametrize('ros_args, reason', [
+    (['--bogus'], "unknown ROS arguments: ['--bogus']"),
+    (['-r', 'a:b'], "--ros-args: Couldn't parse remap rule: '-r a:b'"),
+    (['-p', 'use_sim_time:=maybe'], "--ros-args: Trying to set parameter 'use_sim_time' to "
+                                    "'maybe' of type 'STRING', expecting type 'BOOL'")])
+def test_ros_arguments_rcl_cannot_take_exit_2_with_one_line(recording, tmp_path, capsys,
+                                                            command, ros_args, reason):
+    target = ([str(recording)] if command == 'play' else
+              [str(tmp_path / 'out'), '--topics', 'joint_states'])
+    assert main([command, *target, '--ros-args', *ros_args]) == 2
+    [line] = capsys.readouterr().err.splitlines()
+    assert line.startswith(f'balance-monitor {command}: {reason}')
+    assert not (tmp_path / 'out').exists()

@@ -28,6 +28,7 @@ from balance_monitor.params.topic_names import is_topic_name
 from msg_conversions.factory import RclpyFactory
 import rclpy
 from rclpy.context import Context
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
@@ -115,6 +116,19 @@ def _init(context: Context, args: Optional[Sequence[str]]) -> None:
         text = ' '.join(str(error).split())
         text = re.sub(r'(, at /\S+:\d+)+', '', text).removeprefix('failed to initialize rcl: ')
         raise BagToolError(f'--ros-args: {text}') from None
+
+
+def _node(name: str, context: Context) -> Node:
+    """
+    Return a tool's node.
+
+    :raises BagToolError: a parameter of the ROS arguments the node cannot take
+        (``use_sim_time:=maybe``).
+    """
+    try:
+        return Node(name, context=context)
+    except (ParameterException, NameValidationException, _rclpy.RCLError) as error:
+        raise BagToolError(f'--ros-args: {error}') from None
 
 
 def _played_name(topic: str) -> str:
@@ -248,7 +262,7 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
             _init(context, args)
         node = executor = None
         try:
-            node = Node('balance_monitor_play', context=context)
+            node = _node('balance_monitor_play', context)
             # Not the EventsExecutor: it enables faulthandler in the caller's process, which
             # fails where standard error is no file (pytest's capture); the pacer's spins are
             # few (about 100 a second).
@@ -353,7 +367,7 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
             _init(context, args)
         node = executor = None
         try:
-            node = Node('balance_monitor_record', context=context)
+            node = _node('balance_monitor_record', context)
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(node)
             names = list(dict.fromkeys(node.resolve_topic_name(topic) for topic in topics))

@@ -10,7 +10,8 @@ FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
 ``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML] [--pin]
 [--stall-ms MS] [--handler-times]``
 (the live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
-OUT``, ``balance-monitor play BAG``, ``balance-monitor record OUT --topics ...`` and
+OUT``, ``balance-monitor play BAG [--clock [HZ]] [--ros-args ...]``, ``balance-monitor record
+OUT --topics ... [--ros-args ...]`` and
 ``balance-monitor sim SCENE.yaml [-o OUT] [--duration S] [--ros] [--realtime] [--report
 FILE.json] [--plot DIR]`` (MuJoCo with the monitor in the loop).
 Bad input exits with status 2 and one line on standard error.
@@ -243,8 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
     play_parser.add_argument('--loop', action='store_true', help='play again at the end')
     play_parser.add_argument('--topics', nargs='+', default=None, metavar='T',
                              help='publish only these topics (default: all); each is published '
-                                  "under the node's namespace but for /clock, /diagnostics, "
-                                  '/tf and /tf_static')
+                                  "under the node's namespace (-r __ns:=/robot1), but those "
+                                  'ROS keeps in the root: /clock, /diagnostics, /tf, '
+                                  '/tf_static, /rosout, /parameter_events')
     play_parser.add_argument('--clock', nargs='?', type=_positive, const=100.0, default=None,
                              metavar='HZ',
                              help="publish the bag's time on /clock HZ times a second of wall "
