@@ -223,8 +223,11 @@ def test_cli_writes_report_plots_and_bag(tmp_path, capsys):
         assert field in document
     assert document['fall']['detected'] is False and document['lead_time_s'] is None
     assert document['margin']['frames'] == 100 and document['margin']['min'] > 0.0
-    assert (out / 'metadata.yaml').is_file()
     assert sorted(path.name for path in plots.iterdir()) == ['margin.png', 'top_view_start.png']
+    # The replay reads the bag, its plots too.
+    assert main(['replay', str(out), '-o', str(tmp_path / 'replayed'), '--plot',
+                 str(tmp_path / 'replay_plots')]) == 0
+    assert 'margin never below zero' in capsys.readouterr().out
 
 
 def _scene(tmp_path, change) -> Path:

@@ -249,7 +249,9 @@ def report_summary(report: dict, out: Optional[str] = None) -> str:
     else:
         lines.append('fall (ground truth): none')
     margin = report.get('margin')
-    if margin is not None:
+    if margin is not None and margin['min'] is None:
+        lines.append('margin: none (the monitor gave no margin)')
+    elif margin is not None:
         first = margin['first_negative_s']
         lines.append(f'margin: min {margin["min"]:.4f} m; ' + (
             f'first negative at t = {first:.3f} s' if first is not None
@@ -285,8 +287,9 @@ def report_summary(report: dict, out: Optional[str] = None) -> str:
     timings = report['timings_s']
     parts = ', '.join(f'{name} {value:.2f}' for name, value in timings.items()
                       if name not in ('wall', 'settling'))
-    lines.append(f'speed: {report["speed_x_realtime"]:.2f}x real time '
-                 f'({report["speed_x_realtime_cpu"]:.2f}x by CPU time; '
-                 f'{timings["wall"]:.2f} s wall; {parts} s)'
+    by_cpu = report.get('speed_x_realtime_cpu')
+    lines.append(f'speed: {report["speed_x_realtime"]:.2f}x real time ('
+                 + (f'{by_cpu:.2f}x by CPU time; ' if by_cpu else '')
+                 + f'{timings["wall"]:.2f} s wall; {parts} s)'
                  if report['speed_x_realtime'] else 'speed: n/a')
     return '\n'.join(lines)

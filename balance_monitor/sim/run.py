@@ -197,6 +197,7 @@ class SimulationRun:
         no_target = (np.nan, np.nan, np.nan)
         end_s = self.duration_s - 0.5 * scene.timestep_s
         fall_reported = False
+        paced_from = None
         step_s = sensors_s = consumer_s = pacing_s = 0.0
         clock = time.perf_counter
         started = clock()
@@ -221,6 +222,9 @@ class SimulationRun:
             answers.append(consumer.on_frame(frame, commanded_com))
             consumed = clock()
             consumer_s += consumed - read
+            if paced_from is None:
+                # Paced from the first frame's answer on: a consumer may wait for its nodes.
+                paced_from = consumed - frame.stamp_s
             answer = answers.popleft() if len(answers) > self.target_lag_frames else None
             if answer is not None:
                 target = np.asarray(answer, dtype=float)
@@ -231,7 +235,7 @@ class SimulationRun:
             commanded.append(commanded_com)
             targets.append(target if target is not None and scene.track_target else no_target)
             if self.realtime:
-                ahead_s = frame.stamp_s - (clock() - started)
+                ahead_s = frame.stamp_s - (clock() - paced_from)
                 if ahead_s > 0.0:
                     time.sleep(ahead_s)
                 pacing_s += clock() - consumed
