@@ -30,6 +30,7 @@ launch balance_monitor sim.launch.py``); the bridge waits for their subscription
 """
 
 from collections import deque
+import contextlib
 import functools
 import os
 import signal
@@ -477,7 +478,7 @@ class RosBridge:
 
     def close(self) -> None:
         """Take the last answers (not in lock-step), stop the nodes started here, leave DDS."""
-        with shutdown_watchdog(STOP_TIMEOUT_S + 10.0):
+        with _watchdog():
             try:
                 if self._spinner is not None:
                     time.sleep(2 * REALTIME_LAG_S)   # the last frames' answers, spun there
@@ -507,3 +508,16 @@ class RosBridge:
         except subprocess.TimeoutExpired:
             os.killpg(process.pid, signal.SIGKILL)
             process.wait()
+
+
+def _watchdog():
+    """
+    Return :func:`shutdown_watchdog` for leaving DDS, when standard error is a file.
+
+    faulthandler writes to its descriptor; a captured stream (a test's) has none.
+    """
+    try:
+        sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):
+        return contextlib.nullcontext()
+    return shutdown_watchdog(STOP_TIMEOUT_S + 10.0)
