@@ -3,20 +3,23 @@
 """The simulation live: the ROS bridge, the real nodes on its sensors, sim.launch.py."""
 
 import os
+from pathlib import Path
 import runpy
+import subprocess
 import sys
 import threading
 import time
 import types
 
+from balance_monitor.cli.main import main
 from balance_monitor.sim import load_scene
 from balance_monitor.sim import ros_bridge
 from balance_monitor.sim.offline import PipelineConsumer
 from balance_monitor.sim.ros_bridge import _Answers, BridgeError, node_arguments, RosBridge
 from balance_monitor.sim.run import SimulationRun
 from balance_monitor.tools.graph_wait import expected_subscriptions
-from conftest import REPOSITORY
 from msg_conversions.factory import RclpyFactory
+from msg_conversions.serialized import read_float64
 import numpy as np
 import pytest
 from rcl_interfaces.srv import ListParameters
@@ -24,7 +27,10 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
 
+REPOSITORY = Path(__file__).resolve().parents[1]
 SCENES = REPOSITORY / 'config' / 'sim'
 LAUNCH_FILE = REPOSITORY / 'launch' / 'sim.launch.py'
 # Live and offline margins of the same frames: the same inputs through the same stages.
@@ -257,8 +263,9 @@ def test_live_nodes_and_the_offline_stages_give_the_same_margins():
     assert difference.max() <= AGREEMENT_M, (
         f'largest difference {difference.max() * 1e3:.3f} mm at t = '
         f'{live.times_s[both][np.argmax(difference)]:.3f} s')
-    # The margins move (the CoM goes toward the wall): agreeing is not trivial.
-    assert np.ptp(offline_margin[both]) > 0.01
+    # The margins move by many times the tolerance (the CoM goes toward the wall): agreeing
+    # frame by frame is not trivial.
+    assert np.ptp(offline_margin[both]) > 5 * AGREEMENT_M
     # What the nodes measured is what the stages did: the same CoM at every frame.
     assert np.nanmax(np.abs(live.com_m - offline_trace.com_m)) < 1e-9
     # The same stamps as the margins' through com: the bridge's own table agrees.
@@ -307,3 +314,46 @@ def test_nodes_that_never_answer_end_the_run_with_an_error(monkeypatch):
         executor.shutdown()
         silent.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def _bag_margins(bag) -> dict:
+    """Return a simulation bag's ``region/margin`` by log time (its frame's stamp) [ns] [m]."""
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    with AnyReader([bag], default_typestore=typestore) as reader:
+        connections = [connection for connection in reader.connections
+                       if connection.topic == '/region/margin']
+        return {time_ns: read_float64(raw, 'region/margin')
+                for _, time_ns, raw in reader.messages(connections=connections)}
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_sim_ros_in_a_namespace_writes_the_margins_the_offline_run_does(tmp_path):
+    # The command starts the nodes in its namespace (they would answer nothing elsewhere,
+    # and the run would end with status 1) and writes a bag as offline.
+    command = [sys.executable, '-m', 'balance_monitor.cli.main', 'sim',
+               str(SCENES / 'slope_wall.yaml'), '--duration', '1.0']
+    offline = subprocess.run([*command, '-o', str(tmp_path / 'offline')], capture_output=True,
+                             text=True, timeout=300)
+    assert offline.returncode == 0, offline.stderr
+    live = subprocess.run([*command, '-o', str(tmp_path / 'live'), '--ros', '--ros-args', '-r',
+                           '__ns:=/robot1'], capture_output=True, text=True, timeout=300)
+    assert live.returncode == 0, live.stderr
+    assert 'scene slope_wall: 1.00 s simulated' in live.stdout
+    offline_margins, live_margins = (_bag_margins(tmp_path / 'offline'),
+                                     _bag_margins(tmp_path / 'live'))
+    assert len(offline_margins) == 500
+    both = set(offline_margins) & set(live_margins)
+    assert len(both) >= 495
+    assert max(abs(offline_margins[stamp] - live_margins[stamp]) for stamp in both) \
+        <= AGREEMENT_M
+
+
+@pytest.mark.slow
+def test_sim_ros_args_rcl_rejects_exit_2(capsys):
+    # Before any simulation: the scene is read, then rcl refuses the arguments.
+    assert main(['sim', str(SCENES / 'flat_tip.yaml'), '--duration', '0.1', '--ros',
+                 '--ros-args', '--params-file', '/nonexistent.yaml']) == 2
+    error = capsys.readouterr().err
+    assert error.startswith('balance-monitor sim: ') and 'nonexistent.yaml' in error
+    assert len(error.strip().splitlines()) == 1
