@@ -46,9 +46,10 @@ DISCOVERY_TIMEOUT_S = 10.0
 RECORD_QUEUE_DEPTH = 1000
 # How often a wait for the next message's time looks for a stop request [s].
 STOP_POLL_S = 0.1
-# How often a play that is behind its bag's timing (it then never waits) serves its node's
-# services all the same [s].
-SERVICE_POLL_S = 0.01
+# How often a play serves its node's services at least [s]: also when its waits are short
+# (2 ms between frames at 500 Hz) or it is behind its bag's timing and never waits. A spin
+# costs 0.1-0.4 ms: spinning in every 2 ms wait doubled play's CPU time.
+SERVICE_POLL_S = 0.05
 # Topics that stay in the root namespace however the play's node is namespaced, as ROS keeps
 # them there; play publishes all others under its namespace (``-r __ns:=/robot1``: a bag's
 # /joint_states on /robot1/joint_states).
@@ -150,10 +151,10 @@ class _Pacer:
 
     The node is spun at least every ``SERVICE_POLL_S`` (so its services answer within about
     that, even when the play is behind and never waits), and through every wait of that
-    length or longer; shorter waits between frames (2 ms at 500 Hz) are slept, as a spin costs
-    a fraction of a millisecond. With a clock publisher the bag's time is published at
-    ``clock_hz`` [Hz of wall time]: held at the bag's start until the play starts, then
-    running at ``rate``, never past the next message's time (so never out of the bag's span).
+    length or longer; shorter waits between frames are slept. With a clock publisher the bag's
+    time is published at ``clock_hz`` [Hz of wall time]: held at the bag's start until the
+    play starts, then running at ``rate``, never past the next message's time (so never out of
+    the bag's span).
     """
 
     def __init__(self, executor, stop_requested, start_ns: int, rate: float,
@@ -265,7 +266,7 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
             node = _node('balance_monitor_play', context)
             # Not the EventsExecutor: it enables faulthandler in the caller's process, which
             # fails where standard error is no file (pytest's capture); the pacer's spins are
-            # few (about 100 a second).
+            # few (about 20 a second).
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(node)
             try:
