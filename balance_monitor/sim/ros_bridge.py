@@ -31,6 +31,7 @@ launch balance_monitor sim.launch.py``); the bridge waits for their subscription
 
 from collections import deque
 import contextlib
+import ctypes
 import functools
 import os
 import signal
@@ -90,6 +91,7 @@ STOP_TIMEOUT_S = 20.0
 # Not in lock-step, a frame goes into the trace this much simulated time later [s]: its
 # answers have come by then.
 REALTIME_LAG_S = 0.25
+PR_SET_PDEATHSIG = 1   # prctl(2)
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        history=HistoryPolicy.KEEP_LAST)
 ANSWER_QOS = QoSProfile(depth=ANSWER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
@@ -128,17 +130,12 @@ def node_arguments(ros_args: Sequence[str], namespace: str) -> List[str]:
     return forwarded
 
 
-# The nodes' outputs the bridge takes (a trace, a bag): topic -> (rclpy type, ROS type name).
+# The nodes' outputs the bridge takes (a trace, a bag), by topic.
 ANSWER_TYPES = {
-    'contacts': (PointCloud2, 'sensor_msgs/msg/PointCloud2'),
-    'com': (PointStamped, 'geometry_msgs/msg/PointStamped'),
-    'com_target': (PointStamped, 'geometry_msgs/msg/PointStamped'),
-    'chebyshev/radius': (Float64, 'std_msgs/msg/Float64'),
-    'chebyshev/com_radius': (Float64, 'std_msgs/msg/Float64'),
-    'region/polygon': (PolygonStamped, 'geometry_msgs/msg/PolygonStamped'),
-    'region/margin': (Float64, 'std_msgs/msg/Float64'),
-    'region/target_margin': (Float64, 'std_msgs/msg/Float64'),
-    'region/commanded_margin': (Float64, 'std_msgs/msg/Float64'),
+    'contacts': PointCloud2, 'com': PointStamped, 'com_target': PointStamped,
+    'chebyshev/radius': Float64, 'chebyshev/com_radius': Float64,
+    'region/polygon': PolygonStamped, 'region/margin': Float64,
+    'region/target_margin': Float64, 'region/commanded_margin': Float64,
 }
 MARGIN_TOPICS = ('region/margin', 'region/target_margin', 'region/commanded_margin')
 
@@ -287,8 +284,10 @@ class RosBridge:
                        'sys.exit(main())',
                        '--ros-args', '--params-file', str(self.scene.monitor_config),
                        '-p', 'use_sim_time:=true', *node_arguments(self.ros_args, namespace)]
-            # Its own process group: a Ctrl-C at the terminal is the bridge's to pass on.
-            self.nodes_process = subprocess.Popen(command, start_new_session=True)
+            # Its own process group: a Ctrl-C at the terminal is the bridge's to pass on; and
+            # a SIGTERM if the bridge's process dies without stopping it (killed).
+            self.nodes_process = subprocess.Popen(command, start_new_session=True,
+                                                  preexec_fn=_end_with_parent)
         started = time.monotonic()
         self._await_graph(expected_subscriptions(self.scene.monitor_config, (), True,
                                                  namespace))
@@ -313,7 +312,7 @@ class RosBridge:
         self._publishers['robot_description'] = node.create_publisher(
             String, 'robot_description', LATCHED_QOS)
         self._publishers[FALL_TOPIC] = node.create_publisher(String, FALL_TOPIC, LATCHED_QOS)
-        for topic, (message_type, _) in ANSWER_TYPES.items():
+        for topic, message_type in ANSWER_TYPES.items():
             node.create_subscription(
                 message_type, topic, functools.partial(self._on_answer, topic),
                 LATCHED_QOS if topic == 'region/polygon' else ANSWER_QOS, raw=True)
@@ -521,3 +520,11 @@ def _watchdog():
     except (AttributeError, OSError, ValueError):
         return contextlib.nullcontext()
     return shutdown_watchdog(STOP_TIMEOUT_S + 10.0)
+
+
+def _end_with_parent() -> None:
+    """Have the kernel send this process SIGTERM when its parent dies (Linux; else nothing)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (AttributeError, OSError):
+        pass
