@@ -14,7 +14,7 @@ import sys
 import time
 
 from balance_monitor.bag.recording import make_recording
-from balance_monitor.cli.main import main
+from balance_monitor.cli.main import build_parser, main
 from helpers import REPOSITORY
 import pytest
 from rcl_interfaces.srv import DescribeParameters, ListParameters
@@ -222,3 +222,16 @@ def test_ros_arguments_rcl_cannot_take_exit_2_with_one_line(recording, tmp_path,
     [line] = capsys.readouterr().err.splitlines()
     assert line.startswith(f'balance-monitor {command}: {reason}')
     assert not (tmp_path / 'out').exists()
+
+
+@pytest.mark.parametrize('argv, bag, ros_args', [
+    (['play', 'B', '--ros-args', '-r', '__ns:=/robot1', '-p', 'use_sim_time:=true'], 'B',
+     ['-r', '__ns:=/robot1', '-p', 'use_sim_time:=true']),
+    (['play', '--ros-args', '--params-file', 'f.yaml', '--', 'B'], 'B',
+     ['--params-file', 'f.yaml']),
+    (['play', 'B', '--clock', '--ros-args', '--log-level', 'warn', '--rate', '2'], 'B',
+     ['--log-level', 'warn', '--rate', '2']),   # all that follows is rclpy's
+    (['play', 'B'], 'B', None)])
+def test_everything_from_ros_args_on_is_left_to_rclpy(argv, bag, ros_args):
+    arguments = build_parser().parse_args(argv)
+    assert (arguments.bag, arguments.ros_args, arguments.rate) == (bag, ros_args, 1.0)

@@ -288,8 +288,9 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
                                            ) from None
                     publishers[connection.id] = node.create_publisher(
                         message_type, _played_name(connection.topic), _recorded_qos(connection))
-                clock = None if clock_hz is None else node.create_publisher(
-                    Clock, '/clock', CLOCK_QOS)
+                # A bag without messages has no time to publish (rosbags: start after end).
+                clock = None if clock_hz is None or reader.end_time < reader.start_time else \
+                    node.create_publisher(Clock, '/clock', CLOCK_QOS)
                 pacer = _Pacer(executor, stop_requested, reader.start_time, rate, clock,
                                clock_hz)
                 pacer.await_subscribers(publishers.values())
