@@ -20,11 +20,11 @@ import sys
 import xml.etree.ElementTree as ElementTree
 
 from balance_monitor.robot import robots
-from conftest import REPOSITORY
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 import pytest
 
+REPOSITORY = Path(__file__).resolve().parents[1]
 SCANNED = ['balance_monitor', 'msg_conversions', 'launch']
 OWN = {'balance_monitor', 'msg_conversions'}
 # What the package uses -> its rosdep key (rosdistro master, resolved for ubuntu:noble / jazzy;
@@ -188,6 +188,24 @@ def test_setup_py_requires_every_pypi_dependency():
     wanted = {canonicalize_name(PYPI[name]) for name in USED if name in PYPI}
     wanted |= {canonicalize_name(KEYLESS[name]) for name in USED if name in KEYLESS}
     assert set(_install_requires()) == wanted
+
+
+def _pinned(path) -> dict:
+    """Return the ``name==version`` lines of a requirements file: canonical name -> version."""
+    requirements = [Requirement(line.split('#')[0]) for line in path.read_text().splitlines()
+                    if line.split('#')[0].strip()]
+    return {canonicalize_name(requirement.name): str(requirement.specifier).removeprefix('==')
+            for requirement in requirements if str(requirement.specifier).startswith('==')}
+
+
+def test_the_venv_pins_every_run_time_requirement_within_its_floor():
+    # make venv installs the package with --no-deps: what install_requires names must come
+    # from requirements.txt, at a version its floor admits.
+    direct, constraints = (_pinned(REPOSITORY / name)
+                           for name in ('requirements.txt', 'constraints.txt'))
+    for name, requirement in _install_requires().items():
+        assert name in direct and constraints.get(name) == direct[name], name
+        assert requirement.specifier.contains(direct[name]), f'{name}=={direct[name]}'
 
 
 @pytest.mark.parametrize('name', sorted(_install_requires()))
