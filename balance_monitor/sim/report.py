@@ -28,9 +28,12 @@ import numpy as np
 SAFE_MARGIN_M = 0.005
 # The CoM has converged to the target once within this of it, horizontally [m].
 TARGET_CONVERGED_M = 0.01
+# Both regions of the friction gap are computed this precisely [m] (the monitor's own
+# precision, 1 mm, is of the order of the gap of a wall of mu = 0.1).
+FRICTION_GAP_PRECISION_M = 1e-4
 # The region is friction-limited when mu's region reaches this much further than the
-# monitor's where the CoM path leaves the latter [m] (a few times the polygons' precision).
-FRICTION_LIMITED_M = 0.003
+# monitor's where the CoM path leaves the latter [m] (ten times their precision).
+FRICTION_LIMITED_M = 0.001
 
 FIELDS = {
     'scene': "the scene's name (its file's stem)",
@@ -75,16 +78,18 @@ def surface_friction(scene) -> Dict[str, float]:
     return {placement.name: surfaces[placement.surface] for placement in scene.contacts}
 
 
-def mu_region(region: Region, surface_friction: Dict[str, float],
+def mu_region(region: Region, surface_friction: Optional[Dict[str, float]],
               computer: PolygonComputer):
     """
     Return the region of the same contacts with the simulated surfaces' friction.
 
     :param region: the monitor's region (its contacts' friction is the monitor's).
     :param surface_friction: contact name -> Coulomb mu of the surface it touches; a contact
-        not named gets its friction times sqrt(2) (the scenes' convention).
+        not named gets its friction times sqrt(2) (the scenes' convention). None: the
+        monitor's own friction (its region, recomputed with ``computer``).
     """
     contacts = [Contact(contact.name, contact.position_m, contact.orientation_xyzw,
+                        contact.friction if surface_friction is None else
                         surface_friction.get(contact.name, contact.friction * math.sqrt(2.0)),
                         contact.half_length_m, contact.half_width_m,
                         contact.max_normal_force_n)
@@ -216,14 +221,16 @@ def _friction_part(result: RunResult, trace: MonitorTrace, first: Optional[int],
     region = trace.region_at(first) if first is not None else None
     if region is None:
         return part
-    polygon = mu_region(region, surface_friction(result.scene),
-                        PolygonComputer(solver, precision_m))
+    computer = PolygonComputer(solver, min(precision_m, FRICTION_GAP_PRECISION_M))
+    polygon = mu_region(region, surface_friction(result.scene), computer)
+    monitor = mu_region(region, None, computer)
     path = trace.com_m[:, :2]
     exit_point = path[first]
-    inside = signed_distance_m(polygon, exit_point)
-    if inside is None:
+    inside, monitor_inside = (signed_distance_m(polygon, exit_point),
+                              signed_distance_m(monitor, exit_point))
+    if inside is None or monitor_inside is None:
         return part
-    gap = inside - signed_distance_m(region.polygon, exit_point)
+    gap = inside - monitor_inside
     part['at_s'] = _round(trace.times_s[first], 4)
     part['gap_m'] = _round(max(gap, 0.0))
     part['limited'] = bool(gap > FRICTION_LIMITED_M)
