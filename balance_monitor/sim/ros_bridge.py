@@ -41,7 +41,8 @@ import threading
 import time
 from typing import Callable, Deque, Dict, List, Optional, Sequence
 
-from balance_monitor.core.polygon import EquilibriumPolygon, FEASIBLE, STATUS_INFEASIBLE
+from balance_monitor.core.polygon import EquilibriumPolygon
+from balance_monitor.core.status import Status
 from balance_monitor.nodes.base import rcl_reason, RCLError, shutdown_watchdog
 from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
 from balance_monitor.params.parameter_file import read_config
@@ -49,11 +50,11 @@ from balance_monitor.params.specs import (ESTIMATOR_PARAMETERS, REGION_PARAMETER
                                           stage_values)
 from balance_monitor.robot.robot_model import RobotModel
 from balance_monitor.sim.messages import CLOCK_TYPE, FrameEncoder
+from balance_monitor.sim.monitor_trace import MonitorTrace, Region
 from balance_monitor.sim.offline import fall_json, FALL_TOPIC, Recorder
 from balance_monitor.sim.run import StartInfo
 from balance_monitor.sim.scene import Scene, SceneError
 from balance_monitor.sim.simulation import Fall, SensorFrame
-from balance_monitor.sim.monitor_trace import MonitorTrace, Region
 from balance_monitor.tools.graph_wait import expected_subscriptions
 from geometry_msgs.msg import PointStamped, PolygonStamped
 from msg_conversions.contacts import read_contacts
@@ -88,9 +89,10 @@ EXTERNAL_GRAPH_TIMEOUT_S = 300.0
 SETTLE_S = 0.5
 # How long the nodes may take to stop at the end [s].
 STOP_TIMEOUT_S = 20.0
-# Not in lock-step, a frame goes into the trace this much simulated time later [s]: its
-# answers have come by then.
-REALTIME_LAG_S = 0.25
+# Not in lock-step, the last answers are awaited at the end until none came for this long
+# [s], for at most LAST_ANSWERS_S.
+QUIET_S = 0.5
+LAST_ANSWERS_S = 10.0
 PR_SET_PDEATHSIG = 1   # prctl(2)
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        history=HistoryPolicy.KEEP_LAST)
@@ -165,6 +167,7 @@ class _Answers:
         self.region: Optional[Region] = None
         # The latest region gives no margin (it is empty).
         self.region_empty = False
+        self.received = 0
 
     def owner(self, topic: str) -> Optional[int]:
         """Return the stamp of the frame an answer on ``topic`` belongs to (None: none yet)."""
@@ -358,6 +361,7 @@ class RosBridge:
 
     def _on_answer(self, topic: str, data: bytes) -> None:
         answers = self.answers
+        answers.received += 1
         if topic == 'com':
             reading = read_point_stamped(data, topic)
             answers.on_com(reading.stamp.sec * 10**9 + reading.stamp.nanosec, reading.point_m)
@@ -365,15 +369,25 @@ class RosBridge:
             answers.on_margin(topic, read_float64(data, topic))
         elif topic == 'chebyshev/com_radius':
             answers.com_radius_m = read_float64(data, topic)
+            self._keep('com_radius', answers.com_radius_m)
         elif topic == 'com_target':
             answers.target_m = read_point_stamped(data, topic).point_m
+            self._keep('target', answers.target_m)
         elif topic == 'contacts':
             self._contacts_data = data
         elif topic == 'region/polygon':
             self._on_polygon(deserialize_message(data, PolygonStamped))
+            self._keep('region', answers.region)
         if self.recorder is not None:
             owner = answers.owner(topic)
             self._write('write_outputs', 0 if owner is None else owner, [(topic, bytes(data))])
+
+    def _keep(self, key: str, value) -> None:
+        """Not in lock-step, note what came on the frame it came for (the trace at the end)."""
+        if not self.lock_step:
+            owner = self.answers.owner(key)
+            if owner is not None:
+                self.answers.by_stamp.setdefault(owner, {})[key] = value
 
     def _on_polygon(self, message: PolygonStamped) -> None:
         vertices = np.array([[point.x, point.y] for point in message.polygon.points],
@@ -382,7 +396,7 @@ class RosBridge:
         contacts = ()
         if self._contacts_data is not None:   # the contact set the polygon was computed for
             contacts = read_contacts(self._contacts_data, self.contact_names).contacts
-        polygon = EquilibriumPolygon(FEASIBLE if len(vertices) else STATUS_INFEASIBLE,
+        polygon = EquilibriumPolygon(Status.FEASIBLE if len(vertices) else Status.INFEASIBLE,
                                      vertices)
         self.answers.region = Region(polygon, tuple(contacts), self._mass_kg,
                                      self._gravity_mps2)
@@ -427,11 +441,12 @@ class RosBridge:
                 self._spinner.start()
         self.timings_s['wait'] += time.perf_counter() - published
         answers = self.answers
-        self._pending.append((frame.stamp_s, stamp_ns, np.array(commanded_com_m, dtype=float),
-                              answers.target_m, answers.com_radius_m, answers.region))
-        lag_s = 0.0 if self.lock_step else REALTIME_LAG_S
-        while self._pending and self._pending[0][0] <= frame.stamp_s - lag_s:
-            self._trace(*self._pending.popleft())
+        if self.lock_step:   # the frame's answers are all in
+            self._trace(frame.stamp_s, stamp_ns, commanded_com_m, answers.target_m,
+                        answers.com_radius_m, answers.region)
+        else:   # they may still come: the trace is made at the end
+            self._pending.append((frame.stamp_s, stamp_ns,
+                                  np.array(commanded_com_m, dtype=float)))
         self.frames += 1
         return answers.target_m
 
@@ -463,6 +478,22 @@ class RosBridge:
                           entry.get('region/commanded_margin'), entry.get('com'), target_m,
                           commanded_m, com_radius_m, region)
 
+    def _trace_pending(self) -> None:
+        """Make the trace of the frames not in lock-step: each with what came for it, or before."""
+        target_m, com_radius_m, region = None, 0.0, None
+        by_stamp = self.answers.by_stamp
+        kept = iter(sorted(stamp for stamp in by_stamp if stamp >= 0))
+        next_stamp = next(kept, None)
+        while self._pending:
+            time_s, stamp_ns, commanded_m = self._pending.popleft()
+            while next_stamp is not None and next_stamp <= stamp_ns:
+                entry = by_stamp[next_stamp]
+                target_m = entry.get('target', target_m)
+                com_radius_m = entry.get('com_radius', com_radius_m)
+                region = entry.get('region', region)
+                next_stamp = next(kept, None)
+            self._trace(time_s, stamp_ns, commanded_m, target_m, com_radius_m, region)
+
     def margins_by_stamp(self) -> Dict[int, float]:
         """Return every ``region/margin`` the nodes published, by its frame's stamp [ns] [m]."""
         return {stamp_ns: entry['region/margin']
@@ -479,16 +510,19 @@ class RosBridge:
         """Take the last answers (not in lock-step), stop the nodes started here, leave DDS."""
         with _watchdog():
             try:
-                if self._spinner is not None:
-                    time.sleep(2 * REALTIME_LAG_S)   # the last frames' answers, spun there
+                if self._spinner is not None:   # the last frames' answers, spun there
+                    deadline = time.monotonic() + LAST_ANSWERS_S
+                    received = -1
+                    while received != self.answers.received and time.monotonic() < deadline:
+                        received = self.answers.received
+                        time.sleep(QUIET_S)
             except KeyboardInterrupt:
                 pass
             finally:
                 self._stop_spinning.set()
                 if self._spinner is not None:
                     self._spinner.join()
-                while self._pending:
-                    self._trace(*self._pending.popleft())
+                self._trace_pending()
                 self._stop_nodes()
                 if self.executor is not None:
                     self.executor.shutdown()
