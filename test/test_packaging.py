@@ -2,7 +2,9 @@
 # Copyright 2026 The balance_monitor authors
 """The package as ROS 2 tools see it: colcon install tree, package.xml, linters, licences."""
 
+import json
 import os
+from pathlib import Path
 import runpy
 import subprocess
 import sys
@@ -14,13 +16,15 @@ from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS
 from balance_monitor.params.specs import (CONTACT_PARAMETERS, ESTIMATOR_PARAMETERS,
                                           REGION_PARAMETERS, SOLVER_PARAMETERS)
 from catkin_pkg.package import parse_package
-from conftest import REPOSITORY
+from helpers import REPOSITORY
 import pytest
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 import yaml
 
-EXECUTABLES = ['balance-monitor', 'contact_estimator', 'chebyshev_solver', 'balance_region',
-               'monitor']
+pytestmark = pytest.mark.slow
+
+EXECUTABLES = ['balance-monitor', 'balance_monitor', 'contact_estimator', 'chebyshev_solver',
+               'balance_region', 'monitor']
 PYTHON_DIRS = ['balance_monitor', 'msg_conversions', 'test', 'launch']
 
 
@@ -89,6 +93,29 @@ def test_colcon_build_gives_the_install_tree_ros2_run_needs(tmp_path):
                          env=dict(os.environ, PYTHONPATH=str(next(prefix.rglob(
                              'site-packages')))))
     assert run.returncode == 0, run.stderr
+    # What every ROS tutorial does: source install/setup.bash (colcon-bash), then ros2 run,
+    # which finds the package's prefix in the ament index and runs lib/<package>/<name>.
+    setup_bash = tmp_path / 'install' / 'setup.bash'
+    assert setup_bash.is_file() and (tmp_path / 'install' / 'setup.sh').is_file()
+    clean = {name: value for name, value in os.environ.items()
+             if name not in ('PYTHONPATH', 'AMENT_PREFIX_PATH', 'COLCON_PREFIX_PATH')}
+    probe = ('import os, balance_monitor\n'
+             'from ament_index_python.packages import get_package_prefix\n'
+             "print(os.environ['AMENT_PREFIX_PATH'], balance_monitor.__file__, "
+             "get_package_prefix('balance_monitor'), sep='\\n')\n")
+    sourced = subprocess.run(
+        ['bash', '-c', 'source "$1" && "$2" -c "$3" && "$4" analyze "$5" --json', 'bash',
+         str(setup_bash), sys.executable, probe,
+         str(prefix / 'lib' / 'balance_monitor' / 'balance_monitor'),
+         str(scenarios['double_support_flat.yaml'])],
+        capture_output=True, text=True, timeout=120, env=clean, cwd=tmp_path)
+    assert sourced.returncode == 0, sourced.stderr
+    ament_prefix_path, module, found, *report = sourced.stdout.splitlines()
+    assert str(prefix) in ament_prefix_path.split(os.pathsep)
+    assert Path(module).is_relative_to(prefix) and Path(found) == prefix
+    analysis, reference = json.loads('\n'.join(report)), json.loads(run.stdout)
+    analysis.pop('timing_ms'), reference.pop('timing_ms')
+    assert analysis == reference
     # The installed launch file starts installed executables with the installed parameter file.
     launch_file = prefix / 'share' / 'balance_monitor' / 'launch' / 'balance_monitor.launch.py'
     share = prefix / 'share' / 'balance_monitor'
