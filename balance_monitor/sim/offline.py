@@ -3,14 +3,14 @@
 """
 The offline consumer of a simulation: the monitor's three stages in this process, no DDS.
 
-Each sensor frame becomes the messages the robot's drivers would publish (rosbags' Jazzy
-types): ``/clock``, the wrenches, ``base_pose``, ``com_commanded`` and ``joint_states``, in that
-order, stamped with the frame's simulated time. They are fed to
-:class:`~balance_monitor.pipeline.pipeline.Pipeline`, the stages the nodes run, with the
-parameters of the scene's ``monitor_config`` as the replay reads them; the sensor topics go in
-as CDR bytes, as DDS and bags carry them. What the stages publish is kept in a
-:class:`~balance_monitor.sim.monitor_trace.MonitorTrace` and, with a recorder, written beside the
-inputs (see :mod:`balance_monitor.bag.sim_bag`), with ``/diagnostics`` once a second of
+Each sensor frame becomes the messages the robot's drivers would publish, serialized
+(:class:`~balance_monitor.sim.messages.FrameEncoder`): ``/clock``, the wrenches, ``base_pose``,
+``com_commanded`` and ``joint_states``, in that order, stamped with the frame's simulated time.
+They are fed to :class:`~balance_monitor.pipeline.pipeline.Pipeline`, the stages the nodes run,
+with the parameters of the scene's ``monitor_config`` as the replay reads them; the sensor
+topics go in as CDR bytes, as DDS and bags carry them. What the stages publish is kept in a
+:class:`~balance_monitor.sim.monitor_trace.MonitorTrace` and, with a recorder, written beside
+the inputs (see :mod:`balance_monitor.bag.sim_bag`), with ``/diagnostics`` once a second of
 simulated time and the ground-truth fall on ``sim/fall``.
 """
 
@@ -21,7 +21,7 @@ from typing import Dict, Optional, Protocol, Sequence, Tuple
 
 from balance_monitor.bag.sim_bag import jazzy_typestore
 from balance_monitor.params.parameter_file import read_config
-from balance_monitor.params.specs import ConfigError, STAGE_NAMES
+from balance_monitor.params.specs import STAGE_NAMES
 from balance_monitor.pipeline.health import DroppedInputs
 from balance_monitor.pipeline.pipeline import Pipeline, Rejection
 from balance_monitor.sim.messages import EncodedFrame, FrameEncoder, POINT_TYPE
@@ -79,22 +79,19 @@ class PipelineConsumer:
             self.typestore = jazzy_typestore()
             self.factory = RosbagsFactory(self.typestore)
             self.pipeline = Pipeline(self.factory, self.parameters)
-        except ConfigError as error:
+        except ValueError as error:   # ConfigError, ParameterFileError
             raise SceneError(f'{scene.path.name}: monitor_config {scene.monitor_config}: '
                              f'{error}') from None
         estimator = self.parameters[ESTIMATOR]
         self.world_frame = estimator.get('world_frame', 'world')
         self.encoder = FrameEncoder(self.world_frame, self.pipeline.estimator.base_pose_type)
         self.names = tuple(estimator.get('contacts.names', ()))
-        self.wrench_topics = tuple(topic for topic in self.pipeline.serialized_topics
-                                   if topic not in ('joint_states', 'base_pose'))
         self.trace = MonitorTrace()
         self.dropped = {name: DroppedInputs() for name in STAGE_NAMES}
         self.first_rejection: Optional[Rejection] = None
         self.counts: Dict[str, int] = {}
         self.fall: Optional[Fall] = None
         self.timings_s = {'messages': 0.0, 'stages': 0.0, 'bag': 0.0, 'trace': 0.0}
-        self._joint_names: Tuple[str, ...] = ()
         self._target: Optional[np.ndarray] = None
         self._region: Optional[Region] = None
         self._next_diagnostics_s = 0.0
@@ -103,7 +100,6 @@ class PipelineConsumer:
 
     def start(self, info: StartInfo) -> None:
         """Feed ``robot_description`` (written latched, at t = 0)."""
-        self._joint_names = info.joint_names
         message = self.factory.make(DESCRIPTION_TYPE, data=info.urdf_xml)
         self._input('robot_description', DESCRIPTION_TYPE, 0, message)
         self._feed(0, 'robot_description', message)
