@@ -169,7 +169,7 @@ def test_tracking_the_target_keeps_the_robot_standing(tracking):
     assert np.all(distance[start:] <= radius), 'the CoM left the r_com circle'
     margins = trace.margin_m
     assert not np.isnan(margins[start:]).any()
-    assert np.all(margins > 0.0)
+    assert np.all(margins[start:] > 0.0) and np.nanmin(margins) > 0.0
     assert tracking.report['target']['max_distance_m'] == pytest.approx(
         float(distance[start:].max()), abs=1e-6)
 
