@@ -16,6 +16,7 @@ from balance_monitor.core.chebyshev import ChebyshevSolver
 from balance_monitor.core.contact import Contact
 from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
+from balance_monitor.core.wrench_cone import wrench_cone
 from balance_monitor.sim import FallCause, load_scene, SceneError, Simulation
 from balance_monitor.sim.robot import (build_mujoco_spec, PinocchioRobot, rotation_rpy,
                                        talos_urdf_path)
@@ -255,12 +256,12 @@ def test_flat_tip_tips_over_the_sole_edge(flat_scene):
     region_edge = _region_edge_y(sim)
     fall = sim.run_until(flat_scene.duration_s, stop_on_fall=True)
     assert fall is not None
-    # The right foot lifts (the robot turns about the left sole's outer edge): decided when
-    # the measured CoM is at that edge, as the static region (the feet's hull) says.
-    assert fall.contact == 'right_foot'
-    assert fall.cause in (FallCause.SEPARATION, FallCause.TIP)
-    assert abs(sim.measured_com_m[1] - edge) < 0.01
-    assert abs(sim.measured_com_m[1] - region_edge) < 0.01
+    # The robot turns about the left sole's outer edge, the right sole first past the tip
+    # angle: decided once the measured CoM has passed that edge, where the static region
+    # (the feet's hull) ends, and within 2 cm of it.
+    assert (fall.cause, fall.contact) == (FallCause.TIP, 'right_foot')
+    assert abs(edge - region_edge) < 0.002
+    assert region_edge < sim.measured_com_m[1] < region_edge + 0.02
     # It does fall: the left sole turns past the tip angle soon after.
     sim.run_until(fall.time_s + 0.5)
     rotation = sim.data.site_xmat[sim.model.site('contact_left_foot').id].reshape(3, 3)
@@ -307,22 +308,133 @@ def _region_edge_y(sim, x_m=0.0):
     return max(inside)
 
 
+def _local_wrenches(sim):
+    """Return the feed-forward's wrenches at the commanded posture, each in its contact frame."""
+    controller = sim.controller
+    controller.feed_forward(sim.q_command)
+    wrenches = {}
+    for task in controller.tasks:
+        rotation = controller.data.oMf[controller.robot.frame_id(f'contact_{task.name}')].rotation
+        wrenches[task.name] = rotation.T @ controller.desired_force_n[task.name]
+    return wrenches
+
+
+def test_feed_forward_lies_in_the_monitor_cones_and_prefers_the_feet():
+    sim = Simulation(load_scene(SCENES / 'low_friction_wall.yaml'))
+    controller = sim.controller
+    model, data, q = controller.model, controller.data, sim.q_command
+    torques = controller.feed_forward(q)
+    assert controller.distribution_feasible
+    # The forces balance the weight: the base's linear rows of the dynamics (the angular
+    # rows need the moments too: the base wrench check of the core's equilibrium model).
+    gravity = pin.computeGeneralizedGravity(model, data, q)
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    base = np.zeros(3)
+    for task in controller.tasks:
+        frame = controller.robot.frame_id(f'contact_{task.name}')
+        jacobian = pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL)
+        base += jacobian[:3, :3].T @ (data.oMf[frame].rotation.T
+                                      @ controller.desired_force_n[task.name])
+    assert torques.shape == (model.nv - 6,)
+    # Each wrench inside the monitor's cone (its parameter file's friction, rectangle and
+    # ceiling), built by the core as the monitor builds it.
+    for name, wrench in controller.desired_wrenches.items():
+        assert wrench_cone(_cone_contact(sim, name)).contains(wrench, tolerance=1e-6)
+    # The feet hold the robot: the hand presses its preload and needs no friction.
+    hand = _local_wrenches(sim)['left_hand']
+    assert hand[2] == pytest.approx(sim.scene.contacts[2].preload_n, abs=1.0)
+    assert math.hypot(hand[0], hand[1]) < 0.5
+    assert np.abs(gravity[:3] - base).max() < 1e-6 * sim.robot.mass_kg * GRAVITY
+
+
+def test_feed_forward_falls_back_to_least_squares_outside_the_region(flat_scene):
+    sim = Simulation(flat_scene)
+    controller = sim.controller
+    # The IK's posture with the CoM 5 cm beyond the left sole's outer edge (y = 0.145).
+    q = controller.solve(sim.q_command.copy(), np.array([0.0, 0.2, 0.86]), iterations=400)
+    assert sim.robot.com_m(q)[1] > 0.16
+    controller.feed_forward(q)
+    assert not controller.distribution_feasible
+    # Least squares balances gravity with wrenches that some sole cannot give.
+    outside = [name for name, wrench in controller.desired_wrenches.items()
+               if not wrench_cone(_cone_contact(sim, name)).contains(wrench)]
+    assert outside
+
+
+def _cone_contact(sim, name):
+    """Return a contact with the monitor's cone parameters of a candidate (pose irrelevant)."""
+    geometry = sim.scene.geometry(name)
+    return Contact(name, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), geometry.friction,
+                   geometry.half_length_m, geometry.half_width_m, geometry.max_normal_force_n)
+
+
+@pytest.mark.parametrize('scene_name', ['low_friction_wall', 'slope_wall'])
+def test_hand_ceiling_is_within_the_arm_effort_limits(scene_name):
+    """The monitor's max_normal_force of the hand is what the arm pushes, posture as settled."""
+    sim = Simulation(load_scene(SCENES / f'{scene_name}.yaml'))
+    robot = sim.robot
+    model, data, q = robot.model, robot.model.createData(), sim.q_command
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    gravity = pin.computeGeneralizedGravity(model, data, q)
+    frame = robot.frame_id('contact_left_hand')
+    jacobian = pin.getFrameJacobian(model, data, frame, pin.ReferenceFrame.LOCAL)
+    geometry = sim.scene.geometry('left_hand')
+    arm = [robot.v_index[name] for name in robot.joint_names if name.startswith('arm_left')]
+    effort = model.effortLimit[arm]
+    ceiling, mu = geometry.max_normal_force_n, geometry.friction
+    # The ceiling along the normal, with any tangential force of the monitor's pyramid.
+    for tangential in ([0.0, 0.0], [mu, 0.0], [-mu, 0.0], [0.0, mu], [0.0, -mu]):
+        force = ceiling * np.array([tangential[0], tangential[1], 1.0])
+        torques = gravity[arm] - jacobian[:3, arm].T @ force
+        assert np.all(np.abs(torques) < 0.95 * effort), (tangential, torques / effort)
+
+
 @pytest.mark.slow
-def test_slope_wall_loses_a_foot_and_low_friction_wall_slips_first():
+def test_slope_wall_loses_the_far_foot_at_the_region_edge():
     wall = Simulation(load_scene(SCENES / 'slope_wall.yaml'))
     wall_edge = _region_edge_y(wall)
     wall_fall = wall.run_until(wall.scene.duration_s, stop_on_fall=True)
-    slippery = Simulation(load_scene(SCENES / 'low_friction_wall.yaml'))
-    slip = slippery.run_until(slippery.scene.duration_s, stop_on_fall=True)
-    assert wall_fall is not None and slip is not None
-    # Geometry: the far foot lifts (it tips, slides and separates within ~50 ms), the CoM
+    assert wall_fall is not None
+    # Geometry: the far foot lifts (it slides, separates and tips within ~50 ms), the CoM
     # well past the left foot toward the wall, at the edge of the static region.
     assert wall_fall.contact == 'right_foot'
-    assert wall.measured_com_m[1] > _sole_outer_edge_y(wall, 'left_foot') + 0.1
+    assert wall.measured_com_m[1] > _sole_outer_edge_y(wall, 'left_foot') + 0.08
     assert abs(wall.measured_com_m[1] - wall_edge) < 0.02
-    # Friction: the hand slides along the wall, much earlier on the same path.
-    assert (slip.cause, slip.contact) == (FallCause.SLIP, 'left_hand')
-    assert slip.time_s < wall_fall.time_s - 2.0
+
+
+def _region_edge_x(sim, friction_scale=1.0):
+    """Return the static region's largest x at y = 0 (the settled contacts) [m]."""
+    contacts = [Contact(contact.name, contact.position_m, contact.orientation_xyzw,
+                        contact.friction * friction_scale, contact.half_length_m,
+                        contact.half_width_m, contact.max_normal_force_n)
+                for contact in _monitor_contacts(sim)]
+    polygon = PolygonComputer().compute(contacts, sim.robot.mass_kg, GRAVITY)
+    inside = [x for x in np.linspace(0.0, 0.2, 2001)
+              if (signed_distance_m(polygon, (x, 0.0)) or -1.0) >= 0.0]
+    return max(inside)
+
+
+@pytest.mark.slow
+def test_low_friction_wall_hand_slips_at_the_friction_limit():
+    sim = Simulation(load_scene(SCENES / 'low_friction_wall.yaml'))
+    # The monitor's region (the wall's mu / sqrt(2)) and the physical one (mu) reach past
+    # the toes (x = 0.1) by the hand's friction only.
+    edge = _region_edge_x(sim)
+    physical_edge = _region_edge_x(sim, math.sqrt(2.0))
+    toes = 0.1
+    assert toes < edge < physical_edge < toes + 0.02
+    fall = sim.run_until(sim.scene.duration_s, stop_on_fall=True)
+    assert fall is not None
+    assert (fall.cause, fall.contact) == (FallCause.SLIP, 'left_hand')
+    # Friction, not geometry: both feet still carry the robot on their toes.
+    forces = sim.normal_forces_n()
+    assert min(forces['left_foot'], forces['right_foot']) > 100.0
+    # The hand slides once the CoM is past the monitor's edge, before it is 1 cm past the
+    # physical one.
+    com_x = sim.measured_com_m[0]
+    assert edge < com_x < physical_edge + 0.01
 
 
 @pytest.mark.slow

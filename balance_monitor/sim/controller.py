@@ -14,18 +14,31 @@ priorities: contacts 10^4, CoM 100, base orientation 0.1, posture 0.01 (a CoM be
 is approached, the contacts stay put).
 
 The feed-forward is the joint torque that holds the commanded posture statically: with g(q)
-pinocchio's generalized gravity and J_c the stacked contact Jacobians (world-aligned, at the
-contact frames), the contact wrenches f solve the base rows ``J_c,base^T f = g_base``, the
-one closest (weighted) to a preferred distribution (each contact's preload along its
-normal), and the joints get ``tau = g_joints - J_c,joints^T f``. The costs favour the contact
-centres (moments cost :data:`MOMENT_COST`), normal forces (tangential ones cost
-:data:`TANGENT_COST`) and the feet (a hand costs its task's ``cost``).
+pinocchio's generalized gravity and J_c the stacked contact Jacobians (local, at the contact
+frames), the contact wrenches f (each in its contact frame, at its centre) balance the base
+rows ``J_c,base^T f = g_base``, and the joints get ``tau = g_joints - J_c,joints^T f``. The
+distribution is friction aware, as a multi-contact balance controller's: a small QP (DAQP,
+warm-started while the contact set holds) over the same contact wrench cones as the monitor's
+(:func:`balance_monitor.core.equilibrium.build_equilibrium` of the contacts of the monitor's
+parameter file, at the commanded contact poses and about the commanded CoM: friction
+pyramids, centres of pressure, yaw moments, normal-force ceilings), for the wrenches closest
+(weighted) to a preferred distribution (each contact's preload along its normal). The costs
+favour the contact centres (moments cost :data:`MOMENT_COST`), normal forces (tangential ones
+cost :data:`TANGENT_COST`) and the feet (a hand costs its task's ``cost``). When no wrench in
+the cones balances gravity (the commanded CoM is outside the static region), the
+unconstrained weighted least-squares distribution is used instead: the robot then asks its
+contacts for what they cannot give, and falls.
 """
 
 from dataclasses import dataclass
 from typing import Dict, Optional, Sequence
 
-from balance_monitor.sim.robot import PinocchioRobot
+from balance_monitor.core.contact import Contact
+from balance_monitor.core.equilibrium import build_equilibrium, equilibrium_matrix
+from balance_monitor.core.qp_backends import (DaqpBackend, EVERYTHING, HESSIAN, INFINITY, MATRIX,
+                                              QpProblem)
+from balance_monitor.core.status import Status
+from balance_monitor.sim.robot import ContactGeometry, PinocchioRobot
 import numpy as np
 import pinocchio as pin
 
@@ -37,10 +50,17 @@ DAMPING = 1e-6
 # Feed-forward distribution: cost of a contact's moments against its forces [1/m^2], so
 # that loads go to the contact centres; hands cost more than feet (weight per contact).
 MOMENT_COST = 100.0
-# ... and of tangential forces against normal ones: internal forces that need no friction.
+# ... and of tangential forces against normal ones: internal forces that need no friction
+# (the default of a task's ``tangent_cost``).
 TANGENT_COST = 10.0
 # Joint limits are kept this far inside [rad].
 LIMIT_MARGIN_RAD = 0.01
+# A contact's tangential cost grows as its load falls, down to this load [N].
+LOAD_FLOOR_N = 20.0
+# Gravity of the feed-forward's equilibrium model [m/s^2] (pinocchio's model.gravity).
+GRAVITY_MPS2 = 9.81
+# What a warm-started distribution QP changes from one update to the next.
+_DISTRIBUTION_CHANGES = frozenset((MATRIX, HESSIAN))
 
 
 @dataclass
@@ -53,6 +73,12 @@ class ContactTask:
     :ivar normal_only: hold the position and the z axis only (free about the normal).
     :ivar preload_n: normal force the feed-forward asks of it [N].
     :ivar cost: relative cost of its wrench in the feed-forward distribution.
+    :ivar tangent_cost: cost of its tangential forces against its normal force: a hand's
+        friction is used only where the feet cannot hold the robot alone.
+    :ivar min_normal_n: the distribution keeps its normal force at least this [N] while it
+        can (near the region's edge it may not).
+    :ivar geometry: the monitor's contact (friction, rectangle, normal-force ceiling): its
+        wrench cone bounds the feed-forward's wrench; None: unbounded (least squares only).
     """
 
     name: str
@@ -60,6 +86,9 @@ class ContactTask:
     normal_only: bool = False
     preload_n: float = 0.0
     cost: float = 1.0
+    geometry: Optional[ContactGeometry] = None
+    tangent_cost: float = TANGENT_COST
+    min_normal_n: float = 0.0
 
 
 class WholeBodyController:
@@ -87,6 +116,13 @@ class WholeBodyController:
         self.desired_normal_n: Dict[str, float] = {}
         # ... and its force, world frame [N].
         self.desired_force_n: Dict[str, np.ndarray] = {}
+        # ... and its wrench (force, moment) in its contact frame, at its centre [N, N m].
+        self.desired_wrenches: Dict[str, np.ndarray] = {}
+        # Whether the last distribution lay in the contacts' cones (False: least squares).
+        self.distribution_feasible = True
+        self._problems = None
+        self._backends = None
+        self._equilibrium = None
         # Joints the IK leaves at the reference (the grippers).
         self._frozen = np.zeros(self.model.nv, dtype=bool)
         for name in robot.joint_names:
@@ -98,6 +134,7 @@ class WholeBodyController:
         self.tasks = tuple(tasks)
         self._frame_ids = {task.name: self.robot.frame_id(f'contact_{task.name}')
                            for task in self.tasks}
+        self._problems = None
 
     def ik_step(self, q: np.ndarray, com_target_m: Optional[np.ndarray]) -> np.ndarray:
         """
@@ -202,33 +239,113 @@ class WholeBodyController:
         gravity = pin.computeGeneralizedGravity(model, data, q)
         if not self.tasks:
             return gravity[6:].copy()
-        jacobians, preferred, inverse_costs = [], [], []
-        for task, local in zip(self.tasks, local_jacobians):
-            rotation = data.oMf[self._frame_ids[task.name]].rotation
-            # World-aligned at the contact frame: both halves of the local Jacobian turned.
-            jacobians.append(np.vstack([rotation @ local[:3], rotation @ local[3:]]))
-            wrench = np.zeros(6)
-            wrench[:3] = rotation[:, 2] * task.preload_n
-            preferred.append(wrench)
-            # Costs in the contact frame (tangential forces, moments), turned to the world.
-            inverse = np.zeros((6, 6))
-            inverse[:3, :3] = (rotation / self._force_cost) @ rotation.T / task.cost
-            inverse[3:, 3:] = np.eye(3) / (MOMENT_COST * task.cost)
-            inverse_costs.append(inverse)
-        jacobian = np.vstack(jacobians)
-        preferred = np.concatenate(preferred)
-        count = len(self.tasks)
-        inverse_cost = np.zeros((6 * count, 6 * count))
-        for index, inverse in enumerate(inverse_costs):
-            inverse_cost[6 * index:6 * index + 6, 6 * index:6 * index + 6] = inverse
-        base = jacobian[:, :6].T
-        residual = gravity[:6] - base @ preferred
-        spread = inverse_cost @ base.T
-        wrenches = preferred + spread @ np.linalg.solve(base @ spread, residual)
-        self.desired_force_n = {task.name: wrenches[6 * index:6 * index + 3].copy()
-                                for index, task in enumerate(self.tasks)}
-        self.desired_normal_n = {
-            task.name: float(self.desired_force_n[task.name]
-                             @ data.oMf[self._frame_ids[task.name]].rotation[:, 2])
-            for task in self.tasks}
-        return gravity[6:] - jacobian[:, 6:].T @ wrenches
+        rotations = [data.oMf[self._frame_ids[task.name]].rotation for task in self.tasks]
+        local = np.vstack(local_jacobians)
+        preferred = np.zeros(6 * len(self.tasks))
+        preferred[2::6] = [task.preload_n for task in self.tasks]
+        # Costs in each contact frame: tangential forces, moments; a hand's all the more.
+        weights = np.concatenate([
+            np.array([task.tangent_cost, task.tangent_cost, 1.0] + [MOMENT_COST] * 3)
+            * task.cost
+            for task in self.tasks])
+        # Tangential forces cost more on a contact that the last distribution loaded less:
+        # each carries friction in proportion to its normal force, none nears its cone's
+        # edge long before the others (one step of an iteratively reweighted QP).
+        share = self.robot.mass_kg * GRAVITY_MPS2 / len(self.tasks)
+        loads = np.array([max(self.desired_normal_n.get(task.name, share), LOAD_FLOOR_N)
+                          for task in self.tasks])
+        weights[0::6] *= share / loads
+        weights[1::6] *= share / loads
+        wrenches = self._distribute(q, rotations, preferred, weights)
+        self.distribution_feasible = wrenches is not None
+        if wrenches is None:
+            base = local[:, :6].T
+            residual = gravity[:6] - base @ preferred
+            spread = base.T / weights[:, None]
+            wrenches = preferred + spread @ np.linalg.solve(base @ spread, residual)
+        self.desired_force_n = {task.name: rotation @ wrenches[6 * index:6 * index + 3]
+                                for index, (task, rotation) in enumerate(zip(self.tasks,
+                                                                             rotations))}
+        self.desired_normal_n = {task.name: float(wrenches[6 * index + 2])
+                                 for index, task in enumerate(self.tasks)}
+        self.desired_wrenches = {task.name: wrenches[6 * index:6 * index + 6].copy()
+                                 for index, task in enumerate(self.tasks)}
+        return gravity[6:] - local[:, 6:].T @ wrenches
+
+    def _distribute(self, q: np.ndarray, rotations, preferred: np.ndarray,
+                    weights: np.ndarray) -> Optional[np.ndarray]:
+        """
+        Return the contact wrenches in the monitor's cones closest to the preferred ones.
+
+        Each wrench is in its contact frame, at the frame's origin (the rectangle's centre),
+        stacked ``(f, tau)`` per task [N, N m]; None when some task has no cone, or no
+        wrench in the cones balances gravity at q (the CoM outside the static region).
+        """
+        if any(task.geometry is None for task in self.tasks):
+            return None
+        poses = [_Pose(self.data.oMf[self._frame_ids[task.name]].translation, rotation)
+                 for task, rotation in zip(self.tasks, rotations)]
+        # Moments about the commanded CoM: the robot's equilibrium at q (the base rows of
+        # its dynamics), normalised by its weight.
+        com_m = pin.centerOfMass(self.model, self.data, q, False)
+        if self._problems is None:
+            # The cones depend on the contact set only: built once per set of tasks.
+            contacts = [Contact(task.name, tuple(pose.position_m.tolist()),
+                                tuple(pin.Quaternion(pose.rotation).coeffs().tolist()),
+                                task.geometry.friction, task.geometry.half_length_m,
+                                task.geometry.half_width_m, task.geometry.max_normal_force_n)
+                        for task, pose in zip(self.tasks, poses)]
+            self._equilibrium = build_equilibrium(contacts, self.robot.mass_kg, GRAVITY_MPS2,
+                                                  com_m)
+            self._problems = [self._problem_of(weights, preferred, floors)
+                              for floors in (True, False)]
+            self._backends = [DaqpBackend(), DaqpBackend()]
+            changed = EVERYTHING
+        else:
+            changed = _DISTRIBUTION_CHANGES
+        equilibrium = self._equilibrium
+        grasp = equilibrium_matrix(poses, com_m, equilibrium.layout)[:, 2:]
+        # First with each contact's floor (a foot keeps MIN_FOOT_FORCE_N, a hand its
+        # preload); near the region's edge, where no such distribution exists, without.
+        for problem, backend in zip(self._problems, self._backends):
+            problem.matrix[:6] = grasp
+            np.fill_diagonal(problem.hessian, weights)
+            solution = backend.solve(problem, changed)
+            if solution.status == Status.OPTIMAL:
+                break
+        if solution.status != Status.OPTIMAL:
+            return None
+        return solution.x * equilibrium.weight_n
+
+    def _problem_of(self, weights: np.ndarray, preferred: np.ndarray,
+                    floors: bool) -> QpProblem:
+        """
+        Return the distribution QP over the equilibrium model's cones.
+
+        :param floors: each task's normal force at least its ``min_normal_n`` (else >= 0,
+            the cone's own bound).
+        """
+        equilibrium = self._equilibrium
+        rows = equilibrium.cone_matrix.shape[0]
+        size = equilibrium.wrench_count
+        rhs = equilibrium.equilibrium_rhs()
+        equality = np.zeros(6 + rows, dtype=bool)
+        equality[:6] = True
+        variable_lower = np.full(size, -INFINITY)
+        if floors:
+            variable_lower[2::6] = [task.min_normal_n / equilibrium.weight_n
+                                    for task in self.tasks]
+        # 1/2 (w - w0)' W (w - w0), w in units of m g.
+        return QpProblem(np.diag(weights), -weights * preferred / equilibrium.weight_n,
+                         np.vstack([equilibrium.grasp, equilibrium.cone_matrix]),
+                         np.concatenate([rhs, np.full(rows, -INFINITY)]),
+                         np.concatenate([rhs, equilibrium.cone_bound]), equality,
+                         variable_lower, np.full(size, INFINITY))
+
+
+@dataclass
+class _Pose:
+    """A contact frame's pose, as :func:`equilibrium_matrix` reads a contact."""
+
+    position_m: np.ndarray
+    rotation: np.ndarray

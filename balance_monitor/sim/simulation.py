@@ -7,12 +7,16 @@ The robot starts in the posture the IK finds for the scene's contacts and CoM, h
 ``settle_time`` (a robot that does not settle raises :class:`SceneError`), then t = 0: the
 controller moves the CoM along the scene's waypoints (or toward the latest
 :meth:`Simulation.set_com_target`) while holding every active contact frame, and position
-servos track the IK's joints with the gravity feed-forward folded into their set point
-(``ctrl = q_ik + tau_ff / kp``, so the URDF's effort limits bound the whole torque). Two
-slow loops close on the simulator's state: an integral on the horizontal CoM (the servos'
-sag would offset the measured CoM from the commanded one), and an admittance on each
-preloaded contact (a hand) that moves its target along the normal until it pushes with the
-feed-forward's desired force.
+servos track the IK's joints with the gravity feed-forward and the damping of the commanded
+joint velocity folded into their set point (``ctrl = q_ik + (tau_ff + kv v_ik) / kp``, so the
+URDF's effort limits bound the whole torque). The feed-forward's contact wrenches are
+distributed over the monitor's own contact wrench cones (see
+:mod:`balance_monitor.sim.controller`). Slow loops close on the simulator's state: an
+integral on the horizontal CoM (the servos' sag would offset the measured CoM from the
+commanded one), an admittance on each preloaded contact (a hand: force controlled along its
+three axes, from its preload up to the monitor's ceiling of its normal force), and one on
+each foot's normal force (foot force difference control): each moves its contact's target
+until the contact carries the distribution's force.
 
 A fall is decided physically, from MuJoCo's state and independently of the monitor: a
 contact frame rotates more than :data:`TIP_ANGLE_RAD` from its settled orientation (tip),
@@ -29,7 +33,7 @@ import math
 from typing import Dict, List, Optional, Set, Tuple
 
 from balance_monitor.robot.robots import robots_directory
-from balance_monitor.sim.controller import ContactTask, WholeBodyController
+from balance_monitor.sim.controller import ContactTask, TANGENT_COST, WholeBodyController
 from balance_monitor.sim.robot import (build_mujoco_spec, FREE_JOINT, PinocchioRobot,
                                        rotation_angle_rad, rotation_rpy, servo_gains,
                                        surface_frame, talos_urdf_path)
@@ -57,20 +61,31 @@ SETTLED_SPEED = 0.02
 SETTLED_FORCE_N = 10.0
 # The IK's initial posture must reach the contacts within this [m].
 IK_TOLERANCE_M = 1e-4
-# Admittance of a preloaded contact (a hand): its target moves along the normal, into the
-# surface, at this rate per newton that it lacks of the feed-forward's desired normal force
-# [m/(N s)] (time constant ~0.25 s with the arm's ~4 kN/m), within MAX_PRESS_M of the surface,
-# and never asking less than MIN_PRESS_N. Without it the hand's force would be whatever the
-# servos' compliance makes it: the arm saturates its torques long before the monitor's region
-# says it must push that hard.
+# Admittance of a preloaded contact (a hand): its target moves, along each axis of the
+# contact frame, at this rate per newton that the hand lacks of the feed-forward's desired
+# force [m/(N s)] (time constant ~0.25 s with the arm's ~4 kN/m), within MAX_PRESS_M of where
+# it touched, never asking less than MIN_PRESS_N. Without it the hand's force would be
+# whatever the servos' compliance makes it: the arm saturated its torques long before the
+# monitor's region said it must push that hard, and a hand dragged along by the body slid
+# on a low-friction wall.
 ADMITTANCE_M_PER_NS = 1e-3
 MAX_PRESS_M = 0.03
+# The same on the feet, along the normal only: the legs are ~25 times stiffer than an arm
+# (time constant ~0.1 s). The servos alone would share the weight by the legs' stiffness and
+# sag, not as the distribution asks (a foot came off 2 cm inside the static region).
+FOOT_ADMITTANCE_M_PER_NS = 1e-4
 MIN_PRESS_N = 10.0
 # Integral gain of the horizontal CoM correction [1/s] and its bound [m].
 COM_INTEGRAL_GAIN = 2.0
 COM_CORRECTION_M = 0.02
-# Hands cost this much more than feet in the feed-forward's wrench distribution.
+# Hands cost this much more than feet in the feed-forward's wrench distribution,
 HAND_COST = 10.0
+# ... and their friction this much more than their normal force: the feet hold the robot
+# as long as they can, a hand's friction is the last resort.
+HAND_TANGENT_COST = 1000.0
+# The distribution keeps every foot at least this loaded while it can [N]: a foot is let go
+# only within a few millimetres of the region's edge.
+MIN_FOOT_FORCE_N = 30.0
 
 
 class FallCause(enum.Enum):
@@ -219,7 +234,7 @@ class Simulation:
         self.steps_per_sensor_frame = max(1, round(SENSOR_PERIOD_S / scene.timestep_s))
         self._com_target_input: Optional[np.ndarray] = None
         self._path_index = 0
-        self._pressed: Dict[str, Tuple[pin.SE3, float]] = {}
+        self._pressed: Dict[str, Tuple[pin.SE3, np.ndarray]] = {}
         # The first loss of a contact, and every first (cause, contact) since t = 0.
         self.fall: Optional[Fall] = None
         self.events: List[Fall] = []
@@ -243,6 +258,7 @@ class Simulation:
         self._pin_v = np.array([self.robot.v_index[name] for name in self.joint_names])
         self._actuators = np.array([model.actuator(name).id for name in self.joint_names])
         self._stiffness = np.array([servo_gains(name)[0] for name in self.joint_names])
+        self._damping = np.array([servo_gains(name)[1] for name in self.joint_names])
         self._free_qpos = model.joint(FREE_JOINT).qposadr[0]
         self._root_body = model.joint(FREE_JOINT).bodyid[0]
         self._sites = {geometry.name: model.site(f'contact_{geometry.name}').id
@@ -288,7 +304,10 @@ class Simulation:
             target = pin.SE3(rotation @ rotation_rpy((0.0, 0.0, yaw)), position)
             hand = placement.name.endswith('hand')
             tasks.append(ContactTask(placement.name, target, placement.yaw_rad is None,
-                                     placement.preload_n, HAND_COST if hand else 1.0))
+                                     placement.preload_n, HAND_COST if hand else 1.0,
+                                     self.scene.geometry(placement.name),
+                                     HAND_TANGENT_COST if hand else TANGENT_COST,
+                                     placement.preload_n if hand else MIN_FOOT_FORCE_N))
         self.controller.set_tasks(tasks)
         q = q_reference.copy()
         centre = np.mean([task.target.translation for task in tasks], axis=0)
@@ -306,8 +325,7 @@ class Simulation:
             task.target = pin.SE3(self.controller.data.oMf[
                 self.robot.frame_id(f'contact_{task.name}')])
             task.normal_only = False
-            if task.preload_n > 0.0:
-                self._pressed[task.name] = (task.target.copy(), 0.0)
+            self._pressed[task.name] = (task.target.copy(), np.zeros(3))
         return q
 
     def _settle(self) -> None:
@@ -430,32 +448,59 @@ class Simulation:
                     -COM_CORRECTION_M, COM_CORRECTION_M)
         if self.fall is None:
             self._admit(dt_s)
+        previous = self.q_command[self._pin_q]
         self.q_command, torques = self.controller.update(self.q_command,
                                                          self._com_target + self._com_correction)
         self.commanded_com_m = self.robot.com_m(self.q_command)
+        # The servos' damping acts on the error to the commanded joint velocity (the IK's
+        # step over the update), not on the velocity itself: a moving joint is not dragged.
+        velocity = (self.q_command[self._pin_q] - previous) / dt_s
         # The feed-forward is the previous command's, one update (<= 10 ms) old: one kinematics
         # pass serves both.
-        self.data.ctrl[self._actuators] = (self.q_command[self._pin_q]
-                                           + torques[self._pin_v - 6] / self._stiffness)
+        self.data.ctrl[self._actuators] = (
+            self.q_command[self._pin_q]
+            + (torques[self._pin_v - 6] + self._damping * velocity) / self._stiffness)
 
     def _admit(self, dt_s: float) -> None:
-        """Move each pressed contact's target along its normal toward its desired force."""
+        """Move each pressed contact's target toward the feed-forward's desired force."""
         if not self._pressed:
             return
-        forces = self.normal_forces_n()
+        wrenches = self.contact_wrenches()
         for task in self.controller.tasks:
             if task.name not in self._pressed:
                 continue
             surface_pose, offset = self._pressed[task.name]
-            desired = max(self.controller.desired_normal_n.get(task.name, task.preload_n),
-                          MIN_PRESS_N)
-            error = desired - forces.get(task.name, 0.0)
-            offset = min(max(offset + ADMITTANCE_M_PER_NS * dt_s * error, -MAX_PRESS_M),
-                         MAX_PRESS_M)
+            rotation = surface_pose.rotation
+            desired = rotation.T @ self.controller.desired_force_n.get(
+                task.name, rotation[:, 2] * task.preload_n)
+            # The hand is force controlled, from its preload up to the monitor's ceiling of
+            # its normal force (what the arm pushes in the scene's posture within its effort
+            # limits); with the CoM outside the static region (no distribution in the cones)
+            # it presses as hard as that ceiling allows and holds its place (its tangential
+            # forces are then what holding the robot takes: beyond its friction, it slides).
+            ceiling = task.geometry.max_normal_force_n if task.geometry is not None else \
+                math.inf
+            feasible = self.controller.distribution_feasible
+            measured = rotation.T @ wrenches.get(task.name, (np.zeros(3),))[0]
+            if task.preload_n > 0.0:
+                if not feasible and math.isfinite(ceiling):
+                    desired[2] = ceiling
+                desired[2] = min(max(desired[2], task.preload_n, MIN_PRESS_N), ceiling)
+                error = desired - measured
+                if not feasible:
+                    error[:2] = 0.0
+                gain = ADMITTANCE_M_PER_NS
+            else:
+                # A foot: its normal force only (foot force difference control), and held
+                # where it is outside the region (the distribution is then least squares).
+                error = np.array([0.0, 0.0, max(desired[2], 0.0) - measured[2]])
+                if not feasible:
+                    error[2] = 0.0
+                gain = FOOT_ADMITTANCE_M_PER_NS
+            offset = np.clip(offset + gain * dt_s * error, -MAX_PRESS_M, MAX_PRESS_M)
             self._pressed[task.name] = (surface_pose, offset)
-            # +offset is into the surface: against the contact frame's z.
-            task.target = pin.SE3(surface_pose.rotation, surface_pose.translation
-                                  - surface_pose.rotation[:, 2] * offset)
+            # +offset is against the force on the robot: into the surface for the normal.
+            task.target = pin.SE3(rotation, surface_pose.translation - rotation @ offset)
 
     def _step_physics(self, settling: bool) -> None:
         if self._steps % self.scene.control_divisor == 0:

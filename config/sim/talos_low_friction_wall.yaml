@@ -1,9 +1,10 @@
-# balance_monitor on Talos for the simulated scenes low_friction_wall
-# (config/sim). talos.yaml but for what the simulation makes physical: each contact's
-# friction is mu / sqrt(2) of the surface it touches (feet 0.7: ground and slope
-# mu = 0.98995; hands 0.070711: the wall's mu = 0.1), and a hand pushes at most 110 N, what
-# Talos' arm reaches in these postures within its URDF effort limits (measured in the
-# simulation: 106-118 N before the servos saturate).
+# balance_monitor on Talos for the simulated scene low_friction_wall (config/sim).
+# talos.yaml but for what the simulation makes physical: each contact's friction is
+# mu / sqrt(2) of the surface it touches (feet 0.7: the ground's mu = 0.98995; hands
+# 0.070711: the wall's mu = 0.1), and a hand pushes at most 70 N: what Talos' left arm holds
+# in low_friction_wall's posture (palm at (-0.2, 0.6, 1.05)) within its URDF effort limits,
+# along the whole path, with the hand's force at any corner of this friction pyramid
+# (measured: 113-152 N before a joint reaches 95 % of its limit).
 # Candidates: both feet and both hands, each switched by its force-torque sensor.
 /**:
   ros__parameters:
@@ -45,7 +46,7 @@
         friction: 0.070711
         half_length: 0.03
         half_width: 0.03
-        max_normal_force: 110.0
+        max_normal_force: 70.0
         activation: force
         wrench_topic: left_wrist_ft
         force_on_n: 20.0
@@ -57,7 +58,7 @@
         friction: 0.070711
         half_length: 0.03
         half_width: 0.03
-        max_normal_force: 110.0
+        max_normal_force: 70.0
         activation: force
         wrench_topic: right_wrist_ft
         force_on_n: 20.0

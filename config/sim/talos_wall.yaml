@@ -1,9 +1,12 @@
 # balance_monitor on Talos for the simulated scenes slope_wall and slope_wall_track
 # (config/sim). talos.yaml but for what the simulation makes physical: each contact's
 # friction is mu / sqrt(2) of the surface it touches (feet 0.7: ground and slope
-# mu = 0.98995; hands 0.5: the wall's mu = 0.70711), and a hand pushes at most 110 N, what
-# Talos' arm reaches in these postures within its URDF effort limits (measured in the
-# simulation: 106-118 N before the servos saturate).
+# mu = 0.98995; hands 0.5: the wall's mu = 0.70711), and a hand pushes at most 35 N: what
+# Talos' left arm holds in slope_wall's posture (palm at (-0.2, 0.6, 1.05)) within its URDF
+# effort limits, along the whole path to the region's edge, with the hand's force at any
+# corner of this friction pyramid (measured: 35-52 N before a joint reaches 95 % of its
+# limit; 110 N along the normal alone, but a hand that carries 0.5 of its normal force along
+# the wall takes arm_left_4 to its limit first).
 # Candidates: both feet and both hands, each switched by its force-torque sensor.
 /**:
   ros__parameters:
@@ -45,7 +48,7 @@
         friction: 0.5
         half_length: 0.03
         half_width: 0.03
-        max_normal_force: 110.0
+        max_normal_force: 35.0
         activation: force
         wrench_topic: left_wrist_ft
         force_on_n: 20.0
@@ -57,7 +60,7 @@
         friction: 0.5
         half_length: 0.03
         half_width: 0.03
-        max_normal_force: 110.0
+        max_normal_force: 35.0
         activation: force
         wrench_topic: right_wrist_ft
         force_on_n: 20.0
