@@ -24,6 +24,8 @@ from rclpy.time import Time
 from ros_harness import Harness, STANDING_BASE_HEIGHT_M, talos_parameters
 from std_msgs.msg import String
 
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
 GRAVITY = 9.81
 STANDING_LOAD_N = {'left_foot': 440.0, 'right_foot': 440.0, 'left_hand': 0.0,
                    'right_hand': 0.0}
@@ -571,3 +573,48 @@ def test_markers_follow_fig_2_and_never_carry_nan(harness):
     assert colours[0][1] > max(colours[0][0], colours[0][2])   # target green
     assert colours[2][2] > max(colours[2][0], colours[2][1])   # measured blue
     assert ('com', 1) in last and last[('com', 1)].action == 2  # no commanded CoM: deleted
+
+
+def statuses(live: Harness, name: str) -> list:
+    """Return the statuses of node ``name`` received on /diagnostics so far."""
+    return [status for array in live.received['/diagnostics'] for status in array.status
+            if status.name == name]
+
+
+def test_a_rejected_robot_description_stays_reported_until_a_valid_one_comes(harness):
+    # Its ERROR was the stage's health, which the next joint state made OK within
+    # milliseconds; a latched input is not sent again, so nothing said it any more.
+    q = harness.configuration()
+    stand(harness, q)
+    estimator, solver = harness.nodes[0], harness.nodes[1]
+    harness.publish_description('<robot name="broken"><link></robot>')
+    assert harness.spin_until(lambda: 'robot_description' in estimator.stage.rejected_latched
+                              and 'robot_description' in solver.stage.rejected_latched)
+    harness.received['/diagnostics'].clear()
+    # Sensors at 500 Hz (as fast as this loop goes) across three of the nodes' 1 Hz reports:
+    # more than 2 s after the rejection.
+    deadline = time.monotonic() + 60.0
+    while min(len(statuses(harness, name)) for name in ('contact_estimator', 'chebyshev_solver')
+              ) < 3 and time.monotonic() < deadline:
+        harness.publish_state(q, STANDING_LOAD_N)
+        harness.spin_for(0.002)
+    assert estimator.health.level == 0, estimator.health.message   # the stage is OK again
+    for name in ('contact_estimator', 'chebyshev_solver'):
+        reports = statuses(harness, name)
+        assert len(reports) >= 3, name
+        for status in reports:
+            values = {value.key: value.value for value in status.values}
+            assert status.level in (b'\x01', b'\x02'), (name, status.message)
+            reason = values['rejected_robot_description']
+            assert reason.startswith('the URDF does not parse'), reason
+            assert 'robot_description' in status.message and reason in status.message
+            assert values['rejected_inputs'] == '1', (name, values)
+    harness.publish_description()   # the valid one again: the model in use
+    assert harness.spin_until(lambda: 'robot_description' not in estimator.stage.rejected_latched)
+    harness.received['/diagnostics'].clear()
+    stand(harness, q)
+    report = estimator_reports(harness)[-1]
+    values = {value.key: value.value for value in report.values}
+    assert report.level == b'\x00', report.message
+    assert 'rejected_robot_description' not in values
+    assert values['rejected_inputs'] == '1'

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
 """
-balance_region: the static-equilibrium polygon, the margins and the RViz markers.
+balance_region publishes the static-equilibrium polygon, the CoM margins and RViz markers.
 
 Subscribes ``contacts`` (the polygon is recomputed only when the set changes beyond
 ``contact_tolerance``), ``com`` (``region/margin`` on every message), ``com_target`` and
@@ -13,14 +13,10 @@ Subscribes ``contacts`` (the polygon is recomputed only when the set changes bey
 :class:`balance_monitor.pipeline.region_stage.RegionStage`'s.
 """
 
-from balance_monitor.nodes.base import BalanceNode, run
-from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS
+from balance_monitor.nodes.base import BalanceNode, command_line, run
 from balance_monitor.params.specs import REGION_PARAMETERS, stage_values
 from balance_monitor.pipeline.region_stage import build_region_stage, build_region_tracker
-from geometry_msgs.msg import PointStamped, PolygonStamped
-from sensor_msgs.msg import PointCloud2
-from std_msgs.msg import Float64
-from visualization_msgs.msg import MarkerArray
+from balance_monitor.pipeline.routes import routes
 
 
 class BalanceRegionNode(BalanceNode):
@@ -35,19 +31,8 @@ class BalanceRegionNode(BalanceNode):
         super().__init__('balance_region', **kwargs)
         self.declare_specs(REGION_PARAMETERS)
         self.stage = build_region_stage(self.factory, self.lookup())
-        self.advertise({'region/polygon': (PolygonStamped, LATCHED_QOS),
-                        'region/margin': (Float64, OUTPUT_QOS),
-                        'region/target_margin': (Float64, OUTPUT_QOS),
-                        'region/commanded_margin': (Float64, OUTPUT_QOS),
-                        'region/markers': (MarkerArray, OUTPUT_QOS)})
-        self.subscribe_description()   # its mass counts whenever the mass parameter is 0
-        stage = self.stage
-        self.subscribe(PointCloud2, 'contacts', stage.on_contacts, serialized=True)
-        self.subscribe(PointStamped, 'com', stage.on_com, serialized=True)
-        self.subscribe(PointStamped, 'com_target', stage.on_target, serialized=True)
-        self.subscribe(Float64, 'chebyshev/com_radius', stage.on_com_radius,
-                       serialized=True)
-        self.subscribe(PointStamped, 'com_commanded', stage.on_commanded)
+        self.advertise_outputs()
+        self.subscribe_routes(routes(()))
         self.watch_parameters()
 
     def check_parameters(self, lookup) -> None:
@@ -65,4 +50,5 @@ class BalanceRegionNode(BalanceNode):
 
 def main(args=None) -> int:
     """Run the balance region node."""
+    command_line('balance_region', __doc__, args)
     return run(lambda: [BalanceRegionNode()], 'balance_region', args)

@@ -13,9 +13,11 @@ unexpected error (a defect) is dropped too, logged with its traceback and report
 ERROR, and the node goes on with the next.
 """
 
+import argparse
 import contextlib
 import faulthandler
 import functools
+import importlib
 import re
 import sys
 import time
@@ -24,12 +26,13 @@ from typing import Any, Callable, Dict, Iterable, List, NamedTuple, Optional, Se
 
 from balance_monitor.core.errors import InputError
 from balance_monitor.nodes.local_bus import LocalBus
-from balance_monitor.nodes.qos import LATCHED_QOS, sensor_data_qos
+from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
 from balance_monitor.nodes.stop_signals import stop_requests
 from balance_monitor.params.parameter_file import (declared_by_rclpy, no_such_parameter,
                                                    ParameterFile)
 from balance_monitor.params.specs import check_value, ConfigError, declared_spec, ParameterSpec
 from balance_monitor.pipeline.health import DroppedInputs, ERROR, Health, STALE
+from balance_monitor.pipeline.routes import PUBLICATIONS, Route
 from balance_monitor.pipeline.stage import Stage
 from diagnostic_msgs.msg import DiagnosticArray
 from msg_conversions.common import Stamp
@@ -49,7 +52,6 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSPolicyKind, QoSProfile
 from rclpy.signals import SignalHandlerOptions
-from std_msgs.msg import String
 
 _TYPES = {
     'bool': ParameterType.PARAMETER_BOOL,
@@ -94,6 +96,12 @@ def _type_reason(name: str, spec: ParameterSpec, text: str) -> str:
     return text
 
 
+def message_class(type_name: str):
+    """Return the rclpy class of a ROS type name: ``std_msgs/msg/String`` is String."""
+    package, _, name = type_name.partition('/msg/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
 class BalanceNode(Node):
     """
     A balance_monitor node: a :class:`~balance_monitor.pipeline.stage.Stage` behind DDS.
@@ -110,6 +118,7 @@ class BalanceNode(Node):
         self.bus = bus
         self.factory = RclpyFactory()
         self.stage: Optional[Stage] = None
+        self.routes: List[Route] = []   # the rows of the routes table this node subscribes
         self._specs: Dict[str, tuple] = {}
         self._outputs: Dict[str, Any] = {}
         # Subscriptions matched to each output, kept by the publishers' matched events: asking
@@ -261,6 +270,8 @@ class BalanceNode(Node):
             spent[0] += 1
             spent[1] += time.thread_time_ns() - start_ns
         self._last_input_s = time.monotonic()
+        if topic in self.stage.rejected_latched:   # not raised: the stage keeps what it had
+            self.dropped.reject(f'{topic}: {self.stage.rejected_latched[topic]}')
         for output_topic, message in outputs:
             publisher, resolved, lazy = self._outputs[output_topic]
             if not lazy or self._matched[output_topic] > 0:
@@ -273,10 +284,28 @@ class BalanceNode(Node):
             self.get_logger().error(self.stage.health.message,
                                     throttle_duration_sec=WARNING_THROTTLE_S)
 
-    def subscribe_description(self) -> None:
-        """Feed robot_description (transient-local) to the stage."""
-        self.subscribe(String, 'robot_description', self.stage.on_robot_description,
-                       qos=LATCHED_QOS)
+    def advertise_outputs(self) -> None:
+        """Create the publishers of the stage's rows of :data:`routes.PUBLICATIONS`."""
+        self.advertise({publication.topic: (message_class(publication.message_type),
+                                            LATCHED_QOS if publication.latched else OUTPUT_QOS)
+                        for publication in PUBLICATIONS if publication.stage == self.stage_name})
+
+    def subscribe_routes(self, table: Sequence[Route]) -> None:
+        """
+        Subscribe the stage's rows of the routes table (:mod:`balance_monitor.pipeline.routes`).
+
+        A row whose ``unless`` parameter is set is left out (``robot_description`` with a
+        ``urdf_path``); the rows subscribed are kept in :attr:`routes`.
+        """
+        for route in table:
+            if route.stage != self.stage_name or not route.subscribed(self.value):
+                continue
+            handler = getattr(self.stage, route.handler)
+            self.subscribe(message_class(route.message_type), route.topic, handler,
+                           *((route.contact,) if route.contact else ()),
+                           qos=LATCHED_QOS if route.latched else None,
+                           serialized=route.serialized)
+            self.routes.append(route)
 
     def watch_parameters(self) -> None:
         """Start validating and applying updates (call once every parameter is declared)."""
@@ -331,7 +360,7 @@ class BalanceNode(Node):
         if self._last_input_s is not None and health.level != STALE and \
                 time.monotonic() - self._last_input_s > timeout:
             health.update(STALE, f'no input for more than {timeout:g} s')
-        report = self.dropped.report(health)
+        report = self.dropped.report(health, self.stage.rejected_latched)
         if self._handler_cpu_ns:
             report.values.update(handler_cpu_values(self._handler_cpu_ns))
             self._handler_cpu_ns = {}
@@ -427,6 +456,51 @@ def warn_of_parameters(nodes: Sequence[BalanceNode], args: Sequence[str]) -> Non
         if given and not declared_by_rclpy(name) and not any(declared_spec(stage, name)
                                                              for stage in given):
             logger.warning(f'-p {name}: {no_such_parameter(given, name)}: ignored')
+
+
+ROS_ARGS_HELP = ('ROS arguments follow --ros-args: --params-file FILE, -p [NODE:]NAME:=VALUE, '
+                 '-r FROM:=TO, -r __ns:=/NAMESPACE, -p use_sim_time:=true ...')
+
+
+def command_line(prog: str, doc: str, args: Optional[Sequence[str]] = None,
+                 configure: Optional[Callable[[argparse.ArgumentParser], None]] = None,
+                 epilog: str = '') -> argparse.Namespace:
+    """
+    Read an executable's own options (those outside ``--ros-args``); ``--help`` exits 0.
+
+    Runs before ``rclpy.init``: ``--help`` or an unknown option (exit 2, with the usage)
+    ends the process before any node exists.
+
+    :param prog: the executable's name.
+    :param doc: its module docstring: the first line is the description.
+    :param args: the command line without the program (None: ``sys.argv[1:]``).
+    :param configure: adds the executable's options to the parser.
+    :param epilog: said after the options, before the ROS arguments.
+    """
+    parser = argparse.ArgumentParser(prog=prog, usage='%(prog)s [options] [--ros-args ...]',
+                                     description=doc.strip().splitlines()[0],
+                                     epilog=' '.join(filter(None, (epilog, ROS_ARGS_HELP))))
+    if configure is not None:
+        configure(parser)
+    return parser.parse_args(own_arguments(sys.argv[1:] if args is None else args))
+
+
+def own_arguments(args: Sequence[str]) -> List[str]:
+    """
+    Return the arguments outside the ``--ros-args`` sections (each ends at ``--`` or the end).
+
+    Read without rcl, which would raise on what it cannot take (a params file that does not
+    exist): ``rclpy.init`` says that later, as a start-up error.
+    """
+    own, ros_args = [], False
+    for token in args:
+        if token == '--ros-args':
+            ros_args = True
+        elif ros_args and token == '--':
+            ros_args = False
+        elif not ros_args:
+            own.append(token)
+    return own
 
 
 def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:

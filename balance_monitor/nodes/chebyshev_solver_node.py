@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
 """
-chebyshev_solver: the CoM target and the guaranteed CoM radius of each contact set.
+chebyshev_solver computes the CoM target and the guaranteed CoM radius of each contact set.
 
 Subscribes ``contacts`` and ``com`` (the measured CoM: the target is the near-optimal CoM
 closest to it) and ``robot_description`` (its mass counts while the ``mass`` parameter is 0). On
@@ -13,13 +13,10 @@ holds). An infeasible set publishes both radii as 0 and no target. The work is
 """
 
 from balance_monitor.core.chebyshev import ChebyshevSolver
-from balance_monitor.nodes.base import BalanceNode, run
-from balance_monitor.nodes.qos import OUTPUT_QOS
+from balance_monitor.nodes.base import BalanceNode, command_line, run
 from balance_monitor.params.specs import SOLVER_PARAMETERS, stage_values
+from balance_monitor.pipeline.routes import routes
 from balance_monitor.pipeline.solver_stage import build_solver_stage
-from geometry_msgs.msg import PointStamped
-from sensor_msgs.msg import PointCloud2
-from std_msgs.msg import Float64
 
 
 class ChebyshevSolverNode(BalanceNode):
@@ -34,13 +31,8 @@ class ChebyshevSolverNode(BalanceNode):
         super().__init__('chebyshev_solver', **kwargs)
         self.declare_specs(SOLVER_PARAMETERS)
         self.stage = build_solver_stage(self.factory, self.lookup())
-        self.advertise({'com_target': (PointStamped, OUTPUT_QOS),
-                        'chebyshev/radius': (Float64, OUTPUT_QOS),
-                        'chebyshev/com_radius': (Float64, OUTPUT_QOS)})
-        self.subscribe_description()   # its mass counts whenever the mass parameter is 0
-        self.subscribe(PointStamped, 'com', self.stage.on_com, serialized=True)
-        self.subscribe(PointCloud2, 'contacts', self.stage.on_contacts,
-                       serialized=True)
+        self.advertise_outputs()
+        self.subscribe_routes(routes(()))
         self.watch_parameters()
 
     def check_parameters(self, lookup) -> None:
@@ -57,4 +49,5 @@ class ChebyshevSolverNode(BalanceNode):
 
 def main(args=None) -> int:
     """Run the Chebyshev solver."""
+    command_line('chebyshev_solver', __doc__, args)
     return run(lambda: [ChebyshevSolverNode()], 'chebyshev_solver', args)

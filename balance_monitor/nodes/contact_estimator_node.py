@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
 """
-contact_estimator: the active contact set and the measured CoM, from the robot model.
+contact_estimator estimates the active contacts and the measured CoM from the robot model.
 
 Subscribes ``robot_description`` (unless ``urdf_path`` is set), ``joint_states``,
 ``base_pose`` (unless ``fixed_base``; PoseStamped, or Odometry with ``base_pose_type``
@@ -13,15 +13,14 @@ The work is :class:`balance_monitor.pipeline.estimator_stage.EstimatorStage`'s.
 
 from pathlib import Path
 
-from balance_monitor.nodes.base import BalanceNode, run
-from balance_monitor.nodes.qos import OUTPUT_QOS
+from balance_monitor.nodes.base import BalanceNode, command_line, run
 from balance_monitor.params.specs import (contact_candidates, contact_names, CONTACT_PARAMETERS,
-                                          ESTIMATOR_PARAMETERS, FORCE)
+                                          ESTIMATOR_PARAMETERS)
 from balance_monitor.pipeline.estimator_stage import build_estimator_stage
+from balance_monitor.pipeline.routes import routes
 from balance_monitor.robot.robot_model import RobotModelError
-from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState, PointCloud2
 
 BASE_POSE_CLASSES = {'pose_stamped': PoseStamped, 'odometry': Odometry}
 
@@ -42,9 +41,7 @@ class ContactEstimatorNode(BalanceNode):
         for name in contact_names(self.lookup()):
             self.declare_specs(CONTACT_PARAMETERS, name)
         self.stage = build_estimator_stage(self.factory, self.lookup())
-        self.advertise({'contacts': (PointCloud2, OUTPUT_QOS),
-                        'contacts/frames': (PoseArray, OUTPUT_QOS),
-                        'com': (PointStamped, OUTPUT_QOS)})
+        self.advertise_outputs()
         urdf_path = self.value('urdf_path')
         if urdf_path:
             try:
@@ -53,17 +50,7 @@ class ContactEstimatorNode(BalanceNode):
                 raise RobotModelError(f'urdf_path: cannot read {urdf_path}: {error}') from None
             except RobotModelError as error:
                 raise RobotModelError(f'urdf_path {urdf_path}: {error}') from None
-        else:
-            self.subscribe_description()
-        self.subscribe(JointState, 'joint_states', self.stage.on_joint_state,
-                       serialized=True)
-        if not self.value('fixed_base'):
-            self.subscribe(BASE_POSE_CLASSES[self.stage.base_pose_type], 'base_pose',
-                           self.stage.on_base_pose, serialized=True)
-        for candidate in self.stage.candidates:
-            if candidate.activation == FORCE:
-                self.subscribe(WrenchStamped, candidate.wrench_topic, self.stage.on_wrench,
-                               candidate.name, serialized=True)
+        self.subscribe_routes(routes(self.stage.candidates, self.stage.base_pose_type))
         self.watch_parameters()
 
     def check_parameters(self, lookup) -> None:
@@ -79,4 +66,5 @@ class ContactEstimatorNode(BalanceNode):
 
 def main(args=None) -> int:
     """Run the contact estimator."""
+    command_line('contact_estimator', __doc__, args)
     return run(lambda: [ContactEstimatorNode()], 'contact_estimator', args)

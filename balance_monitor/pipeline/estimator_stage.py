@@ -88,11 +88,15 @@ class EstimatorStage(Stage):
         The same URDF again (a looping play publishes it at every start) changes nothing.
         """
         if message.data == self._urdf:
+            self.rejected_latched.pop('robot_description', None)   # the model in use again
             return []
         try:
             self.load_model(message.data)
         except RobotModelError as error:
             self.health.update(ERROR, f'robot_description rejected: {error}')
+            self.rejected_latched['robot_description'] = str(error)
+            return []
+        self.rejected_latched.pop('robot_description', None)
         return []
 
     def on_base_pose(self, data: bytes) -> List[Output]:

@@ -8,7 +8,8 @@ dropped since the last report, which the next good input would otherwise hide.
 """
 
 from dataclasses import dataclass, field
-from typing import Dict
+from types import MappingProxyType
+from typing import Dict, Mapping
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR', STALE: 'STALE'}
@@ -70,12 +71,18 @@ class DroppedInputs:
         self.failed_total += 1
         self.last_failure = reason
 
-    def report(self, health: Health) -> Health:
+    def report(self, health: Health, rejected_latched: Mapping[str, str] = MappingProxyType({})
+               ) -> Health:
         """
         Return the health to publish for the period now ending, and start the next period.
 
         A failure makes it ERROR; a rejection makes an OK health WARN (a stage that is not OK
         already says something more pressing). The totals are added to the values.
+
+        :param rejected_latched: latched inputs rejected and not replaced by a valid one yet,
+            topic -> why (see :attr:`Stage.rejected_latched`): each stays in the report, as
+            ``rejected_<topic>`` and in the message, at WARN at least, however many good
+            inputs of other topics came since.
         """
         level, message = health.level, health.message
         if self.failed:
@@ -87,6 +94,11 @@ class DroppedInputs:
             message = (f'{self.rejected} input(s) rejected since the last report; the last: '
                        f'{self.last_rejection}')
         self.rejected = self.failed = 0
-        return Health(level, message, {**health.values,
-                                       'rejected_inputs': str(self.rejected_total),
-                                       'internal_errors': str(self.failed_total)})
+        values = {**health.values, 'rejected_inputs': str(self.rejected_total),
+                  'internal_errors': str(self.failed_total)}
+        for topic, reason in rejected_latched.items():
+            values[f'rejected_{topic}'] = reason
+            level = WARN if level == OK else level
+            if reason not in message:
+                message = f'{message}; {topic} rejected: {reason} (until a valid one comes)'
+        return Health(level, message, values)

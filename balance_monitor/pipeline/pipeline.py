@@ -3,7 +3,8 @@
 """
 The three stages wired as the live nodes are, without DDS: deterministic, in recorded order.
 
-An input message goes to the stage that subscribes to its topic; every output goes, in order of
+An input message goes to the stage that subscribes to its topic (the table of
+:mod:`balance_monitor.pipeline.routes`); every output goes, in order of
 publication (breadth first), to the stages that subscribe to it, as it would over DDS. The
 replay feeds recordings through it; the nodes use the same stages one by one. A pipeline may
 run some of the stages only: the replay runs the estimator in one process and the solver and
@@ -12,13 +13,15 @@ the region in another, and hands the estimator's outputs on in the order it publ
 
 from collections import deque
 from dataclasses import dataclass
+import functools
 from typing import Any, Callable, Collection, Dict, Iterable, List, Mapping, Sequence, Tuple
 
 from balance_monitor.core.errors import InputError
-from balance_monitor.params.specs import FORCE, STAGE_NAMES
+from balance_monitor.params.specs import STAGE_NAMES
 from balance_monitor.params.topic_names import INPUT_TOPICS, OUTPUT_TOPICS
 from balance_monitor.pipeline.estimator_stage import build_estimator_stage
 from balance_monitor.pipeline.region_stage import build_region_stage
+from balance_monitor.pipeline.routes import Route, routes
 from balance_monitor.pipeline.solver_stage import build_solver_stage
 from balance_monitor.pipeline.stage import Output, Stage
 from msg_conversions.factory import MessageFactory
@@ -60,34 +63,25 @@ class Pipeline:
         self.stages: Dict[str, Stage] = {'contact_estimator': self.estimator,
                                          'chebyshev_solver': self.solver,
                                          'balance_region': self.region}
-        routes: Dict[str, List[Tuple[str, Callable]]] = {
-            'robot_description': [('contact_estimator', self.estimator.on_robot_description),
-                                  ('chebyshev_solver', self.solver.on_robot_description),
-                                  ('balance_region', self.region.on_robot_description)],
-            'joint_states': [('contact_estimator', self.estimator.on_joint_state)],
-            'base_pose': [('contact_estimator', self.estimator.on_base_pose)],
-            'contacts': [('chebyshev_solver', self.solver.on_contacts),
-                         ('balance_region', self.region.on_contacts)],
-            'com': [('chebyshev_solver', self.solver.on_com),
-                    ('balance_region', self.region.on_com)],
-            'com_target': [('balance_region', self.region.on_target)],
-            'chebyshev/com_radius': [('balance_region', self.region.on_com_radius)],
-            'com_commanded': [('balance_region', self.region.on_commanded)],
-        }
-        # The estimator's sensor inputs, fed as the bag holds them: serialized.
-        serialized = {'joint_states', 'base_pose'}
-        for candidate in self.estimator.candidates:
-            if candidate.activation == FORCE:
-                routes.setdefault(candidate.wrench_topic, []).append(
-                    ('contact_estimator',
-                     lambda message, name=candidate.name: self.estimator.on_wrench(name,
-                                                                                   message)))
-                serialized.add(candidate.wrench_topic)
-        self.routes = routes
+        # The table's routes, conditions and all: a recording feeds only what it holds.
+        self.table = routes(self.estimator.candidates, self.estimator.base_pose_type)
+        table_routes: Dict[str, List[Tuple[str, Callable]]] = {}
+        for route in self.table:
+            table_routes.setdefault(route.topic, []).append((route.stage, self._handler(route)))
+        # The estimator's sensor inputs, fed as the bag holds them: serialized (the stages'
+        # own outputs are handed on as they were published).
+        serialized = {route.topic for route in self.table
+                      if route.serialized and route.topic not in OUTPUT_TOPICS}
+        self.routes = table_routes
         self._running_routes = {topic: [route for route in handlers if route[0] in running]
-                                for topic, handlers in routes.items()}
+                                for topic, handlers in table_routes.items()}
         self.serialized_topics = frozenset(serialized)
         self.rejections: List[Rejection] = []
+
+    def _handler(self, route: Route) -> Callable:
+        """Return the stage's handler of a route, which takes the message."""
+        handler = getattr(self.stages[route.stage], route.handler)
+        return functools.partial(handler, route.contact) if route.contact else handler
 
     @property
     def input_topics(self) -> Sequence[str]:

@@ -17,7 +17,7 @@ stage's :class:`~balance_monitor.pipeline.health.Health` says how it is doing, a
 collects what is worth logging (contact switches, a model loaded).
 """
 
-from typing import Callable, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Tuple
 
 from balance_monitor.pipeline.health import ERROR, Health, STALE, WARN
 from balance_monitor.robot.robot_model import RobotModel, RobotModelError
@@ -43,6 +43,9 @@ class Stage:
         self.world_frame = world_frame
         self.health = Health()
         self.events: List[str] = []
+        # Latched inputs rejected, until a valid one replaces them: topic -> why. Reported on
+        # every health report meanwhile (a latched input is not sent again).
+        self.rejected_latched: Dict[str, str] = {}
         # Whether an output that only displays read (contacts/frames, region/markers) is
         # worth building: the nodes make it "does anything subscribe"; the replay writes all.
         self.wanted: Callable[[str], bool] = lambda topic: True
@@ -90,12 +93,15 @@ class WeightedStage(Stage):
         A URDF without mass (no link has an ``<inertial>``) leaves the mass to the parameter.
         """
         if message.data == self._urdf:   # published again (a looping play): nothing new
+            self.rejected_latched.pop('robot_description', None)   # the model in use again
             return []
         try:
             mass = RobotModel(message.data).mass_kg
         except RobotModelError as error:
             self.health.update(ERROR, f'robot_description rejected: {error}')
+            self.rejected_latched['robot_description'] = str(error)
             return []
+        self.rejected_latched.pop('robot_description', None)
         self._urdf = message.data
         self._description_mass_kg = mass if mass > 0.0 else None
         if not self.mass_parameter_kg:

@@ -11,13 +11,13 @@ their own, then a moment more for the pairs of endpoints to match each other.
 """
 
 import time
-from typing import Callable, Dict, Mapping, Optional, Sequence
+from typing import Callable, Collection, Dict, Mapping, Optional, Sequence
 
 from balance_monitor.core.errors import BalanceMonitorError
 from balance_monitor.params.parameter_file import read_config
-from balance_monitor.params.topic_names import OUTPUT_TOPICS, resolve_topic
-from balance_monitor.pipeline.pipeline import Pipeline
-from msg_conversions.factory import RclpyFactory
+from balance_monitor.params.specs import STAGE_NAMES
+from balance_monitor.params.topic_names import resolve_topic
+from balance_monitor.pipeline.routes import subscription_counts
 from rclpy.node import Node
 
 # How often the graph is looked at [s].
@@ -33,28 +33,22 @@ class GraphNotReady(BalanceMonitorError, RuntimeError):
 
 
 def expected_subscriptions(config, recorded: Sequence[str], one_process: bool,
-                           namespace: str = '/') -> Dict[str, int]:
+                           namespace: str = '/',
+                           stages: Collection[str] = STAGE_NAMES) -> Dict[str, int]:
     """
     Return, by full topic name, the subscriptions the nodes and a recorder make in the graph.
+
+    The nodes' are their rows of the routes table (see
+    :func:`balance_monitor.pipeline.routes.subscription_counts`).
 
     :param config: the nodes' parameter file (None: the bundled ``talos.yaml``).
     :param recorded: the topics a recorder subscribes to (relative names).
     :param one_process: the nodes run as ``monitor``: the topics between them do not go through
         DDS (see :mod:`balance_monitor.nodes.local_bus`), so they have no subscription there.
     :param namespace: the nodes' namespace, full form.
+    :param stages: the nodes that run (``monitor --without`` leaves some out).
     """
-    parameters = read_config(config, namespace)
-    # The pipeline's routes are the nodes' subscriptions, one a stage (wrench topics too), but
-    # for two the estimator node leaves out: robot_description when it reads urdf_path, and
-    # base_pose with a fixed base.
-    routes = Pipeline(RclpyFactory(), parameters).routes
-    counts = {topic: len(stages) for topic, stages in routes.items()
-              if not (one_process and topic in OUTPUT_TOPICS)}
-    estimator = parameters['contact_estimator']
-    if estimator.get('urdf_path'):
-        counts['robot_description'] -= 1
-    if estimator.get('fixed_base'):
-        del counts['base_pose']
+    counts = subscription_counts(read_config(config, namespace), stages, one_process)
     for topic in recorded:
         counts[topic] = counts.get(topic, 0) + 1
     return {resolve_topic(topic, namespace): count for topic, count in counts.items()}
