@@ -13,8 +13,9 @@ from balance_monitor.core.contact import Contact
 from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.core.qp_backends import SOLVER_NAMES
+from balance_monitor.core.status import Status
 from balance_monitor.tools.bench import scene
-from conftest import quaternion, RADIUS_STAGE_CYCLES_500_KG, random_contact_set
+from helpers import quaternion, RADIUS_STAGE_CYCLES_500_KG, random_contact_set
 import numpy as np
 from oracle import is_balanced, optimal_radius_n, radius_at_com_n
 import pytest
@@ -82,6 +83,7 @@ def test_scenario_expected_figures(scenario):
     assert result.com_radius.bound == bound
 
 
+@pytest.mark.slow
 def test_random_mixed_sets_r_com_is_a_guarantee():
     rng = np.random.default_rng(7)
     checked = bounds_seen = 0
@@ -102,6 +104,7 @@ def test_random_mixed_sets_r_com_is_a_guarantee():
     assert seen == {SURFACE_MOMENT_SHARE, LEAST_NORM_REDISTRIBUTION, NO_BOUND}
 
 
+@pytest.mark.slow
 def test_random_sets_radius_never_exceeds_the_optimum_for_any_solver():
     rng = np.random.default_rng(11)
     solvers = {name: ChebyshevSolver(name) for name in SOLVER_NAMES}
@@ -163,6 +166,7 @@ def test_target_is_the_near_optimal_com_closest_to_the_reference():
         previous = target
 
 
+@pytest.mark.slow
 def test_daqp_target_stage_converges_and_agrees_with_highs():
     """A stream of jittered scenes (warm starts): DAQP's closest CoM on every frame."""
     rng = np.random.default_rng(0)
@@ -500,13 +504,16 @@ def test_a_target_whose_correction_costs_radius_gives_way_to_stage_1():
         result.radius_n - 1e-6 * weight_n
 
 
-def test_a_set_the_default_solver_cycles_on_is_computed_by_the_fallback():
-    """500 kg on three tiny rectangles and a wall: HiGHS, the fallback, finds the optimum."""
+def test_a_set_the_pinned_daqp_cycled_on_has_its_optimal_radius():
+    """
+    500 kg on three tiny rectangles and a wall: the optimum, whichever solver found it.
+
+    The pinned DAQP (constraints.txt) cycles on its radius stage there, so HiGHS redoes it;
+    the tests below reach the fallback by making the solver fail.
+    """
     contacts, reference = RADIUS_STAGE_CYCLES_500_KG
     result = ChebyshevSolver('daqp').solve(contacts, 500.0, GRAVITY, reference)
-    assert result.status == 'feasible' and result.solver == 'highs'
-    assert result.message.endswith('computed with highs: daqp failed (radius stage did not '
-                                   'converge (daqp exitflag -2))'), result.message
+    assert result.status == 'feasible', result.message
     optimum_n = optimal_radius_n(contacts, 500.0, GRAVITY)
     assert 0.0 < result.radius_n <= optimum_n * (1.0 + 1e-9)
     assert result.radius_n >= optimum_n * (1.0 - 1e-6)
@@ -514,6 +521,75 @@ def test_a_set_the_default_solver_cycles_on_is_computed_by_the_fallback():
         result.radius_n * (1.0 - 1e-6)
     assert 'computed with' not in ChebyshevSolver('highs').solve(contacts, 500.0, GRAVITY,
                                                                  reference).message
+
+
+def make_daqp_fail(monkeypatch, how):
+    """Make every DAQP solve fail: with a failed status, or at its set-up (SetupFailure)."""
+    if how == 'status':
+        def solve(backend, problem, changed=qp_backends.EVERYTHING):
+            return qp_backends.QpSolution(Status.FAILED, np.full(problem.matrix.shape[1], np.nan),
+                                          0, 0.0, 'daqp made to fail')
+        monkeypatch.setattr(qp_backends.DaqpBackend, 'solve', solve)
+    else:
+        def setup(backend, problem):
+            raise qp_backends.SetupFailure('daqp made to fail')
+        monkeypatch.setattr(qp_backends.DaqpBackend, '_setup', setup)
+
+
+def count_highs(monkeypatch) -> tuple:
+    """Count the HiGHS backends made and the HiGHS instances they create, from now on."""
+    backends, instances = [], []
+    backend_init, silent_highs = qp_backends.HighsBackend.__init__, qp_backends._silent_highs
+
+    def counted_init(backend):
+        backends.append(backend)
+        backend_init(backend)
+
+    monkeypatch.setattr(qp_backends.HighsBackend, '__init__', counted_init)
+    monkeypatch.setattr(qp_backends, '_silent_highs',
+                        lambda: instances.append(silent_highs()) or instances[-1])
+    return backends, instances
+
+
+@pytest.mark.parametrize('how', ['status', 'setup'])
+def test_a_failing_solver_is_redone_by_highs_with_the_same_answer(monkeypatch, how):
+    contacts, reference = scene(4), (0.1, 0.0, 0.9)
+    normal = ChebyshevSolver('daqp').solve(contacts, MASS_KG, GRAVITY, reference)
+    exact = ChebyshevSolver('highs').solve(contacts, MASS_KG, GRAVITY, reference)
+    assert normal.status == exact.status == 'feasible' and normal.solver == 'daqp'
+    make_daqp_fail(monkeypatch, how)
+    result = ChebyshevSolver('daqp').solve(contacts, MASS_KG, GRAVITY, reference)
+    assert result.status == 'feasible' and result.ok and result.solver == 'highs'
+    assert result.message == ('computed with highs: daqp failed (radius stage did not converge '
+                              '(daqp made to fail))')
+    assert result.target_is_closest
+    # HiGHS's own answer, and the primary's.
+    assert result.radius_n == pytest.approx(exact.radius_n, rel=1e-12)
+    np.testing.assert_allclose(result.com_target_m, exact.com_target_m, atol=1e-12)
+    assert result.radius_n == pytest.approx(normal.radius_n, rel=1e-6)
+    assert np.linalg.norm(result.com_target_m - normal.com_target_m) < 5e-5
+
+
+def test_the_fallback_backends_are_made_once_over_many_fallbacks(monkeypatch):
+    rng = np.random.default_rng(4)
+    frames = [(scene(count, rng), (0.1 + 0.001 * index, 0.0, 0.9))
+              for index, count in enumerate([4, 4, 2, 2, 4, 1, 3, 3, 4, 2] * 2)]
+    # Cold, as before: what a new HiGHS solver gives on each frame.
+    expected = [ChebyshevSolver('highs').solve(contacts, MASS_KG, GRAVITY, reference)
+                for contacts, reference in frames]
+    backends, instances = count_highs(monkeypatch)
+    make_daqp_fail(monkeypatch, 'status')
+    solver = ChebyshevSolver('daqp')
+    assert (backends, instances) == ([], [])   # none before a fallback
+    made = None
+    for (contacts, reference), cold in zip(frames, expected):
+        result = solver.solve(contacts, MASS_KG, GRAVITY, reference)
+        assert result.solver == 'highs' and result.status == cold.status == 'feasible'
+        assert result.radius_n == pytest.approx(cold.radius_n, rel=1e-12)
+        np.testing.assert_allclose(result.com_target_m, cold.com_target_m, atol=1e-12)
+        made = made or (len(backends), len(instances))
+    # Stage 1's and stage 2's, each with one HiGHS instance, however many fallbacks and shapes.
+    assert made == (len(backends), len(instances)) == (2, 2)
 
 
 def test_infeasible_set_is_a_status_not_an_exception():

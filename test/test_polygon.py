@@ -4,12 +4,14 @@
 
 import math
 
+from balance_monitor.core import qp_backends
 from balance_monitor.core.chebyshev import ChebyshevSolver
 from balance_monitor.core.contact import centroid_m, Contact
 from balance_monitor.core.margin import margin, signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
+from balance_monitor.core.status import Status
 from balance_monitor.tools.bench import scene
-from conftest import quaternion, random_contact_set
+from helpers import quaternion, random_contact_set
 import numpy as np
 from oracle import is_balanced, optimal_radius_n, turns_left_at_every_vertex
 import pytest
@@ -57,6 +59,7 @@ def _check_against_oracle(contacts, mass, polygon, rng, samples=40):
     return decided
 
 
+@pytest.mark.slow
 def test_random_sets_polygon_matches_independent_feasibility():
     rng = np.random.default_rng(3)
     computer = PolygonComputer()
@@ -124,12 +127,13 @@ def test_an_ill_conditioned_set_still_gives_a_convex_polygon():
     assert _check_against_oracle(contacts, 90.0, polygon, np.random.default_rng(2)) > 20
 
 
-def test_a_set_the_default_solver_cycles_on_is_computed_by_the_fallback():
+def test_a_set_the_pinned_daqp_cycled_on_is_empty():
     """
     500 kg on four sloped feet whose force ceilings (1650 N) cannot hold it: empty region.
 
     A case found by fuzzing: the pinned DAQP (constraints.txt) cycles on the first support LP
-    (exitflag -2), which made the region a solver failure; HiGHS finds it empty.
+    (exitflag -2), which made the region a solver failure; HiGHS, redoing it, finds it empty.
+    The fallback itself is tested below with a solver made to fail.
     """
     contacts = [
         Contact('c0', (0.25244862937079726, 0.03710081425714562, 0.18623936990357892),
@@ -149,8 +153,7 @@ def test_a_set_the_default_solver_cycles_on_is_computed_by_the_fallback():
     polygon = PolygonComputer().compute(contacts, 500.0, GRAVITY)
     assert polygon.status == 'infeasible'
     assert polygon.is_empty
-    assert polygon.message == ('no CoM position is balanced: the region is empty; computed '
-                               'with highs: daqp failed (LP failed (daqp exitflag -2))')
+    assert polygon.message.startswith('no CoM position is balanced: the region is empty')
     assert PolygonComputer('highs').compute(contacts, 500.0, GRAVITY).message == \
         'no CoM position is balanced: the region is empty'
 
@@ -160,7 +163,8 @@ def test_a_set_that_balances_at_one_point_is_that_point_not_an_empty_region():
     1 kg on three point contacts that balance it with the CoM above one of them only.
 
     A case found by fuzzing: the pinned DAQP called the region empty, while the Chebyshev
-    solver found that point (r = 0); HiGHS, the fallback, finds it.
+    solver found that point (r = 0); HiGHS, the fallback, finds it (the fallback on an empty
+    region is tested below with a solver made to find none).
     """
     contacts = [
         Contact('slope', (0.8370440088462914, -2.37404431065639, -0.3273929558274522),
@@ -174,7 +178,6 @@ def test_a_set_that_balances_at_one_point_is_that_point_not_an_empty_region():
     ]
     polygon = PolygonComputer().compute(contacts, 1.0, GRAVITY)
     assert polygon.status == 'feasible'
-    assert polygon.message == 'computed with highs: daqp found it empty'
     (point,) = polygon.vertices_m
     assert is_balanced(contacts, 1.0, GRAVITY, point)
     for step in ((1e-3, 0.0), (0.0, 1e-3), (-1e-3, 0.0), (0.0, -1e-3)):
@@ -252,3 +255,75 @@ def test_precision_is_honoured():
 def test_invalid_precision_is_rejected():
     with pytest.raises(ValueError, match='precision'):
         PolygonComputer(precision_m=0.0)
+
+
+def _make_daqp_return(monkeypatch, status):
+    """Make every DAQP solve return a status without a solution."""
+    def solve(backend, problem, changed=qp_backends.EVERYTHING):
+        return qp_backends.QpSolution(status, np.full(problem.matrix.shape[1], np.nan), 0, 0.0,
+                                      f'daqp made to return {status}')
+    monkeypatch.setattr(qp_backends.DaqpBackend, 'solve', solve)
+
+
+def _assert_same_region(polygon, other, within_m):
+    for vertex in polygon.vertices_m:
+        assert abs(signed_distance_m(other, vertex)) <= within_m
+    for vertex in other.vertices_m:
+        assert abs(signed_distance_m(polygon, vertex)) <= within_m
+
+
+@pytest.mark.parametrize('how', ['status', 'setup'])
+def test_a_failing_solver_is_redone_by_highs_with_the_same_region(monkeypatch, how):
+    contacts = scene(3)
+    normal = PolygonComputer('daqp').compute(contacts, 90.0, GRAVITY)
+    exact = PolygonComputer('highs').compute(contacts, 90.0, GRAVITY)
+    assert normal.status == exact.status == 'feasible' and normal.message == ''
+    if how == 'status':
+        _make_daqp_return(monkeypatch, Status.FAILED)
+        detail = 'daqp made to return failed'
+    else:
+        def setup(backend, problem):
+            raise qp_backends.SetupFailure('daqp made to fail')
+        monkeypatch.setattr(qp_backends.DaqpBackend, '_setup', setup)
+        detail = 'daqp made to fail'
+    polygon = PolygonComputer('daqp').compute(contacts, 90.0, GRAVITY)
+    assert polygon.status == 'feasible'
+    assert polygon.message == f'computed with highs: daqp failed (LP failed ({detail}))'
+    np.testing.assert_allclose(polygon.vertices_m, exact.vertices_m, atol=1e-12)
+    assert polygon.linear_programs == exact.linear_programs + 1   # the failed one too
+    _assert_same_region(polygon, normal, 2e-3)   # both within 1 mm of the region
+
+
+def test_a_region_the_solver_finds_empty_is_searched_again_by_highs(monkeypatch):
+    contacts = scene(2)
+    exact = PolygonComputer('highs').compute(contacts, 90.0, GRAVITY)
+    _make_daqp_return(monkeypatch, Status.INFEASIBLE)
+    polygon = PolygonComputer('daqp').compute(contacts, 90.0, GRAVITY)
+    assert polygon.status == 'feasible' and polygon.message == \
+        'computed with highs: daqp found it empty'
+    np.testing.assert_allclose(polygon.vertices_m, exact.vertices_m, atol=1e-12)
+
+
+def test_the_fallback_backend_is_made_once_over_many_fallbacks(monkeypatch):
+    rng = np.random.default_rng(4)
+    frames = [scene(count, rng) for count in [4, 4, 2, 3, 1, 4, 2, 3] * 2]
+    # Cold, as before: what a new HiGHS computer gives on each frame.
+    expected = [PolygonComputer('highs').compute(contacts, 90.0, GRAVITY) for contacts in frames]
+    backends, instances = [], []
+    backend_init, silent_highs = qp_backends.HighsBackend.__init__, qp_backends._silent_highs
+
+    def counted_init(backend):
+        backends.append(backend)
+        backend_init(backend)
+
+    monkeypatch.setattr(qp_backends.HighsBackend, '__init__', counted_init)
+    monkeypatch.setattr(qp_backends, '_silent_highs',
+                        lambda: instances.append(silent_highs()) or instances[-1])
+    _make_daqp_return(monkeypatch, Status.FAILED)
+    computer = PolygonComputer('daqp')
+    assert (backends, instances) == ([], [])   # none before a fallback
+    for contacts, cold in zip(frames, expected):
+        polygon = computer.compute(contacts, 90.0, GRAVITY)
+        assert polygon.status == cold.status and 'computed with highs' in polygon.message
+        np.testing.assert_allclose(polygon.vertices_m, cold.vertices_m, atol=1e-12)
+    assert (len(backends), len(instances)) == (1, 1)

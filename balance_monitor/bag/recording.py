@@ -29,7 +29,8 @@ from balance_monitor.core.equilibrium import build_equilibrium, least_norm_solut
 from balance_monitor.core.errors import BalanceMonitorError
 from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
-from balance_monitor.core.qp_backends import DaqpBackend, INFINITY, OPTIMAL, QpProblem
+from balance_monitor.core.qp_backends import DaqpBackend, INFINITY, QpProblem
+from balance_monitor.core.status import Status
 from balance_monitor.params.parameter_file import read_parameter_file
 from balance_monitor.params.specs import contact_candidates, ContactCandidate
 from balance_monitor.pipeline.region_tracker import RegionTracker
@@ -309,7 +310,7 @@ class ForceDistribution:
         problem = QpProblem(np.eye(size), np.zeros(size), matrix, lower, upper, equality,
                             variable_lower, np.full(size, INFINITY))
         solution = self._backend.solve(problem)
-        balanced = solution.status == OPTIMAL
+        balanced = solution.status == Status.OPTIMAL
         stacked = solution.x if balanced else \
             least_norm_solution(model.grasp, model.equilibrium_rhs())
         return model.contact_wrenches(stacked), balanced

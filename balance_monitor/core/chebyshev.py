@@ -29,14 +29,10 @@ from balance_monitor.core.contact import centroid_m, Contact
 from balance_monitor.core.equilibrium import (build_equilibrium, EMPTY_CONTACT_SET,
                                               EquilibriumModel, least_norm_solution)
 from balance_monitor.core.qp_backends import (BOUNDS, COST, DEFAULT_SOLVER, FALLBACK_SOLVER,
-                                              INFEASIBLE, INFINITY, make_backend, MATRIX, OPTIMAL,
-                                              QpProblem)
+                                              INFINITY, make_backend, MATRIX, QpBackend,
+                                              QpProblem, QpSolution)
+from balance_monitor.core.status import Status
 import numpy as np
-
-FEASIBLE = 'feasible'
-STATUS_INFEASIBLE = 'infeasible'
-STATUS_UNBOUNDED = 'unbounded'
-SOLVER_FAILURE = 'solver_failure'
 
 # Weight of |r - r*, w|^2 / 2 next to |delta|^2 / 2 in stage 2's cost (w in units of m g). It
 # makes the QP strictly convex, so DAQP needs no proximal iterations: with them, 1 % of the
@@ -76,9 +72,9 @@ class ChebyshevResult:
     """
     Outcome of one Chebyshev solve.
 
-    :ivar status: ``feasible``, ``infeasible`` (no balancing wrench), ``unbounded`` (the radius
-        reached its cap, internal forces without a ceiling, or the target the CoM box) or
-        ``solver_failure``.
+    :ivar status: :attr:`~Status.FEASIBLE`, :attr:`~Status.INFEASIBLE` (no balancing wrench),
+        :attr:`~Status.UNBOUNDED` (the radius reached its cap, internal forces without a
+        ceiling, or the target the CoM box) or :attr:`~Status.SOLVER_FAILURE`.
     :ivar radius_n: certified Chebyshev radius r [N] (0 unless feasible or unbounded).
     :ivar r_cwc_n: ``l r`` [N], the ball radius in the Minkowski sum of the cones.
     :ivar com_radius: the proven CoM radius and which bound gives it.
@@ -94,7 +90,7 @@ class ChebyshevResult:
     :ivar message: why, when not feasible or not closest.
     """
 
-    status: str
+    status: Status
     radius_n: float = 0.0
     r_cwc_n: float = 0.0
     com_radius: ComRadius = field(default_factory=lambda: ComRadius(0.0, NO_BOUND))
@@ -115,7 +111,7 @@ class ChebyshevResult:
     @property
     def ok(self) -> bool:
         """Whether a target and radius were found."""
-        return self.status in (FEASIBLE, STATUS_UNBOUNDED)
+        return self.status in (Status.FEASIBLE, Status.UNBOUNDED)
 
 
 def certify(model: EquilibriumModel, unknowns: np.ndarray) -> tuple:
@@ -145,13 +141,13 @@ class ChebyshevSolver:
     """
 
     def __init__(self, solver: str = DEFAULT_SOLVER, radius_tolerance: float = 1e-4):
-        """Create the two stages' backends."""
+        """Create the two stages' backends (the fallback's when first needed)."""
         if not 0.0 <= radius_tolerance < 1e-3:
             raise ValueError(f'radius_tolerance must be in [0, 1e-3), got {radius_tolerance}')
         self.solver = solver
         self.radius_tolerance = radius_tolerance
-        self._radius_stage = make_backend(solver)
-        self._target_stage = make_backend(solver)
+        self._stages = _Stages(solver)
+        self._fallback_stages: Optional[_Stages] = None
         self._stage_problems: Optional[_StageProblems] = None
 
     def solve(self, contacts: Sequence[Contact], mass_kg: float, gravity_mps2: float,
@@ -182,11 +178,11 @@ class ChebyshevSolver:
         if contacts:
             model = build_equilibrium(contacts, mass_kg, gravity_mps2, centroid_m(contacts))
             reference_xy_m = tuple(reference[:2].tolist())
-            result = self._solve_model(model, reference_xy_m, com_height_m)
-            if result.status == SOLVER_FAILURE and self.solver != FALLBACK_SOLVER:
+            result = self._solve_model(self._stages, model, reference_xy_m, com_height_m)
+            if result.status == Status.SOLVER_FAILURE and self.solver != FALLBACK_SOLVER:
                 result = self._fallback(model, reference_xy_m, com_height_m, result)
         else:
-            result = self._failure(STATUS_INFEASIBLE, EMPTY_CONTACT_SET, 0)
+            result = _failure(self.solver, Status.INFEASIBLE, EMPTY_CONTACT_SET, 0)
         result.solve_time_s = time.perf_counter() - start
         return result
 
@@ -198,35 +194,57 @@ class ChebyshevSolver:
             problems.set_grasp(model.grasp)
         return problems
 
-    def _solve_model(self, model: EquilibriumModel, reference_xy_m: tuple,
+    def _solve_model(self, stages: '_Stages', model: EquilibriumModel, reference_xy_m: tuple,
                      com_height_m: float) -> ChebyshevResult:
+        """Solve both stages with one solver's backends, certify, and return the result."""
         problems = self._problems(model)
-        first = self._radius_stage.solve(problems.radius, _RADIUS_STAGE_CHANGES)
-        iterations = first.iterations
-        if first.status == INFEASIBLE:
-            return self._failure(STATUS_INFEASIBLE, 'no contact wrenches balance gravity',
-                                 iterations)
-        if first.status != OPTIMAL:
-            return self._failure(SOLVER_FAILURE,
-                                 f'radius stage did not converge ({first.detail})', iterations)
-        optimal_radius = float(first.x[_RADIUS])
-        if optimal_radius < -ZERO_RADIUS_TOLERANCE:
-            return self._failure(STATUS_INFEASIBLE, 'no contact wrenches balance gravity',
-                                 iterations, optimal_radius * model.weight_n)
-        optimal_radius = max(optimal_radius, 0.0)
-        # Stage 2: closest CoM to the reference among near-optimal ones: |delta - offset|^2 / 2,
-        # offset the reference's from the centroid, is |delta|^2 / 2 - offset . delta + const.
-        problems.target.variable_lower[_RADIUS] = (1.0 - self.radius_tolerance) * optimal_radius
-        problems.target.cost[_RADIUS] = -TARGET_REGULARISATION * optimal_radius
+        first = stages.radius.solve(problems.radius, _RADIUS_STAGE_CHANGES)
+        failure = _radius_stage_failure(stages.solver, model, first)
+        if failure is not None:
+            return failure
+        optimal_radius = max(float(first.x[_RADIUS]), 0.0)
+        second, target_iterations = self._target_stage(stages, problems, model, optimal_radius,
+                                                       reference_xy_m)
+        iterations = first.iterations + target_iterations
+        certified = self._certified(model, first, second, optimal_radius)
+        if not certified.radius >= -ZERO_RADIUS_TOLERANCE:
+            return _failure(stages.solver, Status.SOLVER_FAILURE,
+                            f'solution violates the cones by '
+                            f'{-certified.radius * model.weight_n:.3g} N after correction '
+                            f'(radius stage: {first.detail}; target stage: '
+                            f'{certified.target_failure})', iterations,
+                            optimal_radius * model.weight_n)
+        return self._result(stages.solver, model, certified, optimal_radius, iterations,
+                            com_height_m)
+
+    def _target_stage(self, stages: '_Stages', problems: '_StageProblems',
+                      model: EquilibriumModel, optimal_radius: float,
+                      reference_xy_m: tuple) -> tuple:
+        """
+        Solve stage 2: the CoM closest to the reference among those reaching near ``r*``.
+
+        :param optimal_radius: stage 1's normalised ``r*``, at least 0.
+        :return: ``(solution, iterations)``, the iterations of its posing without r included.
+        """
+        # |delta - offset|^2 / 2, offset the reference's from the centroid, is
+        # |delta|^2 / 2 - offset . delta + const.
+        target = problems.target
+        target.variable_lower[_RADIUS] = (1.0 - self.radius_tolerance) * optimal_radius
+        target.cost[_RADIUS] = -TARGET_REGULARISATION * optimal_radius
         centre_x, centre_y = model.reference_m[:2].tolist()
         reference_x, reference_y = reference_xy_m
-        problems.target.cost[_DELTA] = (centre_x - reference_x, centre_y - reference_y)
-        second = self._target_stage.solve(problems.target, _TARGET_STAGE_CHANGES)
-        if second.status == INFEASIBLE:   # it is not: stage 1's solution satisfies it
-            iterations += second.iterations
-            second = make_backend(self.solver).solve(problems.shrunk_target())
-        iterations += second.iterations
-        target_is_closest = second.status == OPTIMAL
+        target.cost[_DELTA] = (centre_x - reference_x, centre_y - reference_y)
+        solution = stages.target.solve(target, _TARGET_STAGE_CHANGES)
+        iterations = solution.iterations
+        if solution.status == Status.INFEASIBLE:   # it is not: stage 1's solution satisfies it
+            solution = stages.shrunk_target().solve(problems.shrunk_target())
+            iterations += solution.iterations
+        return solution, iterations
+
+    def _certified(self, model: EquilibriumModel, first: QpSolution, second: QpSolution,
+                   optimal_radius: float) -> '_Certified':
+        """Certify stage 2's solution, or stage 1's when stage 2's failed or certifies less."""
+        target_is_closest = second.status == Status.OPTIMAL
         target_failure = '' if target_is_closest else second.detail
         delta, stacked, radius = certify(model, (second.x if target_is_closest
                                                  else first.x)[:_RADIUS])
@@ -245,36 +263,37 @@ class ChebyshevSolver:
                     if violates else f'certifies only r = {radius * model.weight_n:.6g} N of '
                     f'r* = {optimal_radius * model.weight_n:.6g} N after correction')
                 delta, stacked, radius = first_certified
-        delta_x, delta_y = delta.tolist()
-        if not radius >= -ZERO_RADIUS_TOLERANCE:
-            return self._failure(SOLVER_FAILURE,
-                                 f'solution violates the cones by {-radius * model.weight_n:.3g}'
-                                 f' N after correction (radius stage: {first.detail}; target '
-                                 f'stage: {target_failure})', iterations,
-                                 optimal_radius * model.weight_n)
-        radius = min(max(radius, 0.0), RADIUS_CAP)
+        return _Certified(delta, stacked, radius, target_is_closest, target_failure)
+
+    def _result(self, solver: str, model: EquilibriumModel, certified: '_Certified',
+                optimal_radius: float, iterations: int, com_height_m: float) -> ChebyshevResult:
+        """Return the result of a certified solution: feasible, or unbounded at a cap."""
+        delta_x, delta_y = certified.delta.tolist()
+        radius = min(max(certified.radius, 0.0), RADIUS_CAP)
         capped = max(optimal_radius, radius) >= RADIUS_CAP * (1.0 - 1e-6)
         boxed = max(abs(delta_x), abs(delta_y)) >= COM_BOX_HALF_SIZE_M * (1.0 - 1e-6)
         unbounded = capped or boxed
-        target = np.array([centre_x + delta_x, centre_y + delta_y, com_height_m])
+        centre_x, centre_y = model.reference_m[:2].tolist()
         radius_n = radius * model.weight_n
+        target_is_closest = certified.target_is_closest
         return ChebyshevResult(
-            status=STATUS_UNBOUNDED if unbounded else FEASIBLE,
+            status=Status.UNBOUNDED if unbounded else Status.FEASIBLE,
             radius_n=radius_n,
             r_cwc_n=len(model.contacts) * radius_n,
             com_radius=proven_com_radius(model, radius_n),
-            com_target_m=target,
-            wrenches=_ContactWrenches(model, stacked),
+            com_target_m=np.array([centre_x + delta_x, centre_y + delta_y, com_height_m]),
+            wrenches=_ContactWrenches(model, certified.stacked),
             optimal_radius_n=optimal_radius * model.weight_n,
-            solver=self.solver,
+            solver=solver,
             iterations=iterations,
             target_is_closest=target_is_closest,
             message='' if target_is_closest and not unbounded else _joined(
                 'radius reached its cap: internal forces are unbounded' if capped else '',
                 f'the target reached the {COM_BOX_HALF_SIZE_M:g} m box around the contacts: '
                 'balanced CoMs reach beyond it' if boxed else '',
-                '' if target_is_closest else f'target stage failed ({target_failure}): the '
-                'target is an optimal CoM, not the one closest to the reference'),
+                '' if target_is_closest else f'target stage failed '
+                f'({certified.target_failure}): the target is an optimal CoM, not the one '
+                'closest to the reference'),
         )
 
     def _fallback(self, model: EquilibriumModel, reference_xy_m: tuple, com_height_m: float,
@@ -282,10 +301,13 @@ class ChebyshevSolver:
         """Redo a failed solve with the fallback solver; keep its result unless it fails too."""
         # Cold, as the polygon's fallback: a basis kept from another set made HiGHS fail there.
         # Failures are rare (2 in 9000 fuzzed degenerate sets), so its milliseconds are too.
-        result = ChebyshevSolver(FALLBACK_SOLVER, self.radius_tolerance)._solve_model(
-            model, reference_xy_m, com_height_m)
+        if self._fallback_stages is None:
+            self._fallback_stages = _Stages(FALLBACK_SOLVER)
+        else:
+            self._fallback_stages.reset()
+        result = self._solve_model(self._fallback_stages, model, reference_xy_m, com_height_m)
         result.iterations += failed.iterations
-        if result.status == SOLVER_FAILURE:
+        if result.status == Status.SOLVER_FAILURE:
             failed.iterations = result.iterations
             failed.message = f'{failed.message}; {FALLBACK_SOLVER} failed too ({result.message})'
             return failed
@@ -293,10 +315,74 @@ class ChebyshevSolver:
                                                  f'{self.solver} failed ({failed.message})')
         return result
 
-    def _failure(self, status: str, message: str, iterations: int,
-                 optimal_radius_n: float = 0.0) -> ChebyshevResult:
-        return ChebyshevResult(status=status, solver=self.solver, iterations=iterations,
-                               optimal_radius_n=optimal_radius_n, message=message)
+
+class _Stages:
+    """
+    One solver's backends: stage 1's, stage 2's, and stage 2's posed without r.
+
+    The last is made when first needed and set up afresh at each use, as stage 2 is posed so
+    only when its solver called it infeasible.
+    """
+
+    def __init__(self, solver: str):
+        self.solver = solver
+        self.radius = make_backend(solver)
+        self.target = make_backend(solver)
+        self._shrunk_target: Optional[QpBackend] = None
+
+    def shrunk_target(self) -> QpBackend:
+        """Return the backend of stage 2 posed without r, without a set-up problem."""
+        if self._shrunk_target is None:
+            self._shrunk_target = make_backend(self.solver)
+        else:
+            self._shrunk_target.reset()
+        return self._shrunk_target
+
+    def reset(self) -> None:
+        """Make the next solve of each stage cold."""
+        self.radius.reset()
+        self.target.reset()
+
+
+@dataclass
+class _Certified:
+    """
+    A certified solution of the stages.
+
+    :ivar delta: the CoM offset from the contacts' centroid, x and y [m].
+    :ivar stacked: the stacked normalised wrenches.
+    :ivar radius: the normalised radius of the largest ball around them in the cones.
+    :ivar target_is_closest: whether it is stage 2's (else stage 1's) solution.
+    :ivar target_failure: why stage 2's was not kept ('' when it was).
+    """
+
+    delta: np.ndarray
+    stacked: np.ndarray
+    radius: float
+    target_is_closest: bool
+    target_failure: str
+
+
+def _radius_stage_failure(solver: str, model: EquilibriumModel,
+                          first: QpSolution) -> Optional[ChebyshevResult]:
+    """Return the result of a stage 1 that found no ball (or failed), else None."""
+    if first.status == Status.INFEASIBLE:
+        return _failure(solver, Status.INFEASIBLE, 'no contact wrenches balance gravity',
+                        first.iterations)
+    if first.status != Status.OPTIMAL:
+        return _failure(solver, Status.SOLVER_FAILURE,
+                        f'radius stage did not converge ({first.detail})', first.iterations)
+    optimal_radius = float(first.x[_RADIUS])
+    if optimal_radius < -ZERO_RADIUS_TOLERANCE:
+        return _failure(solver, Status.INFEASIBLE, 'no contact wrenches balance gravity',
+                        first.iterations, optimal_radius * model.weight_n)
+    return None
+
+
+def _failure(solver: str, status: Status, message: str, iterations: int,
+             optimal_radius_n: float = 0.0) -> ChebyshevResult:
+    return ChebyshevResult(status=status, solver=solver, iterations=iterations,
+                           optimal_radius_n=optimal_radius_n, message=message)
 
 
 class _ContactWrenches(Mapping):

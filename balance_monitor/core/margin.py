@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import math
 from typing import Optional
 
-from balance_monitor.core.polygon import EquilibriumPolygon, STATUS_UNBOUNDED
+from balance_monitor.core.polygon import EquilibriumPolygon
+from balance_monitor.core.status import Status
 import numpy as np
 
 # A margin under this is thin: a small push or model error would take the CoM out [m].
@@ -96,7 +97,7 @@ def margin(polygon: EquilibriumPolygon, com_xy, target_xy=None,
     target_distance = circle_inside = conservativeness = None
     if target_xy is not None:
         target_distance = signed_distance_m(polygon, target_xy)
-    if target_distance is not None and polygon.status != STATUS_UNBOUNDED:
+    if target_distance is not None and polygon.status != Status.UNBOUNDED:
         circle_inside = target_distance >= com_radius_m - polygon.precision_m - \
             _INSIDE_TOLERANCE_M
         if target_distance > 0.0:

@@ -23,18 +23,18 @@ from dataclasses import dataclass, field
 import functools
 import math
 import time
-from typing import Sequence
+from typing import Optional, Sequence
 
 from balance_monitor.core.contact import centroid_m, Contact
 from balance_monitor.core.equilibrium import build_equilibrium, EMPTY_CONTACT_SET, EquilibriumModel
-from balance_monitor.core.qp_backends import (COST, DEFAULT_SOLVER, FALLBACK_SOLVER, INFEASIBLE,
-                                              INFINITY, make_backend, OPTIMAL, QpProblem)
+from balance_monitor.core.qp_backends import (COST, DEFAULT_SOLVER, FALLBACK_SOLVER, INFINITY,
+                                              make_backend, QpBackend, QpProblem)
+from balance_monitor.core.status import Status
 import numpy as np
 
-FEASIBLE = 'feasible'
-STATUS_INFEASIBLE = 'infeasible'
-STATUS_UNBOUNDED = 'unbounded'
-SOLVER_FAILURE = 'solver_failure'
+# Former names of Status.FEASIBLE and Status.INFEASIBLE, still importable.
+FEASIBLE = Status.FEASIBLE
+STATUS_INFEASIBLE = Status.INFEASIBLE
 
 DEFAULT_PRECISION_M = 1e-3
 DEFAULT_CLIP_HALF_SIZE_M = 10.0
@@ -51,8 +51,9 @@ class EquilibriumPolygon:
     """
     The static-equilibrium region of one contact set.
 
-    :ivar status: ``feasible``, ``infeasible`` (empty region), ``unbounded`` (clipped to a
-        square of half size ``clip_half_size_m`` around the contacts) or ``solver_failure``.
+    :ivar status: :attr:`~Status.FEASIBLE`, :attr:`~Status.INFEASIBLE` (empty region),
+        :attr:`~Status.UNBOUNDED` (clipped to a square of half size ``clip_half_size_m`` around
+        the contacts) or :attr:`~Status.SOLVER_FAILURE`.
     :ivar vertices_m: k x 2 horizontal vertices, world frame, counter-clockwise [m]; k is 0
         when empty, 1 for a point, 2 for a segment.
     :ivar precision_m: achieved bound on the distance between the true region and the polygon
@@ -62,7 +63,7 @@ class EquilibriumPolygon:
     :ivar message: why, when not feasible; and when the fallback solver computed it, why.
     """
 
-    status: str
+    status: Status
     vertices_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     precision_m: float = 0.0
     clip_half_size_m: float = DEFAULT_CLIP_HALF_SIZE_M
@@ -121,13 +122,14 @@ class PolygonComputer:
 
     def __init__(self, solver: str = DEFAULT_SOLVER, precision_m: float = DEFAULT_PRECISION_M,
                  clip_half_size_m: float = DEFAULT_CLIP_HALF_SIZE_M):
-        """Create the LP backend."""
+        """Create the LP backend (the fallback's when first needed)."""
         if not (math.isfinite(precision_m) and precision_m > 0.0):
             raise ValueError(f'precision must be a positive number of metres, got {precision_m}')
         self.solver = solver
         self.precision_m = precision_m
         self.clip_half_size_m = clip_half_size_m
         self._backend = make_backend(solver)
+        self._fallback_backend: Optional[QpBackend] = None
 
     def compute(self, contacts: Sequence[Contact], mass_kg: float,
                 gravity_mps2: float) -> EquilibriumPolygon:
@@ -140,20 +142,21 @@ class PolygonComputer:
         :raises ContactRangeError: contacts whose equilibrium overflows double precision.
         """
         if not contacts:
-            return EquilibriumPolygon(STATUS_INFEASIBLE, message=EMPTY_CONTACT_SET)
+            return EquilibriumPolygon(Status.INFEASIBLE, message=EMPTY_CONTACT_SET)
         start = time.perf_counter()
         reference = centroid_m(contacts)
         model = build_equilibrium(contacts, mass_kg, gravity_mps2, reference)
         search = self._search(self._backend, model)
         status, vertices, precision, message = search.run()
         linear_programs = search.linear_programs
-        if status in (SOLVER_FAILURE, STATUS_INFEASIBLE) and self.solver != FALLBACK_SOLVER:
-            # Cold: a basis from another contact set made HiGHS fail once in 3000 fuzzed sets.
-            fallback = self._search(make_backend(FALLBACK_SOLVER), model)
+        if status in (Status.SOLVER_FAILURE, Status.INFEASIBLE) and \
+                self.solver != FALLBACK_SOLVER:
+            fallback = self._search(self._cold_fallback_backend(), model)
             outcome = fallback.run()
             linear_programs += fallback.linear_programs
-            if outcome[0] not in (status, SOLVER_FAILURE):
-                found = f'failed ({message})' if status == SOLVER_FAILURE else 'found it empty'
+            if outcome[0] not in (status, Status.SOLVER_FAILURE):
+                found = f'failed ({message})' if status == Status.SOLVER_FAILURE \
+                    else 'found it empty'
                 status, vertices, precision, message = outcome
                 message = '; '.join(filter(None, (message, f'computed with {FALLBACK_SOLVER}: '
                                                            f'{self.solver} {found}')))
@@ -166,6 +169,15 @@ class PolygonComputer:
             compute_time_s=time.perf_counter() - start,
             message=message,
         )
+
+    def _cold_fallback_backend(self) -> QpBackend:
+        """Return the fallback solver's backend, made once, without a set-up problem."""
+        # Cold: a basis from another contact set made HiGHS fail once in 3000 fuzzed sets.
+        if self._fallback_backend is None:
+            self._fallback_backend = make_backend(FALLBACK_SOLVER)
+        else:
+            self._fallback_backend.reset()
+        return self._fallback_backend
 
     def _search(self, backend, model: EquilibriumModel) -> '_Search':
         return _Search(backend, self._problem(model), self.precision_m, self.clip_half_size_m)
@@ -263,23 +275,23 @@ class _Search:
         self.problem.cost[0:2] = -direction
         solution = self.backend.solve(self.problem, _SUPPORT_CHANGES)
         self.linear_programs += 1
-        if solution.status != OPTIMAL:
+        if solution.status != Status.OPTIMAL:
             return solution.status, solution.detail
         point = solution.x[0:2].copy()
         if np.any(np.abs(point) >= self.clip_m * (1.0 - 1e-9)):
             self.clipped = True
-        return OPTIMAL, point
+        return Status.OPTIMAL, point
 
     def run(self) -> tuple:
         vertices = []
         for angle in (0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0):
             direction = _unit(angle)
             status, point = self.support(direction)
-            if status == INFEASIBLE:
-                return STATUS_INFEASIBLE, np.zeros((0, 2)), 0.0, \
+            if status == Status.INFEASIBLE:
+                return Status.INFEASIBLE, np.zeros((0, 2)), 0.0, \
                     'no CoM position is balanced: the region is empty'
-            if status != OPTIMAL:
-                return SOLVER_FAILURE, np.zeros((0, 2)), math.inf, f'LP failed ({point})'
+            if status != Status.OPTIMAL:
+                return Status.SOLVER_FAILURE, np.zeros((0, 2)), math.inf, f'LP failed ({point})'
             if vertices and np.linalg.norm(point - vertices[-1].point) <= _EXACT_EDGE_M:
                 vertices[-1].direction_high = direction
             else:
@@ -289,10 +301,11 @@ class _Search:
             vertices[0].direction_low = vertices.pop().direction_low
         precision = self.refine(vertices) if len(vertices) > 1 else 0.0
         if precision is None:
-            return SOLVER_FAILURE, np.zeros((0, 2)), math.inf, 'LP failed during refinement'
+            return Status.SOLVER_FAILURE, np.zeros((0, 2)), math.inf, \
+                'LP failed during refinement'
         points = _without_collinear(_convex_hull(np.array([vertex.point
                                                            for vertex in vertices])))
-        status = STATUS_UNBOUNDED if self.clipped else FEASIBLE
+        status = Status.UNBOUNDED if self.clipped else Status.FEASIBLE
         message = (f'the region reaches the +/-{self.clip_m:g} m box around the contacts '
                    '(it is unbounded, or the contacts lie farther apart): clipped to it'
                    if self.clipped else '')
@@ -332,7 +345,7 @@ class _Search:
                 continue
             normal = np.array([edge[1], -edge[0]]) / length
             status, point = self.support(normal)
-            if status != OPTIMAL:
+            if status != Status.OPTIMAL:
                 return None
             if normal @ (point - vertex.point) <= _EXACT_EDGE_M:
                 vertex.edge_exact = True

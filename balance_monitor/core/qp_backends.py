@@ -18,6 +18,7 @@ import sys
 import time
 from typing import Optional
 
+from balance_monitor.core.status import Status
 import daqp
 import highspy
 import numpy as np
@@ -38,11 +39,6 @@ COST = 'cost'
 MATRIX = 'matrix'
 BOUNDS = 'bounds'
 EVERYTHING = frozenset((HESSIAN, COST, MATRIX, BOUNDS))
-
-OPTIMAL = 'optimal'
-INFEASIBLE = 'infeasible'
-UNBOUNDED = 'unbounded'
-FAILED = 'failed'
 
 
 @dataclass
@@ -80,14 +76,15 @@ class QpSolution:
     """
     What a backend returns.
 
-    :ivar status: ``optimal``, ``infeasible``, ``unbounded`` or ``failed``.
+    :ivar status: :attr:`~Status.OPTIMAL`, :attr:`~Status.INFEASIBLE`,
+        :attr:`~Status.UNBOUNDED` or :attr:`~Status.FAILED`.
     :ivar x: the primal solution (meaningful only when optimal).
     :ivar iterations: solver iterations.
     :ivar solve_time_s: wall time of the call, set-up or update included [s].
     :ivar detail: the solver's own status, for diagnostics.
     """
 
-    status: str
+    status: Status
     x: np.ndarray
     iterations: int
     solve_time_s: float
@@ -129,11 +126,16 @@ class QpBackend(ABC):
                 self._update(problem, changed if problem is self._problem else EVERYTHING)
         except SetupFailure as failure:
             self._shape = None   # the solver's state is unknown: set up afresh next time
-            return QpSolution(FAILED, np.full(problem.matrix.shape[1], np.nan), 0,
+            return QpSolution(Status.FAILED, np.full(problem.matrix.shape[1], np.nan), 0,
                               time.perf_counter() - start, str(failure))
         self._problem = problem
         status, x, iterations, detail = self._solve()
         return QpSolution(status, x, int(iterations), time.perf_counter() - start, detail)
+
+    def reset(self) -> None:
+        """Forget the set-up problem: the next solve sets up afresh, without a warm start."""
+        self._shape = None
+        self._problem = None
 
     @abstractmethod
     def _setup(self, problem: QpProblem) -> None:
@@ -152,7 +154,7 @@ class DaqpBackend(QpBackend):
     """DAQP, a dual active-set solver: exact, warm-started from the last active set."""
 
     name = 'daqp'
-    _STATUS = {-1: INFEASIBLE, -3: UNBOUNDED}
+    _STATUS = {-1: Status.INFEASIBLE, -3: Status.UNBOUNDED}
 
     def __init__(self):
         """Start without a set-up problem."""
@@ -225,7 +227,8 @@ class DaqpBackend(QpBackend):
 
     def _solve(self):
         x, _, exitflag, info = self._model.solve()
-        status = OPTIMAL if exitflag >= 1 else self._STATUS.get(exitflag, FAILED)
+        status = Status.OPTIMAL if exitflag >= 1 else \
+            self._STATUS.get(exitflag, Status.FAILED)
         return status, x, info['iterations'], f'daqp exitflag {exitflag}'
 
 
@@ -234,14 +237,23 @@ class HighsBackend(QpBackend):
 
     name = 'highs'
     _STATUS = {
-        highspy.HighsModelStatus.kOptimal: OPTIMAL,
-        highspy.HighsModelStatus.kInfeasible: INFEASIBLE,
-        highspy.HighsModelStatus.kUnbounded: UNBOUNDED,
-        highspy.HighsModelStatus.kUnboundedOrInfeasible: INFEASIBLE,
+        highspy.HighsModelStatus.kOptimal: Status.OPTIMAL,
+        highspy.HighsModelStatus.kInfeasible: Status.INFEASIBLE,
+        highspy.HighsModelStatus.kUnbounded: Status.UNBOUNDED,
+        highspy.HighsModelStatus.kUnboundedOrInfeasible: Status.INFEASIBLE,
     }
 
+    def __init__(self):
+        """Start without a HiGHS instance: the first set-up creates it."""
+        super().__init__()
+        self._highs: Optional[highspy.Highs] = None
+
     def _setup(self, problem):
-        self._highs = _silent_highs()
+        # One instance for the backend's life: creating one swaps standard output's file
+        # descriptor, process-wide, to hide its banner. Loading a model clears the basis.
+        if self._highs is None:
+            self._highs = _silent_highs()
+        self._highs.clearSolver()
         self._highs.setOptionValue('presolve', 'off')
         # HiGHS's own limits are 2^31 iterations: on a contact set with a lever of 1e11 m its
         # QP ran for minutes. These problems take at most a few hundred.
@@ -282,7 +294,7 @@ class HighsBackend(QpBackend):
     def _solve(self):
         self._highs.run()
         model_status = self._highs.getModelStatus()
-        status = self._STATUS.get(model_status, FAILED)
+        status = self._STATUS.get(model_status, Status.FAILED)
         info = self._highs.getInfo()
         iterations = info.simplex_iteration_count + max(info.qp_iteration_count, 0)
         return (status, np.array(self._highs.getSolution().col_value), iterations,
@@ -294,8 +306,8 @@ class OsqpBackend(QpBackend):
 
     name = 'osqp'
     exact = False
-    _STATUS = {'solved': OPTIMAL, 'primal infeasible': INFEASIBLE,
-               'dual infeasible': UNBOUNDED}
+    _STATUS = {'solved': Status.OPTIMAL, 'primal infeasible': Status.INFEASIBLE,
+               'dual infeasible': Status.UNBOUNDED}
 
     def _arrays(self, problem: QpProblem) -> tuple:
         cols = problem.matrix.shape[1]
@@ -324,7 +336,7 @@ class OsqpBackend(QpBackend):
     def _solve(self):
         result = self._solver.solve(raise_error=False)
         status_text = str(result.info.status)
-        return (self._STATUS.get(status_text, FAILED), np.asarray(result.x, dtype=float),
+        return (self._STATUS.get(status_text, Status.FAILED), np.asarray(result.x, dtype=float),
                 result.info.iter, f'osqp {status_text}')
 
 

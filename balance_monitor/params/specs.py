@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 from balance_monitor.core.errors import BalanceMonitorError
+from balance_monitor.core.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
 from balance_monitor.params.topic_names import INPUT_TOPICS, is_topic_name, OUTPUT_TOPICS
 from balance_monitor.robot.candidates import ACTIVATIONS, ALWAYS, ContactCandidate, FORCE
 
@@ -177,8 +178,12 @@ CONTACT_TOLERANCE = _spec(
     'contacts moving less than this keep the polygon and, with max_solve_rate, the last solve '
     '(positions [m], orientations [rad])', 'm', 0.0, 0.1)
 
+# The backends a solver parameter takes: 'daqp', 'highs' or 'osqp'.
+_SOLVER_CHOICES = ', '.join(repr(name) for name in SOLVER_NAMES[:-1]) + \
+    f' or {SOLVER_NAMES[-1]!r}'
+
 SOLVER_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (
-    _spec('solver', 'daqp', 'string', "QP backend: 'daqp', 'highs' or 'osqp'", read_only=True),
+    _spec('solver', DEFAULT_SOLVER, 'string', f'QP backend: {_SOLVER_CHOICES}', read_only=True),
     _spec('radius_tolerance', 1e-4, 'double',
           'relative loss of r allowed to pick the target closest to the measured CoM', '', 0.0,
           9.99e-4),
@@ -191,7 +196,7 @@ SOLVER_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (
 )
 
 REGION_PARAMETERS = COMMON_PARAMETERS + MASS_PARAMETERS + (
-    _spec('solver', 'daqp', 'string', "LP backend: 'daqp', 'highs' or 'osqp'", read_only=True),
+    _spec('solver', DEFAULT_SOLVER, 'string', f'LP backend: {_SOLVER_CHOICES}', read_only=True),
     _spec('precision', 1e-3, 'double', 'polygon precision (outer-apex distance)', 'm', 1e-5,
           0.1),
     CONTACT_TOLERANCE,
@@ -342,8 +347,8 @@ def stage_values(specs: Sequence[ParameterSpec], lookup: Lookup) -> Dict[str, An
     if values.get('world_frame') == '':
         raise ConfigError('world_frame', 'required: the frame_id of every input and output')
     solver = values.get('solver')
-    if solver is not None and solver not in ('daqp', 'highs', 'osqp'):
-        raise ConfigError('solver', f"expected 'daqp', 'highs' or 'osqp', got {solver!r}")
+    if solver is not None and solver not in SOLVER_NAMES:
+        raise ConfigError('solver', f'expected {_SOLVER_CHOICES}, got {solver!r}')
     base_pose_type = values.get('base_pose_type')
     if base_pose_type is not None and base_pose_type not in BASE_POSE_TYPES:
         raise ConfigError('base_pose_type', "expected 'pose_stamped' or 'odometry', got "

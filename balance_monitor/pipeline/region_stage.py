@@ -6,8 +6,8 @@
 from typing import List, Optional, Tuple
 
 from balance_monitor.core.margin import Margin
-from balance_monitor.core.polygon import (FEASIBLE as REGION_FEASIBLE, PolygonComputer,
-                                          STATUS_UNBOUNDED)
+from balance_monitor.core.polygon import PolygonComputer
+from balance_monitor.core.status import Status
 from balance_monitor.params.specs import REGION_PARAMETERS, stage_values
 from balance_monitor.pipeline.health import ERROR, OK, STALE, WARN
 from balance_monitor.pipeline.region_tracker import RegionTracker
@@ -126,10 +126,10 @@ class RegionStage(WeightedStage):
 
     def _region_verdict(self, polygon) -> Tuple[int, str]:
         """Return the level and reason a polygon alone gives."""
-        if polygon.status == REGION_FEASIBLE:
+        if polygon.status == Status.FEASIBLE:
             return OK, (f'region of {len(self.tracker.contacts)} contacts, '
                         f'{polygon.area_m2:.4f} m^2')
-        if polygon.status == STATUS_UNBOUNDED:
+        if polygon.status == Status.UNBOUNDED:
             return WARN, polygon.message or 'unbounded region (clipped)'
         return ERROR, f'{polygon.status}: {polygon.message}'
 
