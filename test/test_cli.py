@@ -10,9 +10,12 @@ import subprocess
 import sys
 
 from balance_monitor.cli.main import main
-from conftest import REPOSITORY, SCENARIO_DIR
+from helpers import REPOSITORY, SCENARIO_DIR
+import numpy as np
 import pytest
 import yaml
+
+pytestmark = pytest.mark.slow
 
 GOOD = yaml.safe_load((SCENARIO_DIR / 'hand_on_wall.yaml').read_text())
 
@@ -176,6 +179,64 @@ def test_bench_times_fast_figures_for_at_least_min_seconds(capsys):
 def test_bench_rejects_a_negative_min_seconds():
     result = run_cli('bench', '--min-seconds', '-1')
     assert result.returncode == 2 and '--min-seconds' in result.stderr
+
+
+def test_bench_times_scenario_files_under_their_names(tmp_path, capsys):
+    mine = _write(tmp_path, {**GOOD, 'name': 'my_robot'}, 'mine.yaml')
+    assert main(['bench', '--json', '--runs', '3', '--min-seconds', '0', '--solvers', 'daqp',
+                 'highs', '--precision', '0.002', '--scenario', str(mine), '--scenario',
+                 str(SCENARIO_DIR / 'point_contacts.yaml')]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    # Only the files' contact sets (no --contacts), each solver's three figures.
+    assert [(row['scenario'], row['solver'], row['name'], row['contacts']) for row in rows] == [
+        (scenario, solver, name, count)
+        for scenario, count in (('my_robot', 3), ('point_contacts', 4))
+        for solver in ('daqp', 'highs')
+        for name in ('chebyshev', 'chebyshev_com', 'polygon_2mm')]
+    for row in rows:
+        assert set(row) == {'name', 'solver', 'contacts', 'runs', 'p50_us', 'p99_us', 'scenario'}
+        assert row['runs'] == 3 and 0.0 < row['p50_us'] <= row['p99_us']
+    # The built-in scene too when asked; the table names the scenarios.
+    assert main(['bench', '--runs', '1', '--min-seconds', '0', '--solvers', 'daqp',
+                 '--contacts', '1', '--scenario', str(mine)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[:2] == ['scenario', 'name'] and len(lines) == 1 + 2 + 3
+    assert [line.split()[:2] for line in lines[3:]] == [
+        ['my_robot', 'chebyshev'], ['my_robot', 'chebyshev_com'], ['my_robot', 'polygon_1mm']]
+
+
+@pytest.mark.parametrize('document, words', [
+    ({k: v for k, v in GOOD.items() if k != 'mass'}, ["'mass'", 'missing']),
+    (_with_contact(position=[2e200, 0.0, 1.0]), ['left_hand is', 'out of range', 'overflow']),
+    (None, ['cannot read the scenario file: No such file or directory']),
+])
+def test_bench_of_a_bad_scenario_file_exits_2_with_one_line(tmp_path, document, words):
+    path = tmp_path / 'nope.yaml' if document is None else _write(tmp_path, document)
+    # The good file first: nothing is timed before every file is read.
+    completed = run_cli('bench', '--runs', '1', '--min-seconds', '0', '--solvers', 'daqp',
+                        '--scenario', SCENARIO_DIR / 'hand_on_wall.yaml', '--scenario', path)
+    assert (completed.returncode, completed.stdout) == (2, '')
+    lines = completed.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f'balance-monitor bench: {path}: '), \
+        completed.stderr
+    for word in words:
+        assert word in lines[0]
+
+
+def test_bench_moves_each_scenario_contact_by_one_millimetre_a_frame():
+    from balance_monitor.params.scenario_file import load_scenario
+    from balance_monitor.tools.bench import moving_contacts, STEP_M
+    contacts = load_scenario(SCENARIO_DIR / 'point_contacts.yaml').contacts
+    frames = moving_contacts(contacts)
+    positions = np.array([[contact.position_m for contact in frame] for frame in frames])
+    steps = np.linalg.norm(positions - np.roll(positions, 1, axis=0), axis=2)   # cyclic
+    np.testing.assert_allclose(steps, STEP_M, rtol=1e-9)
+    assert np.all(positions[:, :, 2] == [contact.position_m[2] for contact in contacts])
+    # The contacts move apart and together, not as one body.
+    gaps = np.linalg.norm(positions[:, 0] - positions[:, 1], axis=1)
+    assert gaps.max() - gaps.min() > STEP_M
+    assert all([contact.orientation_xyzw for contact in frame] ==
+               [contact.orientation_xyzw for contact in contacts] for frame in frames)
 
 
 def test_version_is_the_package_version(capsys):

@@ -6,7 +6,8 @@ The ``balance-monitor`` command.
 ``balance-monitor analyze SCENARIO.yaml [--com X Y] [--precision M] [--solver S] [--json]
 [--plot FILE.png]``, ``balance-monitor check-config CONFIG.yaml [--urdf FILE] [--joints
 NAME=VALUE ...] [--contacts NAME ...] [--base-pose X Y Z ROLL PITCH YAW] [--json] [--plot
-FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...]`` and
+FILE.png]``, ``balance-monitor bench [--json] [--runs N] [--solvers S ...] [--precision M]
+[--scenario FILE.yaml ...]`` and
 ``balance-monitor latency [--layouts L ...] [--duration S] [--rate HZ] [--config YAML] [--pin]
 [--stall-ms MS] [--handler-times]``
 (the live nodes over DDS), ``balance-monitor make-recording OUT``, ``balance-monitor replay BAG -o
@@ -31,12 +32,13 @@ from balance_monitor.core.errors import (EXIT_BAD_INPUT, EXIT_BROKEN_PIPE, EXIT_
                                          EXIT_NOT_BALANCED, EXIT_TERMINATED, InputError)
 from balance_monitor.core.margin import DEFAULT_THIN_MARGIN_M
 from balance_monitor.core.polygon import DEFAULT_PRECISION_M
-from balance_monitor.core.qp_backends import DEFAULT_SOLVER, SOLVER_NAMES
+from balance_monitor.core.qp_backends import DEFAULT_SOLVER, FALLBACK_SOLVER, SOLVER_NAMES
 from balance_monitor.core.scenario import ScenarioError
 from balance_monitor.nodes.stop_signals import sigterm_as_interrupt, Terminated
 from balance_monitor.params.scenario_file import load_scenario
 from balance_monitor.params.specs import bundled_config
-from balance_monitor.tools.bench import format_table, MIN_SECONDS, run_benchmarks
+from balance_monitor.tools.bench import (format_table, MIN_SECONDS, run_benchmarks,
+                                         run_scenario_benchmarks)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -150,10 +152,17 @@ def build_parser() -> argparse.ArgumentParser:
                                    'for fast figures)')
     # OSQP only on request: its 1000 runs of each figure take a quarter of an hour.
     bench_parser.add_argument('--solvers', nargs='+', choices=SOLVER_NAMES,
-                              default=['daqp', 'highs'],
-                              help='backends to time (default: daqp highs; osqp is slow)')
+                              default=[DEFAULT_SOLVER, FALLBACK_SOLVER],
+                              help=f'backends to time (default: {DEFAULT_SOLVER} '
+                                   f'{FALLBACK_SOLVER}; osqp is slow)')
     bench_parser.add_argument('--contacts', nargs='+', type=int, choices=(1, 2, 3, 4),
-                              default=[1, 2, 3, 4], help='numbers of surface contacts')
+                              help="numbers of the built-in scene's surface contacts (default: "
+                                   '1 2 3 4, none with --scenario)')
+    bench_parser.add_argument('--precision', type=_positive, default=DEFAULT_PRECISION_M,
+                              metavar='M', help='polygon precision [m] (default 0.001)')
+    bench_parser.add_argument('--scenario', action='append', default=[], metavar='FILE.yaml',
+                              help="time a scenario file's contact set, the contacts or the "
+                                   'reference CoM moving 1 mm a call (repeatable)')
     latency_parser = commands.add_parser('latency', help='latency of the live nodes over DDS')
     latency_parser.add_argument('--layouts', nargs='+',
                                 choices=('monitor', 'three_processes', 'traffic_only'),
@@ -528,14 +537,31 @@ def _check_config(arguments, config: Path, parameters: dict, warnings: Sequence[
                    else config_check_summary(check))
 
 
+def _bench_scenario(path: str):
+    """Return a scenario file's scenario, its equilibrium checked as ``analyze`` does."""
+    from balance_monitor.core.contact import centroid_m
+    from balance_monitor.core.equilibrium import build_equilibrium
+    scenario = load_scenario(path)
+    try:
+        build_equilibrium(scenario.contacts, scenario.mass_kg, scenario.gravity_mps2,
+                          centroid_m(scenario.contacts))
+    except InputError as error:   # contacts out of double precision's range
+        raise ValueError(f'{path}: {error}') from None
+    return scenario
+
+
 def run_bench(arguments) -> int:
     """Run ``bench``; return the exit status."""
     if arguments.runs < 1:
         raise ValueError('--runs must be at least 1')
     if not arguments.min_seconds >= 0.0:
         raise ValueError('--min-seconds must be a non-negative number')
-    rows = run_benchmarks(arguments.solvers, arguments.contacts, arguments.runs,
-                          min_seconds=arguments.min_seconds)
+    scenarios = [_bench_scenario(path) for path in arguments.scenario]   # all before timing
+    counts = arguments.contacts or ([] if scenarios else [1, 2, 3, 4])
+    rows = run_benchmarks(arguments.solvers, counts, arguments.runs,
+                          min_seconds=arguments.min_seconds, precision_m=arguments.precision)
+    rows += run_scenario_benchmarks(scenarios, arguments.solvers, arguments.runs,
+                                    arguments.min_seconds, arguments.precision)
     print(json.dumps(rows, indent=2) if arguments.json else format_table(rows))
     return 0
 
