@@ -32,10 +32,6 @@ from balance_monitor.core.qp_backends import (COST, DEFAULT_SOLVER, FALLBACK_SOL
 from balance_monitor.core.status import Status
 import numpy as np
 
-# Former names of Status.FEASIBLE and Status.INFEASIBLE, still importable.
-FEASIBLE = Status.FEASIBLE
-STATUS_INFEASIBLE = Status.INFEASIBLE
-
 DEFAULT_PRECISION_M = 1e-3
 DEFAULT_CLIP_HALF_SIZE_M = 10.0
 MAX_LINEAR_PROGRAMS = 400
