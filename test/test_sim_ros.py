@@ -274,6 +274,29 @@ def test_live_nodes_and_the_offline_stages_give_the_same_margins():
 
 @pytest.mark.ros
 @pytest.mark.slow
+def test_realtime_runs_at_the_wall_clock_and_places_the_margins_on_their_frames():
+    scene = load_scene(SCENES / 'slope_wall.yaml')
+    duration_s = 1.5
+    offline = PipelineConsumer(scene)
+    _run(scene, offline, duration_s)
+    bridge = RosBridge(scene, lock_step=False)
+    result = _run(scene, bridge, duration_s, realtime=True)
+    # Paced: no faster than the wall clock (from the first frame's answer on).
+    assert result.wall_s >= duration_s - 0.01
+    live_margin, offline_margin = bridge.trace.margin_m, offline.trace.margin_m
+    assert len(live_margin) == len(offline_margin)
+    both = ~np.isnan(live_margin) & ~np.isnan(offline_margin)
+    # Not in lock-step a loaded machine's nodes may drop frames; those they answered are
+    # placed on their own frames (through com's stamps), not on the frames published since.
+    assert both.sum() > 0
+    assert np.abs(live_margin[both] - offline_margin[both]).max() <= AGREEMENT_M
+    # A base pose dropped, the nodes' CoM of a frame is computed with the previous frame's
+    # (the base moves ~0.06 mm a frame): the same CoM within a few frames' travel.
+    assert np.nanmax(np.abs(bridge.trace.com_m - offline.trace.com_m)) < 1e-3
+
+
+@pytest.mark.ros
+@pytest.mark.slow
 def test_nodes_that_never_answer_end_the_run_with_an_error(monkeypatch):
     # Subscribers to every input (the graph is complete) that publish nothing: the bridge must
     # not wait for ever.
