@@ -167,13 +167,16 @@ def test_bench_leaves_osqp_out_unless_asked(capsys):
     assert {row['solver'] for row in json.loads(capsys.readouterr().out)} == {'daqp', 'highs'}
 
 
-def test_bench_times_fast_figures_for_at_least_min_seconds(capsys):
-    assert main(['bench', '--json', '--runs', '5', '--min-seconds', '0.05', '--contacts', '1',
-                 '--solvers', 'daqp']) == 0
-    rows = {row['name']: row for row in json.loads(capsys.readouterr().out)}
-    # A 1-contact solve takes well under 1 ms: 0.05 s of them are many more than 5.
-    assert rows['chebyshev']['runs'] > 20
-    assert rows['chebyshev']['runs'] * rows['chebyshev']['p50_us'] * 1e-6 > 0.02
+def test_bench_times_fast_figures_for_at_least_min_seconds(monkeypatch):
+    from balance_monitor.tools import bench
+    ticks = iter(range(10 ** 6))
+    # A clock whose every reading is 1 ms after the last: each timed call takes 1 ms.
+    monkeypatch.setattr(bench.time, 'perf_counter', lambda: next(ticks) * 1e-3)
+    frames, seen = ['a', 'b', 'c'], []
+    samples = bench._samples(seen.append, frames, 5, 0.05)
+    assert samples == pytest.approx([1e-3] * 50)   # 0.05 s of them, not only 5
+    assert seen == frames * 16 + frames[:2]   # cycled
+    assert len(bench._samples(seen.append, frames, 5, 0.0)) == 5
 
 
 def test_bench_rejects_a_negative_min_seconds():
