@@ -4,10 +4,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 OUT := out
+# A second venv with a stock Jazzy user's versions (Python 3.12, numpy 1.26.4, pin 3.8.0 ...).
+JAZZY_VENV := .venv-jazzy
 
 ROS_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 
-.PHONY: venv demo scenarios test bench docs clean
+.PHONY: venv demo scenarios test test-fast test-jazzy bench docs clean
 
 venv: $(STAMP)
 
@@ -24,8 +26,18 @@ demo: $(STAMP)
 scenarios: $(STAMP)
 	$(BIN)/python -m balance_monitor.tools.scenario_demo --scenarios config/scenarios --out $(OUT)
 
+# Each run takes a DDS domain of its own (test/conftest.py), on localhost only.
 test: $(STAMP)
-	ROS_DOMAIN_ID=77 $(ROS_ENV) $(BIN)/python -m pytest -q test
+	$(BIN)/python -m pytest -q test
+
+# The core and pipeline tests: no DDS, none of the slow ones.
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m 'not ros and not slow' test
+
+# The whole suite in the second venv (built or brought up to date by .ci/jazzy-venv).
+test-jazzy:
+	bash .ci/jazzy-venv $(JAZZY_VENV)
+	$(JAZZY_VENV)/bin/python -m pytest -q test
 
 bench: $(STAMP)
 	$(BIN)/balance-monitor bench
@@ -34,4 +46,4 @@ docs: $(STAMP)
 	$(BIN)/python -m balance_monitor.params.parameter_docs docs/parameters.md
 
 clean:
-	rm -rf $(VENV) $(OUT) build install log
+	rm -rf $(VENV) $(JAZZY_VENV) $(OUT) build install log

@@ -15,7 +15,7 @@ The sub-packages are the layers, each importing only those below it: ``core`` (n
 ``sim`` (MuJoCo), ``tools`` and ``cli`` (programs).
 """
 
-from balance_monitor.core.analysis import analysis_to_dict, Analysis, analyze
+from balance_monitor.core.analysis import Analysis, analysis_to_dict, analyze
 from balance_monitor.core.chebyshev import ChebyshevResult, ChebyshevSolver
 from balance_monitor.core.com_radius import ComRadius
 from balance_monitor.core.contact import centroid_m, Contact, ContactError

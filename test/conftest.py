@@ -1,60 +1,57 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
-"""Shared fixtures: the bundled scenarios, random contact sets and a fuzz-found one."""
+"""
+Fixtures, and the run's own DDS domain.
 
+Every run of the suite takes a DDS domain no other run of it holds (a lock file per domain,
+held until the run ends), and talks on localhost only, so parallel runs and other ROS
+processes on the machine do not hear each other. The node processes the tests start inherit
+it. ``ROS_DOMAIN_ID`` set by the caller is ignored: a fixed number is what lets a stray
+``balance-monitor play`` feed the tests.
+"""
+
+import fcntl
+import os
 from pathlib import Path
+import tempfile
 
-from balance_monitor.core.contact import Contact
 from balance_monitor.params.scenario_file import load_scenario
-import numpy as np
+from helpers import SCENARIO_FILES
 import pytest
 
-REPOSITORY = Path(__file__).resolve().parents[1]
-SCENARIO_DIR = REPOSITORY / 'config' / 'scenarios'
-SCENARIO_FILES = sorted(SCENARIO_DIR.glob('*.yaml'))
-# (contacts, reference CoM [m]) for 500 kg on three tiny rectangles and a wall, balanced only
-# by r* = 5 mN. Found by fuzzing: the pinned DAQP (constraints.txt) cycles on its radius stage
-# (exitflag -2).
-RADIUS_STAGE_CYCLES_500_KG = (
-    [Contact('c0', (9.735787676232112, -19.70964138058308, 0.00786007933708778),
-             (0.08113418299879772, 0.09684153395077416, 0.12019474627706757,
-              0.9846787215221877), 1.0, 0.0001, 0.05, 100000.0),
-     Contact('c1', (10.095699651176838, -19.745173243087017, -0.008130211081218577),
-             (-0.1542430882608336, -0.09611108931710685, 0.01484270752036192,
-              0.9832351815651761), 0.01, 0.0001, 0.0001, 100000.0),
-     Contact('c2', (10.2370766211087, -20.095359425668004, 0.0023016801435611052),
-             (0.21709413367115415, 0.17624870282023658, 0.07612988502722286,
-              0.9570845168978008), 2.0, 0.0001, 0.0001, 300.0),
-     Contact('c3', (9.46231254563835, -20.91630872881579, 1.0),
-             (-0.7071067811865475, 0.0, 0.0, 0.7071067811865476), 1.0, 0.0001, 0.0001,
-             50.0)],
-    (9.91285037814614, -20.067066131941655))
+# Fast DDS maps domain d to UDP ports 7400 + 250 d + ...: 232 is the highest that fits. The
+# low domains are the ones people use by hand.
+_DOMAINS = range(120, 233)
+_held = []
 
 
-def quaternion(axis, angle_rad):
-    """Return the x y z w quaternion of a rotation about an axis."""
-    axis = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    return (*(np.sin(angle_rad / 2.0) * axis), float(np.cos(angle_rad / 2.0)))
+def _allocate_domain() -> int:
+    start = os.getpid() % len(_DOMAINS)
+    for offset in range(len(_DOMAINS)):
+        domain = _DOMAINS[(start + offset) % len(_DOMAINS)]
+        lock = open(Path(tempfile.gettempdir()) / f'balance_monitor_test_domain_{domain}.lock',
+                    'w')
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            continue
+        _held.append(lock)
+        return domain
+    raise RuntimeError(f'every DDS domain of {_DOMAINS} is held by another test run')
 
 
-def random_contact_set(rng, point_probability=0.4):
-    """Return 1-4 random contacts near a humanoid's feet and hands, mixing points and surfaces."""
-    contacts = []
-    for index in range(int(rng.integers(1, 5))):
-        if index < 2 or rng.random() < 0.5:
-            position = (rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), rng.uniform(0.0, 0.1))
-            axis, angle = rng.normal(size=3), rng.uniform(0.0, 0.35)
-        else:
-            position = (rng.uniform(0.2, 0.7), rng.uniform(-0.5, 0.5), rng.uniform(0.6, 1.3))
-            axis, angle = rng.normal(size=3), rng.uniform(0.3, 1.6)
-        if rng.random() < point_probability:
-            half_length = half_width = 0.0
-        else:
-            half_length, half_width = rng.uniform(0.02, 0.12), rng.uniform(0.02, 0.07)
-        contacts.append(Contact(f'c{index}', position, quaternion(axis, angle),
-                                rng.uniform(0.3, 1.0), half_length, half_width,
-                                float(rng.uniform(200.0, 1500.0))))
-    return contacts
+def pytest_configure(config):
+    """Give the run its own DDS domain, before any test creates a context."""
+    if 'BALANCE_MONITOR_TEST_DOMAIN' not in os.environ:
+        os.environ['BALANCE_MONITOR_TEST_DOMAIN'] = str(_allocate_domain())
+    os.environ['ROS_DOMAIN_ID'] = os.environ['BALANCE_MONITOR_TEST_DOMAIN']
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+
+def pytest_report_header(config):
+    """Say which domain the run uses."""
+    return f'DDS domain: {os.environ["ROS_DOMAIN_ID"]} (localhost only)'
 
 
 @pytest.fixture(params=SCENARIO_FILES, ids=[path.stem for path in SCENARIO_FILES])

@@ -15,9 +15,9 @@ from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
 from balance_monitor.nodes.qos import LATCHED_QOS
 from balance_monitor.params.parameter_file import read_parameter_file
 from balance_monitor.robot.robots import talos_urdf
-from conftest import REPOSITORY
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PolygonStamped, PoseArray, WrenchStamped
+from helpers import REPOSITORY
 from nav_msgs.msg import Odometry
 import numpy as np
 import pinocchio as pin
@@ -184,3 +184,23 @@ class Harness:
         for topic, messages in self.received.items():
             if topic != 'region/polygon':
                 messages.clear()
+
+
+def first_margin(process, timeout_s: float = 120.0) -> bool:
+    """Wait for a ``region/margin`` from anyone while ``process`` runs; whether one came."""
+    context = Context()
+    rclpy.init(context=context)
+    node = Node('first_margin_probe', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    received = []
+    node.create_subscription(Float64, 'region/margin', received.append, 10)
+    deadline = time.monotonic() + timeout_s
+    try:
+        while not received and process.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        return bool(received)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

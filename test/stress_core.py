@@ -4,7 +4,7 @@
 Stress the core on random contact sets against oracle.py's independent LPs (not a test).
 
 Run from the repository root: ``.venv/bin/python test/stress_core.py [--sets N] [--seed S]
-[--extreme]``. Without ``--extreme`` the sets lie near a humanoid's feet and hands (conftest's
+[--extreme]``. Without ``--extreme`` the sets lie near a humanoid's feet and hands (helpers'
 ``random_contact_set``); with it they are deliberately ill-conditioned: friction 0.01 to 2,
 rectangles 0.1 mm to 0.5 m, exact walls and ceilings, force ceilings from 50 N to none, 1 to
 500 kg, up to 22 m from the origin. For each set it checks that
@@ -26,7 +26,7 @@ from balance_monitor.core.chebyshev import ChebyshevSolver
 from balance_monitor.core.contact import centroid_m, Contact
 from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
-from conftest import quaternion, random_contact_set
+from helpers import quaternion, random_contact_set
 import numpy as np
 from oracle import is_balanced, turns_left_at_every_vertex
 

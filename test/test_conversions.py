@@ -15,8 +15,8 @@ from balance_monitor.params.topic_names import namespace_name, resolve_topic
 from balance_monitor.pipeline.health import DroppedInputs, ERROR, Health, OK, STALE, WARN
 from balance_monitor.pipeline.region_tracker import RegionTracker
 from balance_monitor.robot.contact_estimator import ContactSwitch
-from conftest import quaternion
 from geometry_msgs.msg import PoseArray
+from helpers import quaternion
 from msg_conversions.common import MessageError, Stamp
 from msg_conversions.contacts import (contact_frames, contacts_from_cloud, contacts_to_cloud,
                                       FLOAT_FIELDS, INDEX_FIELD, read_contacts)

@@ -6,7 +6,7 @@ import re
 
 from balance_monitor.core.contact import Contact
 from balance_monitor.core.equilibrium import build_equilibrium, ContactRangeError
-from conftest import random_contact_set
+from helpers import random_contact_set
 import numpy as np
 import pytest
 

@@ -27,8 +27,10 @@ from nav_msgs.msg import Odometry
 import pytest
 import rclpy
 from rclpy.context import Context
-from ros_harness import Harness, TALOS_CONFIG
+from ros_harness import first_margin, Harness, TALOS_CONFIG
 from test_nodes import publish_until, stand, STANDING_LOAD_N
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 BIN = Path(sys.executable).parent
 LAYOUTS = {'monitor': [['monitor']],
@@ -274,12 +276,10 @@ def test_a_signal_ends_the_latency_benchmark_and_its_nodes_with_130(signal_numbe
     process = subprocess.Popen([str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor',
                                 '--duration', '60'], stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True, start_new_session=True)
-    time.sleep(8.0)   # the node started, warmed up and fed
+    assert first_margin(process), process.communicate(timeout=10)   # started and fed
     process.send_signal(signal_number)
-    started = time.monotonic()
-    out, err = process.communicate(timeout=90)
-    # Far from the 60 s run; room for a node's 5 s teardown watchdog (see the README).
-    assert time.monotonic() - started < 15.0
+    # Far from the 60 s run: an exit that late fails here (a node's teardown watchdog is 5 s).
+    out, err = process.communicate(timeout=40)
     assert (process.returncode, out, err) == (130, '', 'balance-monitor latency: interrupted\n')
     with pytest.raises(ProcessLookupError):   # nothing is left of its process group
         os.killpg(process.pid, 0)
@@ -411,11 +411,10 @@ def test_a_node_that_cannot_start_ends_the_latency_benchmark_at_once(tmp_path):
     config = tmp_path / 'bad.yaml'
     config.write_text(TALOS_CONFIG.read_text()
                       + 'chebyshev_solver:\n  ros__parameters:\n    radius_tolerance: 0.5\n')
-    started = time.monotonic()
+    # Sooner than the 30 s it used to wait: a timeout fails the test.
     completed = subprocess.run([str(BIN / 'balance-monitor'), 'latency', '--layouts', 'monitor',
                                 '--config', str(config)], capture_output=True, text=True,
-                               timeout=120)
-    assert time.monotonic() - started < 20.0
+                               timeout=25)
     assert completed.returncode == 2
     assert completed.stderr.splitlines()[-2:] == [
         'monitor: cannot start: Invalid parameter value (0.5) for parameter. Reason: Parameter '

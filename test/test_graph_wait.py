@@ -4,12 +4,14 @@
 
 from balance_monitor.tools.graph_wait import (await_subscriptions, expected_subscriptions,
                                               GraphNotReady)
-from conftest import REPOSITORY
+from helpers import REPOSITORY
 import pytest
 import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
 from std_msgs.msg import String
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 CONFIG = REPOSITORY / 'config' / 'talos.yaml'
 # What the three nodes subscribe to with talos.yaml, from their topic tables in the README.

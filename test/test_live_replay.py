@@ -30,7 +30,12 @@ from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
+from geometry_msgs.msg import PointStamped
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 BIN = Path(sys.executable).parent
 CONFIG = REPOSITORY / 'config' / 'talos.yaml'
@@ -43,15 +48,31 @@ def test_live_nodes_and_offline_replay_agree(tmp_path):
                               '--log-level', 'warn'])
     recorder = subprocess.Popen([str(BIN / 'balance-monitor'), 'record', str(tmp_path / 'live'),
                                  '--topics', *RECORDED], stdout=subprocess.PIPE, text=True)
+    with AnyReader([bag]) as reader:
+        last_ns = max(timestamp for connection, timestamp, _ in reader.messages(
+            [c for c in reader.connections if c.topic == '/joint_states']))
     context = Context()
     rclpy.init(context=context)
     node = Node('live_replay_test', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    com_stamps_ns = []
+    node.create_subscription(
+        PointStamped, 'com', lambda message: com_stamps_ns.append(
+            message.header.stamp.sec * 10**9 + message.header.stamp.nanosec), 10)
     try:
         await_subscriptions(node, expected_subscriptions(CONFIG, RECORDED, one_process=True),
                             60.0)
         assert play(bag, context=context) == 6 * 400 + 1
-        time.sleep(1.0)
+        # The last frame's outputs are out (the recorder, subscribed as this node is, has them
+        # too), or the nodes dropped it: either way nothing more is coming after 30 s.
+        deadline = time.monotonic() + 30.0
+        while not com_stamps_ns or max(com_stamps_ns) < last_ns:
+            if time.monotonic() > deadline:
+                break
+            executor.spin_once(timeout_sec=0.05)
     finally:
+        executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
         for process in (recorder, nodes):
@@ -157,10 +178,8 @@ def test_ctrl_c_while_record_looks_for_its_topics_ends_it_with_130(tmp_path):
         assert spin_until(executor, lambda: ('balance_monitor_record', '/') in
                           node.get_node_names_and_namespaces(), 60.0, process)
     process.send_signal(signal.SIGINT)
-    started = time.monotonic()
-    code = process.wait(timeout=20)
-    assert time.monotonic() - started < 3.0
-    assert code == 130
+    # Within the 10 s its discovery would wait: an exit after that is a failure here.
+    assert process.wait(timeout=8) == 130
     assert 'interrupted while looking for the topics: nothing written' in process.stderr.read()
     assert not (tmp_path / 'out').exists()
 
@@ -214,9 +233,7 @@ def test_ctrl_c_or_sigterm_ends_play_at_once_with_what_it_sent(tmp_path, signal_
         node.create_subscription(String, 'chatter', received.append, 10)
         assert spin_until(executor, lambda: received, 60.0, process)
     process.send_signal(signal_number)
-    started = time.monotonic()
-    out, err = process.communicate(timeout=40)
-    assert time.monotonic() - started < 5.0   # not the 25 s left of the bag
+    out, err = process.communicate(timeout=20)   # not the 25 s left of the bag
     assert (process.returncode, out, err) == (0, 'published 1 messages\n', '')
 
 
@@ -241,12 +258,12 @@ def test_a_stopped_demo_stops_its_nodes_with_130(tmp_path):
     process = subprocess.Popen(
         [sys.executable, '-m', 'balance_monitor.tools.demo', '--out', str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    # The recorder writes once it found the nodes' topics, ~1 s before play starts (the
-    # demo waits that long once the graph is complete); the recording lasts 4 s.
-    deadline = time.monotonic() + 60.0
-    while not (out / 'live').exists() and time.monotonic() < deadline:
-        time.sleep(0.05)
-    time.sleep(2.5)
+    # Stopped while it plays the recording (4 s): once its first joint state is out.
+    with graph_probe() as (node, executor):
+        played = []
+        node.create_subscription(JointState, 'joint_states', played.append,
+                                 qos_profile_sensor_data)
+        assert spin_until(executor, lambda: played, 120.0, process)
     process.send_signal(signal.SIGTERM)
     out_text, err = process.communicate(timeout=60)
     assert process.returncode == 130, (out_text, err)

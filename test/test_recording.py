@@ -6,12 +6,14 @@ from balance_monitor.bag import recording
 from balance_monitor.bag.recording import (default_timeline, generate_frames,
                                            interpolate_waypoints, SceneError, sensor_wrench,
                                            TalosScene, write_recording)
-from conftest import REPOSITORY
+from helpers import REPOSITORY
 import numpy as np
 import pinocchio as pin
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
+
+pytestmark = pytest.mark.slow
 
 CONFIG = REPOSITORY / 'config' / 'talos.yaml'
 GRAVITY = 9.81

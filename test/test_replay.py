@@ -18,7 +18,7 @@ from balance_monitor.bag.replay import intervals_below, Replay, ReplayError, Ser
 from balance_monitor.cli.main import main
 from balance_monitor.core.margin import margin
 from balance_monitor.pipeline.estimator_stage import EstimatorStage
-from conftest import REPOSITORY
+from helpers import REPOSITORY
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
@@ -27,6 +27,8 @@ from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, W
 from rosbags.typesys import get_typestore, Stores
 from scipy.spatial import ConvexHull
 import yaml
+
+pytestmark = pytest.mark.slow
 
 CONFIG = REPOSITORY / 'config' / 'talos.yaml'
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)

@@ -21,7 +21,7 @@ from balance_monitor.pipeline.region_stage import build_region_stage
 from balance_monitor.pipeline.solver_stage import build_solver_stage
 from balance_monitor.robot.robot_model import RobotModelError
 from balance_monitor.robot.robots import talos_urdf
-from conftest import RADIUS_STAGE_CYCLES_500_KG
+from helpers import RADIUS_STAGE_CYCLES_500_KG
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
 from msg_conversions.factory import RosbagsFactory
