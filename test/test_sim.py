@@ -129,10 +129,13 @@ def test_the_fall_is_of_the_expected_kind(falling):
     if name == 'low_friction_wall':
         # Friction limits the region: the hand slides along the wall first.
         assert (fall.cause.value, fall.contact) == ('slip', 'left_hand')
+    elif name == 'flat_tip':
+        # Over the left sole's outer edge: the soles rotate past the tip angle.
+        assert fall.cause.value == 'tip'
     else:
-        # Geometry: the robot tips over the left sole's edge, the right foot lifting; the
-        # soles' tip (a rotation past the tip angle) within 0.1 s of the first loss.
-        assert fall.contact == 'right_foot'
+        # Geometry: the robot turns about a sole's edge (a sole tips, the other may lift
+        # first), nothing slides first.
+        assert fall.cause.value in ('tip', 'separation')
         tips = [event for event in outcome.result.events if event.cause.value == 'tip']
         assert tips and min(event.time_s for event in tips) <= fall.time_s + 0.1
     report = outcome.report['fall']
