@@ -23,11 +23,12 @@ from balance_monitor.core.errors import BalanceMonitorError, InputError
 from balance_monitor.core.margin import Margin, margin, signed_distance_m
 from balance_monitor.core.polygon import EquilibriumPolygon, PolygonComputer
 from balance_monitor.core.scenario import Scenario, ScenarioError
+from balance_monitor.core.status import Status
 from balance_monitor.params.scenario_file import load_scenario
 
 __all__ = [
     'Analysis', 'analysis_to_dict', 'analyze', 'BalanceMonitorError', 'centroid_m',
     'ChebyshevResult', 'ChebyshevSolver', 'ComRadius', 'Contact', 'ContactError',
     'EquilibriumPolygon', 'InputError', 'load_scenario', 'Margin', 'margin', 'PolygonComputer',
-    'Scenario', 'ScenarioError', 'signed_distance_m',
+    'Scenario', 'ScenarioError', 'signed_distance_m', 'Status',
 ]

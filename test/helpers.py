@@ -4,7 +4,9 @@
 
 from pathlib import Path
 
+from balance_monitor.core import qp_backends
 from balance_monitor.core.contact import Contact
+from balance_monitor.core.status import Status
 import numpy as np
 
 REPOSITORY = Path(__file__).resolve().parents[1]
@@ -53,3 +55,16 @@ def random_contact_set(rng, point_probability=0.4):
                                 rng.uniform(0.3, 1.0), half_length, half_width,
                                 float(rng.uniform(200.0, 1500.0))))
     return contacts
+
+
+def make_daqp_fail(monkeypatch, how):
+    """Make every DAQP solve fail: with a failed status, or at its set-up (SetupFailure)."""
+    if how == 'status':
+        def solve(backend, problem, changed=qp_backends.EVERYTHING):
+            return qp_backends.QpSolution(Status.FAILED, np.full(problem.matrix.shape[1], np.nan),
+                                          0, 0.0, 'daqp made to fail')
+        monkeypatch.setattr(qp_backends.DaqpBackend, 'solve', solve)
+    else:
+        def setup(backend, problem):
+            raise qp_backends.SetupFailure('daqp made to fail')
+        monkeypatch.setattr(qp_backends.DaqpBackend, '_setup', setup)

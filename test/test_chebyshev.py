@@ -13,9 +13,8 @@ from balance_monitor.core.contact import Contact
 from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.core.qp_backends import SOLVER_NAMES
-from balance_monitor.core.status import Status
 from balance_monitor.tools.bench import scene
-from helpers import quaternion, RADIUS_STAGE_CYCLES_500_KG, random_contact_set
+from helpers import make_daqp_fail, quaternion, RADIUS_STAGE_CYCLES_500_KG, random_contact_set
 import numpy as np
 from oracle import is_balanced, optimal_radius_n, radius_at_com_n
 import pytest
@@ -521,19 +520,6 @@ def test_a_set_the_pinned_daqp_cycled_on_has_its_optimal_radius():
         result.radius_n * (1.0 - 1e-6)
     assert 'computed with' not in ChebyshevSolver('highs').solve(contacts, 500.0, GRAVITY,
                                                                  reference).message
-
-
-def make_daqp_fail(monkeypatch, how):
-    """Make every DAQP solve fail: with a failed status, or at its set-up (SetupFailure)."""
-    if how == 'status':
-        def solve(backend, problem, changed=qp_backends.EVERYTHING):
-            return qp_backends.QpSolution(Status.FAILED, np.full(problem.matrix.shape[1], np.nan),
-                                          0, 0.0, 'daqp made to fail')
-        monkeypatch.setattr(qp_backends.DaqpBackend, 'solve', solve)
-    else:
-        def setup(backend, problem):
-            raise qp_backends.SetupFailure('daqp made to fail')
-        monkeypatch.setattr(qp_backends.DaqpBackend, '_setup', setup)
 
 
 def count_highs(monkeypatch) -> tuple:

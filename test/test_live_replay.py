@@ -21,17 +21,17 @@ from balance_monitor.cli.main import main
 from balance_monitor.params.parameter_file import read_parameter_file
 from balance_monitor.tools.demo import AGREEMENT_TOLERANCE_M, RECORDED
 from balance_monitor.tools.graph_wait import await_subscriptions, expected_subscriptions
+from geometry_msgs.msg import PointStamped
 from helpers import REPOSITORY
 import pytest
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
-from geometry_msgs.msg import PointStamped
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 

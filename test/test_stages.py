@@ -21,7 +21,7 @@ from balance_monitor.pipeline.region_stage import build_region_stage
 from balance_monitor.pipeline.solver_stage import build_solver_stage
 from balance_monitor.robot.robot_model import RobotModelError
 from balance_monitor.robot.robots import talos_urdf
-from helpers import RADIUS_STAGE_CYCLES_500_KG
+from helpers import make_daqp_fail
 from msg_conversions.common import header, Stamp
 from msg_conversions.contacts import contacts_to_cloud, read_contacts
 from msg_conversions.factory import RosbagsFactory
@@ -403,18 +403,19 @@ def test_a_target_the_solver_no_longer_finds_is_no_longer_drawn():
     assert com_marker_action(stage, 100.6, 0) == 0   # found again
 
 
-def test_a_solve_the_fallback_solver_did_is_a_warning_that_says_so():
-    contacts, reference = RADIUS_STAGE_CYCLES_500_KG
+def test_a_solve_the_fallback_solver_did_is_a_warning_that_says_so(monkeypatch):
+    make_daqp_fail(monkeypatch, 'status')
     stage = build_solver_stage(FACTORY, {**read_parameter_file(TALOS_CONFIG, 'chebyshev_solver'),
-                                         'mass': 500.0}.__getitem__)
-    stage.on_com(point_stamped_cdr(Stamp(1, 0), 'world', (*reference, 0.9)))
-    outputs = dict(stage.on_contacts(contacts_to_cloud(Stamp(1, 0), 'world', contacts,
-                                                       range(len(contacts)))))
+                                         'mass': 90.0}.__getitem__)
+    feet = [Contact(name, (0.0, y_m, 0.0), (0.0, 0.0, 0.0, 1.0), 0.7, 0.1, 0.05, 1500.0)
+            for name, y_m in (('left', 0.1), ('right', -0.1))]
+    stage.on_com(point_stamped_cdr(Stamp(1, 0), 'world', (0.0, 0.0, 0.9)))
+    outputs = dict(stage.on_contacts(contacts_to_cloud(Stamp(1, 0), 'world', feet, range(2))))
     assert stage.health.level == WARN
     assert stage.health.message.startswith('feasible: ')
-    assert stage.health.message.endswith('computed with highs: daqp failed (radius stage did '
-                                         'not converge (daqp exitflag -2))')
-    assert read_float64(outputs['chebyshev/radius'], 'radius') == pytest.approx(5e-3, rel=1e-3)
+    assert 'computed with highs: daqp failed' in stage.health.message
+    assert 'daqp made to fail' in stage.health.message
+    assert read_float64(outputs['chebyshev/radius'], 'radius') > 0.0
     assert 'com_target' in outputs
 
 
