@@ -30,7 +30,7 @@ import yaml
 REPOSITORY = Path(__file__).resolve().parents[1]
 SCENES = REPOSITORY / 'config' / 'sim'
 FALLING = ('flat_tip', 'slope_wall', 'low_friction_wall')
-# The scenes whose region friction limits (the others': geometry).
+# The scenes whose region friction limits where the CoM leaves it (the others' may be too).
 FRICTION_LIMITED = ('low_friction_wall',)
 # Where the region's geometry limits it, the CoM at the first negative margin is this close
 # to the CoM at the fall [m]; where friction does, the gap between the monitor's region and
@@ -112,9 +112,11 @@ def test_margin_goes_negative_before_the_physical_fall(falling):
     travel = _horizontal(truth[first], truth[_fall_index(outcome)])
     gap = max(_friction_gap_m(outcome, first), 0.0)
     assert outcome.report['friction']['gap_m'] == pytest.approx(gap, abs=1e-6)
-    limited = name in FRICTION_LIMITED
-    if limited:
-        assert outcome.report['friction']['limited'] and gap > 0.001
+    # Friction limits the region where mu's reaches beyond the monitor's (the polygons are
+    # computed to 0.1 mm).
+    limited = gap > 0.001
+    assert outcome.report['friction']['limited'] == limited
+    assert limited or name not in FRICTION_LIMITED
     tolerance = gap + FRICTION_TOLERANCE_M if limited else GEOMETRY_TOLERANCE_M
     assert travel <= tolerance, (f'{name}: the CoM moved {travel * 1e3:.1f} mm from the first '
                                  f'negative margin to the fall (at most {tolerance * 1e3:.1f})')
