@@ -49,7 +49,7 @@ from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import (ESTIMATOR_PARAMETERS, REGION_PARAMETERS,
                                           stage_values)
 from balance_monitor.robot.robot_model import RobotModel
-from balance_monitor.sim.messages import CLOCK_TYPE, FrameEncoder
+from balance_monitor.sim.messages import CLOCK_TYPE, FrameEncoder, JOINT_STATE_TYPE, WRENCH_TYPE
 from balance_monitor.sim.monitor_trace import MonitorTrace, Region
 from balance_monitor.sim.offline import fall_json, FALL_TOPIC, Recorder
 from balance_monitor.sim.run import StartInfo
@@ -306,10 +306,22 @@ class RosBridge:
             pass
 
     def _advertise(self, info: StartInfo) -> None:
-        """Create the inputs' publishers (the sensors' on first use) and the subscriptions."""
-        node = self.node
+        """
+        Create the inputs' publishers and the answers' subscriptions.
+
+        Before the nodes are awaited: by the first frame every pair of endpoints has matched.
+        """
+        node, sensors = self.node, sensor_data_qos(SENSOR_DEPTH)
         self._publishers['/clock'] = node.create_publisher(
             self._factory.message_class(CLOCK_TYPE), '/clock', CLOCK_QOS)
+        for geometry in info.scene.contact_geometries:
+            if geometry.wrench_topic:
+                self._publishers[geometry.wrench_topic] = node.create_publisher(
+                    self._factory.message_class(WRENCH_TYPE), geometry.wrench_topic, sensors)
+        self._publishers['base_pose'] = node.create_publisher(
+            self._factory.message_class(self.encoder.base_pose_msgtype), 'base_pose', sensors)
+        self._publishers['joint_states'] = node.create_publisher(
+            self._factory.message_class(JOINT_STATE_TYPE), 'joint_states', sensors)
         self._publishers['com_commanded'] = node.create_publisher(PointStamped,
                                                                   'com_commanded', OUTPUT_QOS)
         self._publishers['robot_description'] = node.create_publisher(

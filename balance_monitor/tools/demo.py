@@ -114,6 +114,21 @@ def _bag_margins(bag: Path) -> dict:
                 for _, time_ns, raw in reader.messages(connections=connections)}
 
 
+def _sim_outcome(report: dict) -> str:
+    """Return what a simulation's report says of the margin and the fall, in one line."""
+    fall, margin = report['fall'], report['margin']
+    first = margin['first_negative_s']
+    if not fall['detected']:
+        return f'no fall; margin min {margin["min"] * 1e3:.1f} mm'
+    truth = (f'fall (ground truth: {fall["cause"]} of {fall["contact"]}) at '
+             f't = {fall["time_s"]:.3f} s')
+    if first is None or first > fall['time_s']:
+        lowest_m = margin.get('min_before_fall', margin['min'])
+        return f'{truth}; the margin stayed above zero before it (min {lowest_m * 1e3:.1f} mm)'
+    return (f'margin below zero from t = {first:.3f} s, {truth}, '
+            f'{fall["time_s"] - first:.3f} s later')
+
+
 def _simulation(out: Path) -> int:
     """Simulate slope_wall offline and live at once; print what they said; return the status."""
     scene = bundled_config(SIM_SCENE)
@@ -147,15 +162,9 @@ def _simulation(out: Path) -> int:
     live = _bag_margins(folder / 'live' / 'bag')
     both = sorted(set(offline) & set(live))
     largest_m = max((abs(offline[stamp] - live[stamp]) for stamp in both), default=math.inf)
-    fall, margin = report['fall'], report['margin']
     print(f'sim: {scene.stem} (Talos in MuJoCo), {report["simulated_s"]:.2f} s simulated '
           f'offline and live (monitor over DDS, lock-step) at once in {wall_s:.1f} s')
-    print(f'sim offline: margin below zero from t = {margin["first_negative_s"]:.3f} s, fall '
-          f'(ground truth: {fall["cause"]} of {fall["contact"]}) at t = {fall["time_s"]:.3f} s, '
-          f'{report["lead_time_s"]:.3f} s later'
-          if fall['detected'] and report['lead_time_s'] is not None else
-          f'sim offline: margin min {margin["min"] * 1e3:.1f} mm, fall: '
-          f'{fall["cause"] or "none"}')
+    print(f'sim offline: {_sim_outcome(report)}')
     print(f'sim live vs offline: {len(both)} margins of the same frames (of {len(offline)} '
           f'offline), largest difference {largest_m * 1e3:.3f} mm')
     print(f'wrote {folder}/offline and {folder}/live (report.json, plots, bag)')
