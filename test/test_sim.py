@@ -177,6 +177,7 @@ def test_tracking_the_target_keeps_the_robot_standing(tracking):
     assert np.all(margins[start:] > 0.0) and np.nanmin(margins) > 0.0
     assert tracking.report['target']['max_distance_m'] == pytest.approx(
         float(distance[start:].max()), abs=1e-6)
+    assert tracking.report['target']['frames_outside_com_radius'] == 0
 
 
 @pytest.mark.slow

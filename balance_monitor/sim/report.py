@@ -50,7 +50,9 @@ FIELDS = {
     'com_travel_to_fall_m': 'horizontal distance between those two [m]',
     'estimator': "com_error_max_m: the monitor's CoM against the simulator's, horizontal [m]",
     'target': 'track_target scenes: converged_s, max_distance_m (true CoM to target after '
-              'convergence, horizontal), min_com_radius_m, min_margin_m after convergence',
+              'convergence, horizontal), min_com_radius_m, frames_outside_com_radius (frames '
+              "after convergence farther than that frame's r_com), min_margin_m after "
+              'convergence',
     'friction': "limited, gap_m (mu's region beyond the monitor's at the CoM of the first "
                 'negative margin, else of the lowest, [m]), at_s (that frame), '
                 "gap_along_path_m (the CoM travel from there until it leaves mu's region), "
@@ -186,7 +188,8 @@ def _monitor_part(result: RunResult, trace: MonitorTrace, fall_index: Optional[i
 def _target_part(result: RunResult, trace: MonitorTrace, count: int) -> dict:
     """Return how closely the true CoM kept to the monitor's target (track_target scenes)."""
     part = {'tracked': bool(result.scene.track_target), 'converged_s': None,
-            'max_distance_m': None, 'min_com_radius_m': None, 'min_margin_m': None}
+            'max_distance_m': None, 'min_com_radius_m': None, 'frames_outside_com_radius': None,
+            'min_margin_m': None}
     if not result.scene.track_target:
         return part
     targets = trace.target_m[:count, :2]
@@ -199,6 +202,8 @@ def _target_part(result: RunResult, trace: MonitorTrace, count: int) -> dict:
     part.update(converged_s=_round(trace.times_s[start], 4),
                 max_distance_m=_round(float(np.nanmax(distance[start:]))),
                 min_com_radius_m=_round(float(np.min(trace.com_radius_m[start:count]))),
+                frames_outside_com_radius=int(np.sum(distance[start:]
+                                                     > trace.com_radius_m[start:count])),
                 min_margin_m=_round(float(np.nanmin(margins)))
                 if np.any(~np.isnan(margins)) else None)
     return part
@@ -282,11 +287,14 @@ def report_summary(report: dict, out: Optional[str] = None) -> str:
                             ' (geometry-limited)'))
         target = report['target']
         if target['tracked']:
+            outside = target['frames_outside_com_radius']
             lines.append(
                 f'target: converged at t = {target["converged_s"]:.3f} s, then within '
                 f'{target["max_distance_m"] * 1e3:.1f} mm (r_com >= '
-                f'{target["min_com_radius_m"] * 1e3:.1f} mm), margin >= '
-                f'{target["min_margin_m"] * 1e3:.1f} mm'
+                f'{target["min_com_radius_m"] * 1e3:.1f} mm; '
+                + (f'outside r_com in {outside} frames' if outside else
+                   'inside r_com at every frame')
+                + f'), margin >= {target["min_margin_m"] * 1e3:.1f} mm'
                 if target['converged_s'] is not None else 'target: never reached')
         error = report['estimator']['com_error_max_m']
         if error is not None:
