@@ -358,9 +358,11 @@ class RosBridge:
                                               for topic in short))
             if not announced and waited_s > 2.0:
                 announced = True
+                namespace = self.node.get_namespace()
                 self.log(f'live: waiting for the nodes (monitor --ros-args --params-file '
-                         f'{self.scene.monitor_config} -p use_sim_time:=true) to subscribe '
-                         f'to {", ".join(short)}')
+                         f'{self.scene.monitor_config} -p use_sim_time:=true'
+                         + ('' if namespace == '/' else f' -r __ns:={namespace}')
+                         + f') to subscribe to {", ".join(short)}')
             self.executor.spin_once(timeout_sec=0.05)
         self._spin_for(SETTLE_S)
 
