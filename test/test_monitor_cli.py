@@ -77,8 +77,8 @@ def test_monitor_gives_each_of_its_nodes_a_name_of_its_own(rules, expected):
         assert live.spin_until(lambda: {status.name for array in live.received['/diagnostics']
                                         for status in array.status} >= expected,
                                timeout_s=30.0)
-        names = live.node.get_node_names()
-        assert 'left' not in names and len(names) == len(set(names)), names
+        names = live.node.get_node_names()   # (a node of an earlier test may linger too)
+        assert 'left' not in names and all(names.count(name) == 1 for name in expected), names
     finally:
         live.close()
         stop(process)
@@ -146,4 +146,5 @@ def test_help_prints_the_usage_and_exits_0_without_a_node(executable):
     assert process.returncode == 0, errors
     assert out.startswith(f'usage: {executable} [options] [--ros-args ...]')
     assert '--ros-args' in out and '--params-file' in out
-    assert seen - before == set(), seen
+    # Its nodes would have the stages' names (a node of an earlier test may linger too).
+    assert (seen - before) & set(STAGES) == set(), seen

@@ -13,7 +13,7 @@ neither rclpy nor rosbags.
 """
 
 from dataclasses import dataclass
-from typing import Any, Callable, Collection, Dict, Mapping, Sequence, Tuple
+from typing import Any, Callable, Collection, Dict, Mapping, Optional, Sequence, Tuple
 
 from balance_monitor.params.specs import (BASE_POSE_TYPES, contact_candidates,
                                           ESTIMATOR_PARAMETERS, STAGE_NAMES, stage_values)
@@ -146,7 +146,7 @@ def configured_routes(parameters: Mapping[str, Mapping[str, Any]]) -> Tuple[Rout
 
 
 def in_process_topics(stages: Collection[str] = STAGE_NAMES,
-                      table: Sequence[Route] = ()) -> Tuple[str, ...]:
+                      table: Optional[Sequence[Route]] = None) -> Tuple[str, ...]:
     """
     Return the topics that one stage of ``stages`` publishes and another reads.
 
@@ -154,11 +154,10 @@ def in_process_topics(stages: Collection[str] = STAGE_NAMES,
     they have no subscription in the graph. A stage left out of the process leaves its outputs
     to a publisher elsewhere, which the others then subscribe to over DDS.
 
-    :param table: the routes (None of the wrench topics is an output, so the default table
-        of no candidates serves).
+    :param table: the routes; None: those without wrench topics (no stage publishes one).
     """
     produced = {publication.topic for publication in PUBLICATIONS if publication.stage in stages}
-    return tuple(dict.fromkeys(route.topic for route in (table or routes(()))
+    return tuple(dict.fromkeys(route.topic for route in (routes(()) if table is None else table)
                                if route.stage in stages and route.topic in produced))
 
 
