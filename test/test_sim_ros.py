@@ -5,6 +5,7 @@
 import os
 from pathlib import Path
 import runpy
+import signal
 import subprocess
 import sys
 import threading
@@ -270,6 +271,36 @@ def test_live_nodes_and_the_offline_stages_give_the_same_margins():
     assert np.nanmax(np.abs(live.com_m - offline_trace.com_m)) < 1e-9
     # The same stamps as the margins' through com: the bridge's own table agrees.
     assert set(bridge.margins_by_stamp()) <= set(live_stamps.tolist())
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_the_three_node_executables_started_by_the_user_answer_in_lock_step_too():
+    # Each node in its own process: a frame's margin comes from balance_region after the com
+    # of contact_estimator, over DDS; the bridge starts nothing and waits for them.
+    scene = load_scene(SCENES / 'slope_wall.yaml')
+    duration_s = 1.0
+    offline = PipelineConsumer(scene)
+    _run(scene, offline, duration_s)
+    binaries = Path(sys.executable).parent
+    nodes = [subprocess.Popen([str(binaries / name), '--ros-args', '--params-file',
+                               str(scene.monitor_config), '-p', 'use_sim_time:=true',
+                               '--log-level', 'warn'])
+             for name in ('contact_estimator', 'chebyshev_solver', 'balance_region')]
+    try:
+        bridge = RosBridge(scene, start_nodes=False)
+        _run(scene, bridge, duration_s)
+        running = [node.poll() is None for node in nodes]
+    finally:
+        for node in nodes:
+            node.send_signal(signal.SIGINT)
+        codes = [node.wait(timeout=30) for node in nodes]
+    assert running == [True] * 3   # the user's nodes are left to the user
+    assert codes == [0] * 3
+    live_margin, offline_margin = bridge.trace.margin_m, offline.trace.margin_m
+    both = ~np.isnan(live_margin) & ~np.isnan(offline_margin)
+    assert both.sum() >= np.sum(~np.isnan(offline_margin)) - 5
+    assert np.abs(live_margin[both] - offline_margin[both]).max() <= AGREEMENT_M
 
 
 @pytest.mark.ros
