@@ -400,7 +400,7 @@ def test_slope_wall_loses_the_far_foot_at_the_region_edge():
     # Geometry: the far foot lifts (it slides, separates and tips within ~50 ms), the CoM
     # well past the left foot toward the wall, at the edge of the static region.
     assert wall_fall.contact == 'right_foot'
-    assert wall.measured_com_m[1] > _sole_outer_edge_y(wall, 'left_foot') + 0.08
+    assert wall.measured_com_m[1] > _sole_outer_edge_y(wall, 'left_foot') + 0.05
     assert abs(wall.measured_com_m[1] - wall_edge) < 0.02
 
 

@@ -67,9 +67,12 @@ IK_TOLERANCE_M = 1e-4
 # it touched, never asking less than MIN_PRESS_N. Without it the hand's force would be
 # whatever the servos' compliance makes it: the arm saturated its torques long before the
 # monitor's region said it must push that hard, and a hand dragged along by the body slid
-# on a low-friction wall.
+# on a low-friction wall. The bound is wide: with the CoM far over one sole, that sole's
+# soft contact rolls it by ~1 degree, the whole robot leans ~3 cm further toward the wall
+# than the IK's model, and the hand's target must retreat that much (at 3 cm the hand pushed
+# 60 N against a 35 N ceiling).
 ADMITTANCE_M_PER_NS = 1e-3
-MAX_PRESS_M = 0.03
+MAX_PRESS_M = 0.08
 # The same on the feet, along the normal only: the legs are ~25 times stiffer than an arm
 # (time constant ~0.1 s). The servos alone would share the weight by the legs' stiffness and
 # sag, not as the distribution asks (a foot came off 2 cm inside the static region).

@@ -31,7 +31,7 @@ posture:
 contacts:
   left_foot: {surface: slope, position: [0.0, 0.1, 0.05], yaw: 0.0}
   right_foot: {surface: ground, position: [0.0, -0.1, 0.0], yaw: 0.0}
-  left_hand: {surface: wall, position: [-0.2, 0.6, 1.05], preload: 40.0}
+  left_hand: {surface: wall, position: [-0.2, 0.6, 1.05], preload: 30.0}   # under the 35 N ceiling
 com: [0.0, 0.0, 0.86]
 motion:
   speed: 0.03
