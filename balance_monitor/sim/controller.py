@@ -24,10 +24,15 @@ parameter file, at the commanded contact poses and about the commanded CoM: fric
 pyramids, centres of pressure, yaw moments, normal-force ceilings), for the wrenches closest
 (weighted) to a preferred distribution (each contact's preload along its normal). The costs
 favour the contact centres (moments cost :data:`MOMENT_COST`), normal forces (tangential ones
-cost :data:`TANGENT_COST`) and the feet (a hand costs its task's ``cost``). When no wrench in
-the cones balances gravity (the commanded CoM is outside the static region), the
-unconstrained weighted least-squares distribution is used instead: the robot then asks its
-contacts for what they cannot give, and falls.
+cost a task's ``tangent_cost``, a hand's much more than a foot's: its friction is the last
+resort) and the feet (a hand costs its task's ``cost``); a contact's tangential cost also
+grows as the last distribution loaded it less, so that friction goes where the normal force
+is (one reweighting step per update). Each contact keeps at least its ``min_normal_n`` (a
+foot stays loaded, a hand pressed) while such a distribution exists, and only the cones'
+own bounds near the region's edge. When no wrench in the cones balances gravity (the
+commanded CoM is outside the static region), the unconstrained weighted least-squares
+distribution is used instead: the robot then asks its contacts for what they cannot give,
+and falls. The QPs cost ~0.1 ms of a ~0.6 ms update.
 """
 
 from dataclasses import dataclass
