@@ -275,6 +275,35 @@ def test_live_nodes_and_the_offline_stages_give_the_same_margins():
 
 @pytest.mark.ros
 @pytest.mark.slow
+def test_frames_the_estimators_max_rate_holds_back_are_not_awaited(tmp_path):
+    # At 100 Hz the estimator answers one frame in five: lock-step must not wait for the
+    # others (it would end in an error), and the margins are those of the same frames offline.
+    source = load_scene(SCENES / 'slope_wall.yaml')
+    config = tmp_path / 'max_rate.yaml'
+    config.write_text(source.monitor_config.read_text().replace(
+        'ros__parameters:\n', 'ros__parameters:\n    max_rate: 100.0\n', 1))
+    scene_file = tmp_path / 'slope_wall.yaml'
+    scene_file.write_text((SCENES / 'slope_wall.yaml').read_text().replace(
+        f'monitor_config: {source.monitor_config.name}', f'monitor_config: {config}', 1))
+    scene = load_scene(scene_file)
+    assert scene.monitor_config == config
+    duration_s = 1.0
+    offline = PipelineConsumer(scene)
+    _run(scene, offline, duration_s)
+    offline_margin = offline.trace.margin_m
+    assert 0.15 * len(offline_margin) < np.sum(~np.isnan(offline_margin)) < 0.3 * len(
+        offline_margin)
+    bridge = RosBridge(scene)
+    _run(scene, bridge, duration_s)
+    live_margin = bridge.trace.margin_m
+    assert bridge.resent <= 1   # the first frame, perhaps: no frame waited for in vain
+    assert np.array_equal(np.isnan(live_margin[1:]), np.isnan(offline_margin[1:]))
+    both = ~np.isnan(live_margin) & ~np.isnan(offline_margin)
+    assert np.abs(live_margin[both] - offline_margin[both]).max() <= AGREEMENT_M
+
+
+@pytest.mark.ros
+@pytest.mark.slow
 def test_the_three_node_executables_started_by_the_user_answer_in_lock_step_too():
     # Each node in its own process: a frame's margin comes from balance_region after the com
     # of contact_estimator, over DDS; the bridge starts nothing and waits for them.

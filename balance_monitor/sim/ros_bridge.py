@@ -15,8 +15,9 @@ frame it is for), ``region/margin``, ``region/commanded_margin``, ``com_target``
 fills a :class:`~balance_monitor.sim.monitor_trace.MonitorTrace` as the offline consumer does.
 
 Lock-step (the default): after publishing a frame it spins until the nodes have answered it
-(``com`` with the frame's stamp, then its margin, or a region that gives none), so the run
-goes as fast as the nodes keep up and they see every frame, as offline. A frame not answered
+(``com`` with the frame's stamp, then its margin, or a region that gives none; no answer is
+awaited for a frame the estimator's ``max_rate`` holds back), so the run goes as fast as the
+nodes keep up and they see every frame, as offline. A frame not answered
 within :data:`RESEND_S` is published again (a best-effort sample lost; the nodes' first frame,
 while they still build the robot's model); none within ``answer_timeout_s`` is an error.
 With ``lock_step=False`` (``--realtime``) it awaits the first frame's answer only (the
@@ -48,6 +49,9 @@ from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
 from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import (ESTIMATOR_PARAMETERS, REGION_PARAMETERS,
                                           stage_values)
+from balance_monitor.params.topic_names import OUTPUT_TOPICS, resolve_topic
+from balance_monitor.pipeline.pipeline import Pipeline
+from balance_monitor.pipeline.rate_limit import RateLimit
 from balance_monitor.robot.robot_model import RobotModel
 from balance_monitor.sim.messages import CLOCK_TYPE, FrameEncoder, JOINT_STATE_TYPE, WRENCH_TYPE
 from balance_monitor.sim.monitor_trace import MonitorTrace, Region
@@ -55,7 +59,6 @@ from balance_monitor.sim.offline import fall_json, FALL_TOPIC, Recorder
 from balance_monitor.sim.run import StartInfo
 from balance_monitor.sim.scene import Scene, SceneError
 from balance_monitor.sim.simulation import Fall, SensorFrame
-from balance_monitor.tools.graph_wait import expected_subscriptions
 from geometry_msgs.msg import PointStamped, PolygonStamped
 from msg_conversions.contacts import read_contacts
 from msg_conversions.factory import RclpyFactory
@@ -236,6 +239,13 @@ class RosBridge:
             raise SceneError(f'{scene.path.name}: monitor_config {scene.monitor_config}: '
                              f'{error}') from None
         self.encoder = FrameEncoder(estimator['world_frame'], estimator['base_pose_type'])
+        self._estimator_values = estimator
+        try:
+            self._pipeline_routes = Pipeline(RclpyFactory(), parameters).routes
+        except ValueError as error:
+            raise SceneError(f'{scene.path.name}: monitor_config {scene.monitor_config}: '
+                             f'{error}') from None
+        self._output_rate = RateLimit(estimator['max_rate'])
         self.contact_names = tuple(parameters['contact_estimator'].get('contacts.names', ()))
         self._gravity_mps2 = float(region['gravity'])
         self._mass_kg = float(region['mass'])
@@ -292,8 +302,7 @@ class RosBridge:
             self.nodes_process = subprocess.Popen(command, start_new_session=True,
                                                   preexec_fn=_end_with_parent)
         started = time.monotonic()
-        self._await_graph(expected_subscriptions(self.scene.monitor_config, (), True,
-                                                 namespace))
+        self._await_graph(self._node_subscriptions(namespace))
         self.log(f'live: the nodes subscribe after {time.monotonic() - started:.1f} s')
         self._publish('robot_description', 'std_msgs/msg/String',
                       serialize_message(String(data=info.urdf_xml)), 0)
@@ -331,6 +340,23 @@ class RosBridge:
             node.create_subscription(
                 message_type, topic, functools.partial(self._on_answer, topic),
                 LATCHED_QOS if topic == 'region/polygon' else ANSWER_QOS, raw=True)
+
+    def _node_subscriptions(self, namespace: str) -> Dict[str, int]:
+        """
+        Return the subscriptions the nodes make to the bridge's topics, by full name.
+
+        The stages' routes of the inputs, one a stage (``robot_description`` three times),
+        less those the estimator leaves out: ``robot_description`` when it reads
+        ``urdf_path``, ``base_pose`` with a fixed base.
+        """
+        counts = {topic: len(stages) for topic, stages in self._pipeline_routes.items()
+                  if topic not in OUTPUT_TOPICS}
+        if self._estimator_values['urdf_path']:
+            counts['robot_description'] -= 1
+        if self._estimator_values['fixed_base']:
+            counts.pop('base_pose', None)
+        return {resolve_topic(topic, namespace): count for topic, count in counts.items()
+                if count > 0}
 
     def _nodes_failed(self) -> Optional[str]:
         process = self.nodes_process
@@ -445,10 +471,15 @@ class RosBridge:
             self._publish(topic, msgtype, data, stamp_ns)
         published = time.perf_counter()
         self.timings_s['publish'] += published - started
-        if self.lock_step or self.frames == 0:
+        # With the estimator's max_rate, the frames it holds back give no answer to await:
+        # its rate limit is followed here, on the same stamps, from the first answered frame.
+        held_back = self.frames > 0 and self._output_rate.held_back(frame.stamp_s)
+        if (self.lock_step and not held_back) or self.frames == 0:
             # Not in lock-step the first frame is awaited too: the nodes are ready (they built
             # the robot's model) before the run goes at the wall clock's pace.
             self._await_answer(stamp_ns, messages)
+            if self.frames == 0:
+                self._output_rate.held_back(frame.stamp_s)   # the first output
             if not self.lock_step:
                 self._spinner = threading.Thread(target=self._spin_until_stopped,
                                                  name='balance_monitor_sim_spin', daemon=True)

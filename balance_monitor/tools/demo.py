@@ -27,10 +27,12 @@ import subprocess
 import sys
 import time
 
+from balance_monitor.bag.files import open_rosbag2
 from balance_monitor.bag.margin_agreement import compare_margins
 from balance_monitor.bag.play_record import play
 from balance_monitor.bag.recording import make_recording
 from balance_monitor.bag.replay import Replay
+from balance_monitor.bag.sim_bag import jazzy_typestore
 from balance_monitor.core.errors import EXIT_INTERRUPTED
 from balance_monitor.nodes.stop_signals import sigterm_as_interrupt
 from balance_monitor.params.specs import bundled_config
@@ -42,8 +44,6 @@ import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
-from rosbags.highlevel import AnyReader
-from rosbags.typesys import get_typestore, Stores
 
 NODES = ('contact_estimator', 'chebyshev_solver', 'balance_region')
 RECORDED = ('com', 'contacts', 'com_target', 'chebyshev/com_radius', 'region/margin',
@@ -107,11 +107,14 @@ def _live(bag: Path, live: Path, config: Path) -> None:
 
 def _bag_margins(bag: Path) -> dict:
     """Return a simulation bag's ``region/margin`` by log time, its frame's stamp [ns] [m]."""
-    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+    reader = open_rosbag2(bag, jazzy_typestore())
+    try:
         connections = [connection for connection in reader.connections
                        if connection.topic == '/region/margin']
         return {time_ns: read_float64(raw, 'region/margin')
                 for _, time_ns, raw in reader.messages(connections=connections)}
+    finally:
+        reader.close()
 
 
 def _sim_outcome(report: dict) -> str:
