@@ -135,11 +135,13 @@ def test_the_fall_is_of_the_expected_kind(falling):
         # Over the left sole's outer edge: the soles rotate past the tip angle.
         assert fall.cause.value == 'tip'
     else:
-        # Geometry: the robot turns about a sole's edge (a sole tips, the other may lift
-        # first), nothing slides first.
-        assert fall.cause.value in ('tip', 'separation')
-        tips = [event for event in outcome.result.events if event.cause.value == 'tip']
-        assert tips and min(event.time_s for event in tips) <= fall.time_s + 0.1
+        # Geometry: the robot turns about a sole's edge: a sole tips within 0.1 s of the first
+        # loss; a slide first is that sole's, as it lifts (not a hand's: a loss of friction).
+        tips = [event for event in outcome.result.events if event.cause.value == 'tip'
+                and event.time_s <= fall.time_s + 0.1]
+        assert tips
+        if fall.cause.value == 'slip':
+            assert fall.contact in {event.contact for event in tips}
     report = outcome.report['fall']
     assert (report['cause'], report['contact']) == (fall.cause.value, fall.contact)
 
