@@ -17,9 +17,9 @@ fills a :class:`~balance_monitor.sim.monitor_trace.MonitorTrace` as the offline 
 Lock-step (the default): after publishing a frame it spins until the nodes have answered it
 (``com`` with the frame's stamp, then its margin, or a region that gives none; no answer is
 awaited for a frame the estimator's ``max_rate`` holds back), so the run goes as fast as the
-nodes keep up and they see every frame, as offline. A frame not answered
-within :data:`RESEND_S` is published again (a best-effort sample lost; the nodes' first frame,
-while they still build the robot's model); none within ``answer_timeout_s`` is an error.
+nodes keep up and they see every frame, as offline. A frame not answered within
+:data:`RESEND_S` is published again (a best-effort sample lost; the first frame, while the
+nodes still build the robot's model); none within ``answer_timeout_s`` is an error.
 With ``lock_step=False`` (``--realtime``) it awaits the first frame's answer only (the
 nodes are ready), then publishes and takes what has come (a thread spins the node): the run
 is paced by the wall clock, and margins are placed on the frames through ``com``'s stamps.
