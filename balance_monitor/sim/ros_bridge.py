@@ -267,6 +267,9 @@ class RosBridge:
         self._spinner: Optional[threading.Thread] = None
         self._stop_spinning = threading.Event()
         self._recorder_lock = threading.Lock()
+        # SIGINT and SIGTERM noted while DDS is joined, and the handlers before.
+        self._signals: List[int] = []
+        self._previous_handlers: Dict[int, object] = {}
 
     # --- start ---------------------------------------------------------------------------
 
@@ -277,6 +280,7 @@ class RosBridge:
         :raises ValueError: ROS arguments rcl does not take (the message says which).
         :raises BridgeError: the nodes did not come up.
         """
+        self._defer_signals()
         self.context = Context()
         try:
             rclpy.init(args=['balance-monitor', *self.ros_args], context=self.context,
@@ -389,13 +393,51 @@ class RosBridge:
                          f'{self.scene.monitor_config} -p use_sim_time:=true'
                          + ('' if namespace == '/' else f' -r __ns:={namespace}')
                          + f') to subscribe to {", ".join(short)}')
-            self.executor.spin_once(timeout_sec=0.05)
+            self._spin_once(0.05)
         self._spin_for(SETTLE_S)
 
     def _spin_for(self, duration_s: float) -> None:
         deadline = time.monotonic() + duration_s
         while (left := deadline - time.monotonic()) > 0.0:
-            self.executor.spin_once(timeout_sec=min(left, 0.05))
+            self._spin_once(min(left, 0.05))
+
+    def _spin_once(self, timeout_s: float) -> None:
+        """Take one callback (or wait ``timeout_s`` [s]); then a signal that came meanwhile."""
+        self.executor.spin_once(timeout_sec=timeout_s)
+        self._deliver_signals()
+
+    def _defer_signals(self) -> None:
+        """
+        Note SIGINT and SIGTERM, to act on them between callbacks (in the main thread only).
+
+        A KeyboardInterrupt raised inside a callback would make rclpy log it as a FATAL
+        exception with its traceback; noted, it is raised where the bridge spins or is called
+        (:meth:`_deliver_signals`), by the handler that was in place.
+        """
+        if threading.current_thread() is not threading.main_thread() or \
+                self._previous_handlers:
+            return
+        self._previous_handlers = {
+            number: signal.signal(number, lambda signum, frame: self._signals.append(signum))
+            for number in (signal.SIGINT, signal.SIGTERM)}
+
+    def _stop_deferring(self) -> Dict[int, object]:
+        """Put the handlers before the bridge's back; return them."""
+        handlers, self._previous_handlers = self._previous_handlers, {}
+        for number, handler in handlers.items():
+            signal.signal(number, handler)
+        return handlers
+
+    def _deliver_signals(self, handlers: Optional[Dict[int, object]] = None) -> None:
+        """Act on a signal noted, as the handler before the bridge's would have (it raises)."""
+        if not self._signals:
+            return
+        signum = self._signals[0]
+        self._signals.clear()
+        handler = (self._stop_deferring() if handlers is None else handlers).get(signum)
+        if callable(handler):
+            handler(signum, None)   # KeyboardInterrupt, or the CLI's Terminated
+        raise KeyboardInterrupt
 
     # --- answers -------------------------------------------------------------------------
 
@@ -462,6 +504,7 @@ class RosBridge:
 
     def on_frame(self, frame: SensorFrame, commanded_com_m: np.ndarray) -> Optional[np.ndarray]:
         """Publish a frame; in lock-step, spin until the nodes answered it. Return the target."""
+        self._deliver_signals()
         started = time.perf_counter()
         encoded = self.encoder.encode(frame, commanded_com_m)
         stamp_ns = encoded.time_ns
@@ -514,7 +557,7 @@ class RosBridge:
                     self._publishers[topic].publish(data)
                 self.resent += 1
                 resend_at = now + RESEND_S
-            self.executor.spin_once(timeout_sec=min(0.05, max(resend_at - now, 0.0)))
+            self._spin_once(min(0.05, max(resend_at - now, 0.0)))
 
     def _trace(self, time_s: float, stamp_ns: int, commanded_m, target_m, com_radius_m,
                region) -> None:
@@ -575,6 +618,7 @@ class RosBridge:
                     self.node.destroy_node()
                 if self.context is not None:
                     rclpy.try_shutdown(context=self.context)
+        self._deliver_signals(self._stop_deferring())   # one that came while it closed
 
     def _stop_nodes(self) -> None:
         process = self.nodes_process
