@@ -440,3 +440,41 @@ def test_sim_ros_args_rcl_rejects_exit_2(capsys):
     error = capsys.readouterr().err
     assert error.startswith('balance-monitor sim: ') and 'nonexistent.yaml' in error
     assert len(error.strip().splitlines()) == 1
+
+
+def _children(pid: int) -> list:
+    """Return the processes whose parent is ``pid`` (from /proc)."""
+    children = []
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()
+        except OSError:   # ended meanwhile
+            continue
+        if int(fields[1]) == pid:
+            children.append(int(stat.parent.name))
+    return children
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.parametrize('signum, status, word', [(signal.SIGINT, 130, 'interrupted'),
+                                                  (signal.SIGTERM, 143, 'terminated')])
+def test_a_stopped_sim_ros_stops_its_nodes_and_says_so_in_one_line(signum, status, word):
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'balance_monitor.cli.main', 'sim',
+         str(SCENES / 'slope_wall.yaml'), '--ros'], stderr=subprocess.PIPE, text=True)
+    try:
+        line = process.stderr.readline()   # once the nodes subscribe: the run starts
+        assert line.startswith('live: the nodes subscribe after'), line
+        nodes = _children(process.pid)
+        assert len(nodes) == 1   # monitor
+        process.send_signal(signum)
+        _, error = process.communicate(timeout=120)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+    assert process.returncode == status
+    assert error.strip() == f'balance-monitor sim: {word}'   # no callback's traceback
+    with pytest.raises(ProcessLookupError):
+        os.kill(nodes[0], 0)
