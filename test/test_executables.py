@@ -20,6 +20,7 @@ from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import ParameterFileError
 from balance_monitor.robot.robot_model import RobotModel
 from balance_monitor.robot.robots import talos_urdf
+from balance_monitor.tools.graph_wait import await_subscriptions, expected_subscriptions
 from balance_monitor.tools.latency_bench import _Feeder, format_latency
 from geometry_msgs.msg import PoseStamped
 from msg_conversions.contacts import contacts_from_cloud
@@ -27,7 +28,7 @@ from nav_msgs.msg import Odometry
 import pytest
 import rclpy
 from rclpy.context import Context
-from ros_harness import first_margin, Harness, TALOS_CONFIG
+from ros_harness import first_margin, Harness, OUTPUTS, TALOS_CONFIG
 from test_nodes import publish_until, stand, STANDING_LOAD_N
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -44,6 +45,13 @@ def test_executables_publish_the_margin_of_the_core(layout):
                  for command in LAYOUTS[layout]]
     live = Harness([])
     try:
+        # Processes started together come up seconds apart on a loaded machine: wait until
+        # the graph has their subscriptions (and the harness's), or one of them has ended.
+        await_subscriptions(live.node, expected_subscriptions(
+            TALOS_CONFIG, list(OUTPUTS), one_process=layout == 'monitor'), 60.0,
+            failed=lambda: next((f'{process.args[0]} ended with status {process.returncode}'
+                                 for process in processes if process.poll() is not None),
+                                None))
         live.publish_description()
         stand(live, topic='region/margin')
         # Between processes the sensor-data subscriptions may drop a message under load: the
