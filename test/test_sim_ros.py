@@ -275,6 +275,29 @@ def test_live_nodes_and_the_offline_stages_give_the_same_margins():
 
 @pytest.mark.ros
 @pytest.mark.slow
+def test_a_tracking_scene_follows_the_com_target_the_nodes_publish_as_offline():
+    # The solver's com_target comes back over DDS and steers the simulated CoM: the same
+    # targets at the same frames as from the stages in process, so the same run.
+    scene = load_scene(SCENES / 'slope_wall_track.yaml')
+    assert scene.track_target
+    duration_s = 1.5
+    offline = PipelineConsumer(scene)
+    offline_result = _run(scene, offline, duration_s)
+    bridge = RosBridge(scene)
+    live_result = _run(scene, bridge, duration_s)
+    given = ~np.isnan(offline_result.target_m[:, 0])
+    assert given.sum() > 0.9 * len(given)   # the targets steer the run
+    assert np.array_equal(~np.isnan(live_result.target_m[:, 0]), given)
+    assert np.abs(live_result.target_m[given] - offline_result.target_m[given]).max() < 1e-9
+    assert np.abs(live_result.measured_com_m - offline_result.measured_com_m).max() < 1e-9
+    both = ~np.isnan(bridge.trace.margin_m) & ~np.isnan(offline.trace.margin_m)
+    assert both.sum() >= np.sum(~np.isnan(offline.trace.margin_m)) - 5
+    assert np.abs(bridge.trace.margin_m[both] - offline.trace.margin_m[both]).max() \
+        <= AGREEMENT_M
+
+
+@pytest.mark.ros
+@pytest.mark.slow
 def test_frames_the_estimators_max_rate_holds_back_are_not_awaited(tmp_path):
     # At 100 Hz the estimator answers one frame in five: lock-step must not wait for the
     # others (it would end in an error), and the margins are those of the same frames offline.
