@@ -65,10 +65,13 @@ def stand(live: Harness, q=None, loads=None, topic='region/margin') -> None:
     loads = loads or STANDING_LOAD_N
     active = len([1 for value in loads.values() if value > 0])
     live.clear()
+    # Generous: at start-up a sensor that does not publish (a hand that ``loads`` leaves out)
+    # holds the first contact set back for input_timeout_s of stamps, 50 rounds of this loop:
+    # seconds on a loaded machine.
     assert publish_until(live, lambda: live.publish_state(q, loads),
                          lambda: live.last(topic) is not None and
                          live.last('contacts') is not None and
-                         live.last('contacts').width == active)
+                         live.last('contacts').width == active, timeout_s=30.0)
     live.spin_for(0.05)
     live.clear()
     stamp = live.stamp()
