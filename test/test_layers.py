@@ -16,7 +16,7 @@ LAYERS = ('core', 'msg_conversions', 'robot', 'params', 'pipeline', 'nodes', 'ba
 # Where a module may import rclpy / rosbags (path prefixes relative to the repository).
 ALLOWED = {
     'rclpy': ('balance_monitor/nodes/', 'balance_monitor/bag/play_record.py',
-              'balance_monitor/sim/ros_bridge.py', 'balance_monitor/tools/'),
+              'balance_monitor/tools/'),
     'rosbags': ('balance_monitor/bag/',),
 }
 ROS_FREE = ('balance_monitor.core', 'balance_monitor.pipeline', 'balance_monitor.params',

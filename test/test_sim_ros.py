@@ -14,11 +14,11 @@ import types
 
 from balance_monitor.cli.main import main
 from balance_monitor.sim import load_scene
-from balance_monitor.sim import ros_bridge
 from balance_monitor.sim.offline import PipelineConsumer
-from balance_monitor.sim.ros_bridge import _Answers, BridgeError, node_arguments, RosBridge
 from balance_monitor.sim.run import SimulationRun
+from balance_monitor.tools import sim_bridge
 from balance_monitor.tools.graph_wait import expected_subscriptions
+from balance_monitor.tools.sim_bridge import _Answers, BridgeError, node_arguments, RosBridge
 from msg_conversions.factory import RclpyFactory
 from msg_conversions.serialized import read_float64
 import numpy as np
@@ -212,7 +212,7 @@ def _list_parameters_while(running: threading.Event, answered: list) -> None:
     executor.add_node(node)
     try:
         client = node.create_client(ListParameters,
-                                    f'/{ros_bridge.NODE_NAME}/list_parameters')
+                                    f'/{sim_bridge.NODE_NAME}/list_parameters')
         deadline = time.monotonic() + 120.0
         while running.is_set() and not answered and time.monotonic() < deadline:
             if not client.service_is_ready():
@@ -384,7 +384,7 @@ def test_nodes_that_never_answer_end_the_run_with_an_error(monkeypatch):
     # Subscribers to every input (the graph is complete) that publish nothing: the bridge must
     # not wait for ever.
     scene = load_scene(SCENES / 'flat_tip.yaml')
-    monkeypatch.setattr(ros_bridge, 'FIRST_ANSWER_TIMEOUT_S', 3.0)
+    monkeypatch.setattr(sim_bridge, 'FIRST_ANSWER_TIMEOUT_S', 3.0)
     context = Context()
     rclpy.init(context=context)
     silent = Node('silent_nodes', context=context)

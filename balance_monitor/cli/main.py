@@ -393,7 +393,7 @@ def run_sim(arguments) -> int:
     except RuntimeError as error:
         if not arguments.ros:   # a defect: with its traceback
             raise
-        from balance_monitor.sim.ros_bridge import BridgeError
+        from balance_monitor.tools.sim_bridge import BridgeError
         if not isinstance(error, BridgeError):
             raise
         print(f'balance-monitor sim: {error}', file=sys.stderr)

@@ -6,7 +6,7 @@
 Offline (the default) the stages run in this process on the simulated sensors
 (:class:`~balance_monitor.sim.offline.PipelineConsumer`), as fast as the machine allows;
 ``ros=True`` publishes the sensors on DDS to the real nodes instead
-(:class:`~balance_monitor.sim.ros_bridge.RosBridge`). With ``out`` the inputs, the monitor's
+(:class:`~balance_monitor.tools.sim_bridge.RosBridge`). With ``out`` the inputs, the monitor's
 outputs and the ground-truth fall are written to a bag that ``balance-monitor replay`` reads,
 whole or not at all. The result is the report of :mod:`balance_monitor.sim.report`.
 """
@@ -69,7 +69,7 @@ def simulate(scene_path: Path, out: Optional[Path] = None, duration_s: Optional[
     if out is not None and Path(out).exists():
         raise FileExistsError(f'{out}: already exists (never overwritten)')
     if ros:
-        from balance_monitor.sim.ros_bridge import RosBridge
+        from balance_monitor.tools.sim_bridge import RosBridge
         consumer = RosBridge(scene, ros_args, start_nodes=start_nodes, lock_step=not realtime,
                              log=log)
     else:

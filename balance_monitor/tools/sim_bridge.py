@@ -47,8 +47,7 @@ from balance_monitor.core.status import Status
 from balance_monitor.nodes.base import rcl_reason, RCLError, shutdown_watchdog
 from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
 from balance_monitor.params.parameter_file import read_config
-from balance_monitor.params.specs import (ESTIMATOR_PARAMETERS, REGION_PARAMETERS,
-                                          stage_values)
+from balance_monitor.params.specs import ESTIMATOR_PARAMETERS, REGION_PARAMETERS, stage_values
 from balance_monitor.params.topic_names import OUTPUT_TOPICS, resolve_topic
 from balance_monitor.pipeline.pipeline import Pipeline
 from balance_monitor.pipeline.rate_limit import RateLimit
