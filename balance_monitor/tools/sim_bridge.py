@@ -49,8 +49,8 @@ from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
 from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import ESTIMATOR_PARAMETERS, REGION_PARAMETERS, stage_values
 from balance_monitor.params.topic_names import OUTPUT_TOPICS, resolve_topic
-from balance_monitor.pipeline.pipeline import Pipeline
 from balance_monitor.pipeline.rate_limit import RateLimit
+from balance_monitor.pipeline.routes import subscription_counts
 from balance_monitor.robot.robot_model import RobotModel
 from balance_monitor.sim.messages import CLOCK_TYPE, FrameEncoder, JOINT_STATE_TYPE, WRENCH_TYPE
 from balance_monitor.sim.monitor_trace import MonitorTrace, Region
@@ -238,9 +238,10 @@ class RosBridge:
             raise SceneError(f'{scene.path.name}: monitor_config {scene.monitor_config}: '
                              f'{error}') from None
         self.encoder = FrameEncoder(estimator['world_frame'], estimator['base_pose_type'])
-        self._estimator_values = estimator
         try:
-            self._pipeline_routes = Pipeline(RclpyFactory(), parameters).routes
+            self._subscriptions = {topic: count for topic, count in
+                                   subscription_counts(parameters).items()
+                                   if topic not in OUTPUT_TOPICS}
         except ValueError as error:
             raise SceneError(f'{scene.path.name}: monitor_config {scene.monitor_config}: '
                              f'{error}') from None
@@ -345,21 +346,9 @@ class RosBridge:
                 LATCHED_QOS if topic == 'region/polygon' else ANSWER_QOS, raw=True)
 
     def _node_subscriptions(self, namespace: str) -> Dict[str, int]:
-        """
-        Return the subscriptions the nodes make to the bridge's topics, by full name.
-
-        The stages' routes of the inputs, one a stage (``robot_description`` three times),
-        less those the estimator leaves out: ``robot_description`` when it reads
-        ``urdf_path``, ``base_pose`` with a fixed base.
-        """
-        counts = {topic: len(stages) for topic, stages in self._pipeline_routes.items()
-                  if topic not in OUTPUT_TOPICS}
-        if self._estimator_values['urdf_path']:
-            counts['robot_description'] -= 1
-        if self._estimator_values['fixed_base']:
-            counts.pop('base_pose', None)
-        return {resolve_topic(topic, namespace): count for topic, count in counts.items()
-                if count > 0}
+        """Return the subscriptions the nodes make to the bridge's topics, by full name."""
+        return {resolve_topic(topic, namespace): count
+                for topic, count in self._subscriptions.items()}
 
     def _nodes_failed(self) -> Optional[str]:
         process = self.nodes_process
