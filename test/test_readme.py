@@ -10,6 +10,7 @@ from balance_monitor.cli.main import build_parser, main
 from balance_monitor.params import parameter_docs
 from balance_monitor.params.specs import CONTACT_PARAMETERS, NODE_PARAMETERS
 from balance_monitor.params.topic_names import INPUT_TOPICS, OUTPUT_TOPICS
+from balance_monitor.pipeline.routes import in_process_topics
 from balance_monitor.robot.robots import robots_directory, TALOS_URDF
 import pytest
 
@@ -139,6 +140,26 @@ def test_the_topic_tables_list_every_topic_of_the_nodes():
     assert not missing
 
 
+def test_the_readme_marks_the_topics_monitor_hands_on_in_process():
+    rows = re.findall(r'^\| `([^`]+)` \|(.*)$', section(README, 'Topics'), re.MULTILINE)
+    marked = sorted(topic for topic, rest in rows if '¹' in rest)
+    assert marked == sorted(in_process_topics())
+    running = section(README, 'Running the nodes')
+    assert all(f'`{topic}`' in running for topic in in_process_topics())
+
+
+def test_the_readme_install_names_rosdep_and_every_keyless_dependency_with_its_floor():
+    running = section(README, 'Running the nodes')
+    assert 'rosdep install --from-paths src --ignore-src -y' in running
+    package = (REPOSITORY / 'package.xml').read_text(encoding='utf-8')
+    keyless = re.search(r'KEYLESS[^:]*:\s*([^>]*?)\s*-->', package, re.DOTALL).group(1).split()
+    setup = (REPOSITORY / 'setup.py').read_text(encoding='utf-8')
+    assert len(keyless) >= 4
+    for name in keyless:
+        floor = re.search(rf"'({re.escape(name)}>=[^']+)'", setup).group(1)
+        assert f"'{floor}'" in running, floor
+
+
 def sub_commands() -> list:
     parser = build_parser()
     action = next(action for action in parser._actions
@@ -153,6 +174,29 @@ def test_every_cli_sub_command_is_in_the_readme_command_table():
     missing = sorted(set(sub_commands()) - set(listed))
     assert not missing, f'not in the README command table: {missing}'
     assert len(listed) == len(set(listed))
+
+
+def test_every_option_in_the_readme_command_table_is_the_command_s():
+    parser = build_parser()
+    action = next(action for action in parser._actions
+                  if isinstance(action, argparse._SubParsersAction))
+    rows = re.findall(r'^\| `balance-monitor ([a-z-]+) ([^`]*)`', section(README, 'Command line'),
+                      re.MULTILINE)
+    assert rows
+    for command, usage in rows:
+        options = {option for sub_action in action.choices[command]._actions
+                   for option in sub_action.option_strings}
+        shown = re.findall(r'(?<![\w-])(--?[a-z][a-z-]*)', usage)
+        unknown = [option for option in shown if option not in options]
+        assert not unknown, (command, unknown)
+
+
+def test_the_simulation_page_lists_every_bundled_scene():
+    scenes = sorted(path.name for path in (REPOSITORY / 'config' / 'sim').glob('*.yaml')
+                    if 'monitor_config' in path.read_text(encoding='utf-8'))
+    table = section(DOCS / 'simulation.md', 'Scenes (`config/sim/`)')
+    listed = re.findall(r'^\| `([a-z_]+\.yaml)` \|', table, re.MULTILINE)
+    assert len(scenes) >= 4 and sorted(listed) == scenes
 
 
 def markdown_files() -> list:
