@@ -22,6 +22,7 @@ import xml.etree.ElementTree as ElementTree
 from balance_monitor.robot import robots
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
+from packaging.version import Version
 import pytest
 
 REPOSITORY = Path(__file__).resolve().parents[1]
@@ -206,6 +207,17 @@ def test_the_venv_pins_every_run_time_requirement_within_its_floor():
     for name, requirement in _install_requires().items():
         assert name in direct and constraints.get(name) == direct[name], name
         assert requirement.specifier.contains(direct[name]), f'{name}=={direct[name]}'
+
+
+def test_the_floors_are_the_stock_jazzy_versions_make_test_jazzy_runs():
+    # Each floor is what the second venv holds (to the floor's precision): test-jazzy is the
+    # floor test; a floor raised, or a Jazzy pin moved, without the other fails here.
+    jazzy = _pinned(REPOSITORY / '.ci' / 'requirements-jazzy.txt')
+    for name, requirement in _install_requires().items():
+        floor, = (Version(spec.version) for spec in requirement.specifier
+                  if spec.operator == '>=')
+        pinned = Version(jazzy[name])
+        assert pinned.release[:len(floor.release)] == floor.release, f'{name} {pinned}'
 
 
 @pytest.mark.parametrize('name', sorted(_install_requires()))
