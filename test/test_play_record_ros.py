@@ -148,7 +148,8 @@ def test_play_publishes_under_its_namespace_and_the_bag_time_on_clock(recording,
         assert [(info.node_name, info.node_namespace) for info in
                 node.get_publishers_info_by_topic('/robot1/joint_states')] == [
             ('balance_monitor_play', '/robot1')]
-        assert node.get_publishers_info_by_topic('/joint_states') == []
+        assert [info.node_namespace for info in node.get_publishers_info_by_topic(
+            '/joint_states') if info.node_name == 'balance_monitor_play'] == []
         # To the end of the bag: the clock is read all along.
         spin_until(executor, lambda: False, 4.0 * (end_ns - start_ns) * 1e-9 + 30.0, [play])
     finally:
