@@ -13,9 +13,8 @@ Arguments (``name:=value``):
   (the lowest latency); ``true`` runs ``contact_estimator``, ``chebyshev_solver`` and
   ``balance_region`` as three processes.
 
-No node name is given: each node keeps its own (the parameter file's sections and
-``/diagnostics`` use them), which in ``monitor`` is the only way, as a name would rename all
-three.
+No node name is given: each node keeps its own, which the parameter file's sections and
+``/diagnostics`` use (in ``monitor`` a name given to the process would prefix all three).
 """
 
 from launch import LaunchDescription
