@@ -32,8 +32,8 @@ setup(
     zip_safe=True,
     maintainer='balance_monitor maintainers',
     maintainer_email='balance-monitor@users.noreply.github.com',
-    description='Static balance of multi-contact humanoids: wrench cones, Chebyshev centre, '
-                'equilibrium polygon and margins.',
+    description='Monitor the static balance of a multi-contact humanoid: wrench cones, the '
+                'Chebyshev centre, the equilibrium polygon and the CoM margins.',
     license='Apache-2.0',
     extras_require={'test': ['pytest']},
     entry_points={
