@@ -68,3 +68,18 @@ def make_daqp_fail(monkeypatch, how):
         def setup(backend, problem):
             raise qp_backends.SetupFailure('daqp made to fail')
         monkeypatch.setattr(qp_backends.DaqpBackend, '_setup', setup)
+
+
+def count_highs(monkeypatch) -> tuple:
+    """Count the HiGHS backends made and the HiGHS instances they create, from now on."""
+    backends, instances = [], []
+    backend_init, silent_highs = qp_backends.HighsBackend.__init__, qp_backends._silent_highs
+
+    def counted_init(backend):
+        backends.append(backend)
+        backend_init(backend)
+
+    monkeypatch.setattr(qp_backends.HighsBackend, '__init__', counted_init)
+    monkeypatch.setattr(qp_backends, '_silent_highs',
+                        lambda: instances.append(silent_highs()) or instances[-1])
+    return backends, instances

@@ -9,6 +9,7 @@ The Talos robot stands on flat ground: the base at the height that puts the sole
 feet loaded through their ankle force-torque sensors.
 """
 
+import contextlib
 import time
 
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
@@ -186,21 +187,36 @@ class Harness:
                 messages.clear()
 
 
-def first_margin(process, timeout_s: float = 120.0) -> bool:
-    """Wait for a ``region/margin`` from anyone while ``process`` runs; whether one came."""
+@contextlib.contextmanager
+def private_node(name: str):
+    """Yield a node of a private context and its executor; shut both down after."""
     context = Context()
     rclpy.init(context=context)
-    node = Node('first_margin_probe', context=context)
+    node = Node(name, context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    received = []
-    node.create_subscription(Float64, 'region/margin', received.append, 10)
-    deadline = time.monotonic() + timeout_s
     try:
-        while not received and process.poll() is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        return bool(received)
+        yield node, executor
     finally:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def spin_until(executor, condition, timeout_s: float, processes=()) -> bool:
+    """Spin until ``condition()``; False at the deadline or when one of ``processes`` ended."""
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() >= deadline or any(process.poll() is not None
+                                               for process in processes):
+            return condition()
+        executor.spin_once(timeout_sec=0.05)
+    return True
+
+
+def first_margin(process, timeout_s: float = 120.0) -> bool:
+    """Wait for a ``region/margin`` from anyone while ``process`` runs; whether one came."""
+    with private_node('first_margin_probe') as (node, executor):
+        received = []
+        node.create_subscription(Float64, 'region/margin', received.append, 10)
+        return spin_until(executor, lambda: received, timeout_s, [process])

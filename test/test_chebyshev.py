@@ -14,7 +14,8 @@ from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.core.qp_backends import SOLVER_NAMES
 from balance_monitor.tools.bench import scene
-from helpers import make_daqp_fail, quaternion, RADIUS_STAGE_CYCLES_500_KG, random_contact_set
+from helpers import (count_highs, make_daqp_fail, quaternion, RADIUS_STAGE_CYCLES_500_KG,
+                     random_contact_set)
 import numpy as np
 from oracle import is_balanced, optimal_radius_n, radius_at_com_n
 import pytest
@@ -520,21 +521,6 @@ def test_a_set_the_pinned_daqp_cycled_on_has_its_optimal_radius():
         result.radius_n * (1.0 - 1e-6)
     assert 'computed with' not in ChebyshevSolver('highs').solve(contacts, 500.0, GRAVITY,
                                                                  reference).message
-
-
-def count_highs(monkeypatch) -> tuple:
-    """Count the HiGHS backends made and the HiGHS instances they create, from now on."""
-    backends, instances = [], []
-    backend_init, silent_highs = qp_backends.HighsBackend.__init__, qp_backends._silent_highs
-
-    def counted_init(backend):
-        backends.append(backend)
-        backend_init(backend)
-
-    monkeypatch.setattr(qp_backends.HighsBackend, '__init__', counted_init)
-    monkeypatch.setattr(qp_backends, '_silent_highs',
-                        lambda: instances.append(silent_highs()) or instances[-1])
-    return backends, instances
 
 
 @pytest.mark.parametrize('how', ['status', 'setup'])

@@ -2,7 +2,6 @@
 # Copyright 2026 The balance_monitor authors
 """play -> live nodes -> record, against the offline replay of the same recording."""
 
-import contextlib
 import json
 import os
 from pathlib import Path
@@ -29,6 +28,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from ros_harness import private_node, spin_until
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
@@ -174,40 +174,15 @@ def test_ctrl_c_while_record_looks_for_its_topics_ends_it_with_130(tmp_path):
     process = subprocess.Popen([str(BIN / 'balance-monitor'), 'record', str(tmp_path / 'out'),
                                 '--topics', 'nobody_publishes_this'], stderr=subprocess.PIPE,
                                text=True)
-    with graph_probe() as (node, executor):   # looking for its topic once its node is up
+    # Looking for its topic once its node is up.
+    with private_node('live_replay_probe') as (node, executor):
         assert spin_until(executor, lambda: ('balance_monitor_record', '/') in
-                          node.get_node_names_and_namespaces(), 60.0, process)
+                          node.get_node_names_and_namespaces(), 60.0, [process])
     process.send_signal(signal.SIGINT)
     # Within the 10 s its discovery would wait: an exit after that is a failure here.
     assert process.wait(timeout=8) == 130
     assert 'interrupted while looking for the topics: nothing written' in process.stderr.read()
     assert not (tmp_path / 'out').exists()
-
-
-@contextlib.contextmanager
-def graph_probe():
-    """Yield a node of a private context and its executor."""
-    context = Context()
-    rclpy.init(context=context)
-    node = Node('live_replay_probe', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
-        yield node, executor
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-
-
-def spin_until(executor, condition, timeout_s: float, process: subprocess.Popen) -> bool:
-    """Spin until ``condition()``; False at the deadline or when ``process`` ended."""
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() >= deadline or process.poll() is not None:
-            return condition()
-        executor.spin_once(timeout_sec=0.05)
-    return True
 
 
 def slow_bag(path: Path) -> Path:
@@ -228,10 +203,11 @@ def test_ctrl_c_or_sigterm_ends_play_at_once_with_what_it_sent(tmp_path, signal_
     process = subprocess.Popen([str(BIN / 'balance-monitor'), 'play',
                                 str(slow_bag(tmp_path / 'bag'))],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    with graph_probe() as (node, executor):   # the first message is out; the next in 10 s
+    # The first message is out; the next in 10 s.
+    with private_node('live_replay_probe') as (node, executor):
         received = []
         node.create_subscription(String, 'chatter', received.append, 10)
-        assert spin_until(executor, lambda: received, 60.0, process)
+        assert spin_until(executor, lambda: received, 60.0, [process])
     process.send_signal(signal_number)
     out, err = process.communicate(timeout=20)   # not the 25 s left of the bag
     assert (process.returncode, out, err) == (0, 'published 1 messages\n', '')
@@ -259,11 +235,11 @@ def test_a_stopped_demo_stops_its_nodes_with_130(tmp_path):
         [sys.executable, '-m', 'balance_monitor.tools.demo', '--out', str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
     # Stopped while it plays the recording (4 s): once its first joint state is out.
-    with graph_probe() as (node, executor):
+    with private_node('live_replay_probe') as (node, executor):
         played = []
         node.create_subscription(JointState, 'joint_states', played.append,
                                  qos_profile_sensor_data)
-        assert spin_until(executor, lambda: played, 120.0, process)
+        assert spin_until(executor, lambda: played, 120.0, [process])
     process.send_signal(signal.SIGTERM)
     out_text, err = process.communicate(timeout=60)
     assert process.returncode == 130, (out_text, err)

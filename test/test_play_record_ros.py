@@ -11,18 +11,14 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
-import time
 
 from balance_monitor.bag.recording import make_recording
 from balance_monitor.cli.main import build_parser, main
 from helpers import REPOSITORY
 import pytest
 from rcl_interfaces.srv import DescribeParameters, ListParameters
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from ros_harness import private_node, spin_until
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -49,26 +45,8 @@ def recording(tmp_path_factory) -> Path:
 @pytest.fixture
 def probe():
     """Return a node of a private context and its executor."""
-    context = Context()
-    rclpy.init(context=context)
-    node = Node('play_record_probe', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    yield node, executor
-    executor.shutdown()
-    node.destroy_node()
-    rclpy.try_shutdown(context=context)
-
-
-def spin_until(executor, condition, timeout_s: float, processes=()) -> bool:
-    """Spin until ``condition()``; False at the deadline or when one of ``processes`` ended."""
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() >= deadline or any(process.poll() is not None
-                                               for process in processes):
-            return condition()
-        executor.spin_once(timeout_sec=0.05)
-    return True
+    with private_node('play_record_probe') as node_and_executor:
+        yield node_and_executor
 
 
 def start(*arguments: str) -> subprocess.Popen:

@@ -11,7 +11,7 @@ from balance_monitor.core.margin import margin, signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.core.status import Status
 from balance_monitor.tools.bench import scene
-from helpers import quaternion, random_contact_set
+from helpers import count_highs, quaternion, random_contact_set
 import numpy as np
 from oracle import is_balanced, optimal_radius_n, turns_left_at_every_vertex
 import pytest
@@ -309,16 +309,7 @@ def test_the_fallback_backend_is_made_once_over_many_fallbacks(monkeypatch):
     frames = [scene(count, rng) for count in [4, 4, 2, 3, 1, 4, 2, 3] * 2]
     # Cold, as before: what a new HiGHS computer gives on each frame.
     expected = [PolygonComputer('highs').compute(contacts, 90.0, GRAVITY) for contacts in frames]
-    backends, instances = [], []
-    backend_init, silent_highs = qp_backends.HighsBackend.__init__, qp_backends._silent_highs
-
-    def counted_init(backend):
-        backends.append(backend)
-        backend_init(backend)
-
-    monkeypatch.setattr(qp_backends.HighsBackend, '__init__', counted_init)
-    monkeypatch.setattr(qp_backends, '_silent_highs',
-                        lambda: instances.append(silent_highs()) or instances[-1])
+    backends, instances = count_highs(monkeypatch)
     _make_daqp_return(monkeypatch, Status.FAILED)
     computer = PolygonComputer('daqp')
     assert (backends, instances) == ([], [])   # none before a fallback
