@@ -203,14 +203,17 @@ def test_ctrl_c_or_sigterm_ends_play_at_once_with_what_it_sent(tmp_path, signal_
     process = subprocess.Popen([str(BIN / 'balance-monitor'), 'play',
                                 str(slow_bag(tmp_path / 'bag'))],
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # The first message is out; the next in 10 s.
+    # A message is out; the next in 10 s. The play does not wait for subscribers, so on a
+    # loaded machine the probe may first hear the second message: the count follows from it.
     with private_node('live_replay_probe') as (node, executor):
         received = []
         node.create_subscription(String, 'chatter', received.append, 10)
         assert spin_until(executor, lambda: received, 60.0, [process])
     process.send_signal(signal_number)
-    out, err = process.communicate(timeout=20)   # not the 25 s left of the bag
-    assert (process.returncode, out, err) == (0, 'published 1 messages\n', '')
+    out, err = process.communicate(timeout=8)   # before the next message, 10 s apart
+    sent = int(received[-1].data) + 1
+    assert sent < 4   # the bag was not over when the signal came
+    assert (process.returncode, out, err) == (0, f'published {sent} messages\n', '')
 
 
 def test_a_stopped_play_raises_play_stopped_with_the_count(tmp_path):
