@@ -220,14 +220,26 @@ def test_a_stopped_play_raises_play_stopped_with_the_count(tmp_path):
     # A KeyboardInterrupt: a caller that does not handle it (the demo) stops, as at Ctrl-C,
     # instead of going on as if the bag had been played.
     bag = slow_bag(tmp_path / 'bag')
-    timer = threading.Timer(4.0, os.kill, (os.getpid(), signal.SIGINT))
-    timer.start()
+    received = []
+    done = threading.Event()
+
+    def interrupt_at_the_first_message_heard():
+        with private_node('live_replay_probe') as (node, executor):
+            node.create_subscription(String, 'chatter', received.append, 10)
+            spin_until(executor, lambda: received or done.is_set(), 60.0)
+        if received:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    listener = threading.Thread(target=interrupt_at_the_first_message_heard)
+    listener.start()
     try:
         with pytest.raises(PlayStopped) as stopped:
             play(bag)
     finally:
-        timer.cancel()
-    assert isinstance(stopped.value, KeyboardInterrupt) and stopped.value.sent == 1
+        done.set()
+        listener.join()
+    assert isinstance(stopped.value, KeyboardInterrupt)
+    assert stopped.value.sent == int(received[-1].data) + 1 < 4
 
 
 def test_a_stopped_demo_stops_its_nodes_with_130(tmp_path):
