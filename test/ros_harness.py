@@ -12,6 +12,8 @@ feet loaded through their ankle force-torque sensors.
 import contextlib
 import time
 
+from balance_monitor.core.margin import signed_distance_m
+from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.nodes.contact_estimator_node import BASE_POSE_CLASSES
 from balance_monitor.nodes.qos import LATCHED_QOS
 from balance_monitor.params.parameter_file import read_parameter_file
@@ -19,6 +21,7 @@ from balance_monitor.robot.robots import talos_urdf
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PolygonStamped, PoseArray, WrenchStamped
 from helpers import REPOSITORY
+from msg_conversions.contacts import contacts_from_cloud
 from nav_msgs.msg import Odometry
 import numpy as np
 import pinocchio as pin
@@ -179,6 +182,14 @@ class Harness:
         """Return the last message received on a topic (None if none)."""
         messages = self.received[topic]
         return messages[-1] if messages else None
+
+    def margin_of_last_com_m(self) -> float:
+        """Return the last com's margin [m] to the polygon of the last contacts, computed here."""
+        contacts, _ = contacts_from_cloud(self.last('contacts'))
+        mass_kg = sum(inertia.mass for inertia in self.model.inertias)
+        com = self.last('com').point
+        return signed_distance_m(PolygonComputer().compute(contacts, mass_kg, 9.81),
+                                 (com.x, com.y))
 
     def clear(self) -> None:
         """Forget what was received, but the latched polygon (it is the current state)."""

@@ -13,8 +13,6 @@ import threading
 import time
 
 from balance_monitor.cli.main import main
-from balance_monitor.core.margin import signed_distance_m
-from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.nodes.base import ros_arguments
 from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import ParameterFileError
@@ -23,7 +21,6 @@ from balance_monitor.robot.robots import talos_urdf
 from balance_monitor.tools.graph_wait import await_subscriptions, expected_subscriptions
 from balance_monitor.tools.latency_bench import _Feeder, format_latency
 from geometry_msgs.msg import PoseStamped
-from msg_conversions.contacts import contacts_from_cloud
 from nav_msgs.msg import Odometry
 import pytest
 import rclpy
@@ -60,12 +57,8 @@ def test_executables_publish_the_margin_of_the_core(layout):
                                                               STANDING_LOAD_N),
                              lambda: live.last('chebyshev/com_radius') is not None
                              and live.last('chebyshev/com_radius').data > 0.03)
-        contacts, _ = contacts_from_cloud(live.last('contacts'))
-        mass_kg = sum(inertia.mass for inertia in live.model.inertias)
-        polygon = PolygonComputer().compute(contacts, mass_kg, 9.81)
-        com = live.last('com').point
-        assert live.last('region/margin').data == pytest.approx(
-            signed_distance_m(polygon, (com.x, com.y)), abs=1e-6)
+        assert live.last('region/margin').data == pytest.approx(live.margin_of_last_com_m(),
+                                                                abs=1e-6)
     finally:
         live.close()
         for process in processes:

@@ -8,10 +8,7 @@ import subprocess
 import sys
 import time
 
-from balance_monitor.core.margin import signed_distance_m
-from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.nodes.monitor import NODE_CLASSES, node_renames
-from msg_conversions.contacts import contacts_from_cloud
 import pytest
 from ros_harness import Harness, TALOS_CONFIG, talos_parameters
 from test_nodes import stand
@@ -101,12 +98,8 @@ def test_monitor_without_its_estimator_hears_one_of_another_process():
         live.publish_description()
         assert live.spin_until(lambda: live.nodes[0].stage.estimator is not None)
         stand(live, topic='region/margin')
-        contacts, _ = contacts_from_cloud(live.last('contacts'))
-        mass_kg = sum(inertia.mass for inertia in live.model.inertias)
-        polygon = PolygonComputer().compute(contacts, mass_kg, 9.81)
-        com = live.last('com').point
-        assert live.last('region/margin').data == pytest.approx(
-            signed_distance_m(polygon, (com.x, com.y)), abs=1e-6)
+        assert live.last('region/margin').data == pytest.approx(live.margin_of_last_com_m(),
+                                                                abs=1e-6)
     finally:
         live.close()
         stop(process)

@@ -5,10 +5,8 @@
 import json
 import os
 from pathlib import Path
-import runpy
 import subprocess
 import sys
-import types
 
 from ament_flake8.main import main_with_errors as flake8_main
 from ament_pep257.main import main as pep257_main
@@ -17,6 +15,7 @@ from balance_monitor.params.specs import (CONTACT_PARAMETERS, ESTIMATOR_PARAMETE
                                           REGION_PARAMETERS, SOLVER_PARAMETERS)
 from catkin_pkg.package import parse_package
 from helpers import REPOSITORY
+from launch_stubs import described
 import pytest
 from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 import yaml
@@ -133,36 +132,6 @@ def test_colcon_build_gives_the_install_tree_ros2_run_needs(tmp_path):
         launched(launch_file, share, {'separate_processes': 'yes'})
 
 
-class _Recorded:
-    """A stand-in for a launch class: keeps what it was built with."""
-
-    def __init__(self, *args, **kwargs):
-        self.args, self.kwargs = args, kwargs
-
-
-def _stub_launch_modules() -> dict:
-    """
-    Return stand-ins for the modules of launch and launch_ros, which PyPI does not have.
-
-    Each class the launch file uses records its arguments, for :func:`launched` to evaluate
-    as ``ros2 launch`` would. The names are Jazzy's; a class the file names that is not here
-    (a typo, or one of another distribution) fails the import.
-    """
-    classes = {name: type(name, (_Recorded,), {}) for name in (
-        'LaunchDescription', 'DeclareLaunchArgument', 'IfCondition', 'UnlessCondition',
-        'LaunchConfiguration', 'PathJoinSubstitution', 'Node', 'FindPackageShare')}
-    members = {'launch': ['LaunchDescription'], 'launch.actions': ['DeclareLaunchArgument'],
-               'launch.conditions': ['IfCondition', 'UnlessCondition'],
-               'launch.substitutions': ['LaunchConfiguration', 'PathJoinSubstitution'],
-               'launch_ros': [], 'launch_ros.actions': ['Node'],
-               'launch_ros.substitutions': ['FindPackageShare']}
-    modules = {}
-    for module_name, names in members.items():
-        module = modules[module_name] = types.ModuleType(module_name)
-        module.__dict__.update({name: classes[name] for name in names})
-    return modules
-
-
 def launched(launch_file, share, arguments: dict) -> list:
     """
     Return ``(executable, namespace, parameter files)`` of each node a launch file starts.
@@ -170,26 +139,7 @@ def launched(launch_file, share, arguments: dict) -> list:
     :param share: what ``FindPackageShare('balance_monitor')`` finds.
     :param arguments: the ``name:=value`` given on the command line.
     """
-    stubs = _stub_launch_modules()
-    saved = {name: sys.modules.get(name) for name in stubs}
-    sys.modules.update(stubs)
-    try:
-        description = runpy.run_path(str(launch_file))['generate_launch_description']()
-    finally:
-        for name, module in saved.items():
-            if module is None:
-                sys.modules.pop(name)
-            else:
-                sys.modules[name] = module
-    entities = description.args[0]
-    declared = {entity.args[0]: entity.kwargs for entity in entities
-                if type(entity).__name__ == 'DeclareLaunchArgument'}
-    assert set(arguments) <= set(declared), 'undeclared arguments'
-    values = {name: arguments.get(name, declaration.get('default_value'))
-              for name, declaration in declared.items()}
-    for name, declaration in declared.items():
-        choices = declaration.get('choices')
-        assert choices is None or values[name] in choices, f'{name}: {values[name]}'
+    entities, values = described(launch_file, arguments)
 
     def evaluated(value) -> str:
         kind = type(value).__name__

@@ -4,13 +4,11 @@
 
 import os
 from pathlib import Path
-import runpy
 import signal
 import subprocess
 import sys
 import threading
 import time
-import types
 
 from balance_monitor.cli.main import main
 from balance_monitor.sim import load_scene
@@ -19,6 +17,7 @@ from balance_monitor.sim.run import SimulationRun
 from balance_monitor.tools import sim_bridge
 from balance_monitor.tools.graph_wait import expected_subscriptions
 from balance_monitor.tools.sim_bridge import _Answers, BridgeError, node_arguments, RosBridge
+from launch_stubs import described, launch_file_globals
 from msg_conversions.factory import RclpyFactory
 from msg_conversions.serialized import read_float64
 import numpy as np
@@ -77,70 +76,13 @@ def test_a_frame_is_answered_by_its_com_then_a_margin_or_an_empty_region():
     assert free.by_stamp[6]['region/commanded_margin'] == 0.01 and 8 not in free.by_stamp
 
 
-class _Recorded:
-    """A stand-in for a launch class: keeps what it was built with."""
-
-    def __init__(self, *args, **kwargs):
-        self.args, self.kwargs = args, kwargs
-
-
-class _LaunchConfiguration(_Recorded):
-    def perform(self, context) -> str:
-        return context[self.args[0]]
-
-
-class _FindPackageShare(_Recorded):
-    def perform(self, context) -> str:
-        assert self.args == ('balance_monitor',)
-        return context['__share__']
-
-
-def _launch_modules() -> dict:
-    """Return stand-ins for launch and launch_ros (not on PyPI), Jazzy's names only."""
-    classes = {name: type(name, (_Recorded,), {}) for name in (
-        'LaunchDescription', 'DeclareLaunchArgument', 'OpaqueFunction', 'Shutdown', 'Node')}
-    classes['LaunchConfiguration'] = _LaunchConfiguration
-    classes['FindPackageShare'] = _FindPackageShare
-    members = {'launch': ['LaunchDescription'],
-               'launch.actions': ['DeclareLaunchArgument', 'OpaqueFunction', 'Shutdown'],
-               'launch.substitutions': ['LaunchConfiguration'], 'launch_ros': [],
-               'launch_ros.actions': ['Node'], 'launch_ros.substitutions': ['FindPackageShare']}
-    modules = {}
-    for module_name, names in members.items():
-        module = modules[module_name] = types.ModuleType(module_name)
-        module.__dict__.update({name: classes[name] for name in names})
-    return modules
-
-
-def _launch_file() -> dict:
-    """Return the launch file's globals, its imports of launch and launch_ros stand-ins."""
-    stubs = _launch_modules()
-    saved = {name: sys.modules.get(name) for name in stubs}
-    sys.modules.update(stubs)
-    try:
-        return runpy.run_path(str(LAUNCH_FILE))
-    finally:
-        for name, module in saved.items():
-            if module is None:
-                sys.modules.pop(name)
-            else:
-                sys.modules[name] = module
-
-
 def launched(share, arguments: dict) -> list:
     """
     Return ``(executable, namespace, arguments, parameters, on_exit)`` of each node started.
 
     The launch file is evaluated as ``ros2 launch`` would, with ``name:=value`` arguments.
     """
-    entities = _launch_file()['generate_launch_description']().args[0]
-    declared = {entity.args[0]: entity.kwargs for entity in entities
-                if type(entity).__name__ == 'DeclareLaunchArgument'}
-    assert set(arguments) <= set(declared), 'undeclared arguments'
-    context = {name: arguments.get(name, declaration['default_value'])
-               for name, declaration in declared.items()}
-    for name, declaration in declared.items():
-        assert declaration.get('choices') is None or context[name] in declaration['choices']
+    entities, context = described(LAUNCH_FILE, arguments)
     context['__share__'] = str(share)
     started = []
     for entity in entities:
@@ -189,7 +131,7 @@ def test_the_launch_file_starts_the_simulation_and_the_monitor_on_its_parameter_
 
 
 def test_the_launch_file_finds_the_parameter_file_of_every_scene_as_the_simulation_does():
-    monitor_config = _launch_file()['monitor_config']
+    monitor_config = launch_file_globals(LAUNCH_FILE)['monitor_config']
     scenes = [path for path in sorted(SCENES.glob('*.yaml'))
               if 'monitor_config:' in path.read_text()]
     assert len(scenes) >= 4
