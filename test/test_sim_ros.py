@@ -23,10 +23,7 @@ from msg_conversions.serialized import read_float64
 import numpy as np
 import pytest
 from rcl_interfaces.srv import ListParameters
-import rclpy
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
+from ros_harness import private_node
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
 
@@ -145,14 +142,19 @@ def _run(scene, consumer, duration_s: float, realtime: bool = False):
     return SimulationRun(scene, consumer, duration_s=duration_s, realtime=realtime).run()
 
 
+def _agreeing(live, offline) -> np.ndarray:
+    """Assert that the margins of the frames both traces have agree; return those frames."""
+    both = ~np.isnan(live.margin_m) & ~np.isnan(offline.margin_m)
+    difference = np.abs(live.margin_m[both] - offline.margin_m[both])
+    assert difference.max() <= AGREEMENT_M, (
+        f'largest difference {difference.max() * 1e3:.3f} mm at t = '
+        f'{live.times_s[both][np.argmax(difference)]:.3f} s')
+    return both
+
+
 def _list_parameters_while(running: threading.Event, answered: list) -> None:
     """Ask the bridge's node for its parameters while it runs (as ``ros2 param list``)."""
-    context = Context()
-    rclpy.init(context=context)
-    node = Node('test_sim_param_client', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    try:
+    with private_node('test_sim_param_client') as (node, executor):
         client = node.create_client(ListParameters,
                                     f'/{sim_bridge.NODE_NAME}/list_parameters')
         deadline = time.monotonic() + 120.0
@@ -166,10 +168,6 @@ def _list_parameters_while(running: threading.Event, answered: list) -> None:
                 executor.spin_once(timeout_sec=0.1)
             if future.done():
                 answered.extend(future.result().result.names)
-    finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
 
 
 @pytest.mark.ros
@@ -197,15 +195,11 @@ def test_live_nodes_and_the_offline_stages_give_the_same_margins():
     assert frames == round(duration_s / 0.002) and len(live) == len(offline_trace) == frames
     live_stamps = np.round(live.times_s * 1e9).astype(np.int64)
     assert np.array_equal(live_stamps, np.round(offline_trace.times_s * 1e9).astype(np.int64))
-    live_margin, offline_margin = live.margin_m, offline_trace.margin_m
-    both = ~np.isnan(live_margin) & ~np.isnan(offline_margin)
+    offline_margin = offline_trace.margin_m
+    both = _agreeing(live, offline_trace)
     # Lock-step: the nodes answered every frame the offline stages did (the first may go
     # unanswered while they wait for their first inputs).
     assert both.sum() >= np.sum(~np.isnan(offline_margin)) - 5 and both.sum() > 0.9 * frames
-    difference = np.abs(live_margin[both] - offline_margin[both])
-    assert difference.max() <= AGREEMENT_M, (
-        f'largest difference {difference.max() * 1e3:.3f} mm at t = '
-        f'{live.times_s[both][np.argmax(difference)]:.3f} s')
     # The margins move by many times the tolerance (the CoM goes toward the wall): agreeing
     # frame by frame is not trivial.
     assert np.ptp(offline_margin[both]) > 5 * AGREEMENT_M
@@ -232,10 +226,8 @@ def test_a_tracking_scene_follows_the_com_target_the_nodes_publish_as_offline():
     assert np.array_equal(~np.isnan(live_result.target_m[:, 0]), given)
     assert np.abs(live_result.target_m[given] - offline_result.target_m[given]).max() < 1e-9
     assert np.abs(live_result.measured_com_m - offline_result.measured_com_m).max() < 1e-9
-    both = ~np.isnan(bridge.trace.margin_m) & ~np.isnan(offline.trace.margin_m)
+    both = _agreeing(bridge.trace, offline.trace)
     assert both.sum() >= np.sum(~np.isnan(offline.trace.margin_m)) - 5
-    assert np.abs(bridge.trace.margin_m[both] - offline.trace.margin_m[both]).max() \
-        <= AGREEMENT_M
 
 
 @pytest.mark.ros
@@ -263,8 +255,7 @@ def test_frames_the_estimators_max_rate_holds_back_are_not_awaited(tmp_path):
     live_margin = bridge.trace.margin_m
     assert bridge.resent <= 1   # the first frame, perhaps: no frame waited for in vain
     assert np.array_equal(np.isnan(live_margin[1:]), np.isnan(offline_margin[1:]))
-    both = ~np.isnan(live_margin) & ~np.isnan(offline_margin)
-    assert np.abs(live_margin[both] - offline_margin[both]).max() <= AGREEMENT_M
+    _agreeing(bridge.trace, offline.trace)
 
 
 @pytest.mark.ros
@@ -291,10 +282,8 @@ def test_the_three_node_executables_started_by_the_user_answer_in_lock_step_too(
         codes = [node.wait(timeout=30) for node in nodes]
     assert running == [True] * 3   # the user's nodes are left to the user
     assert codes == [0] * 3
-    live_margin, offline_margin = bridge.trace.margin_m, offline.trace.margin_m
-    both = ~np.isnan(live_margin) & ~np.isnan(offline_margin)
-    assert both.sum() >= np.sum(~np.isnan(offline_margin)) - 5
-    assert np.abs(live_margin[both] - offline_margin[both]).max() <= AGREEMENT_M
+    both = _agreeing(bridge.trace, offline.trace)
+    assert both.sum() >= np.sum(~np.isnan(offline.trace.margin_m)) - 5
 
 
 @pytest.mark.ros
@@ -308,13 +297,11 @@ def test_realtime_runs_at_the_wall_clock_and_places_the_margins_on_their_frames(
     result = _run(scene, bridge, duration_s, realtime=True)
     # Paced: no faster than the wall clock (from the first frame's answer on).
     assert result.wall_s >= duration_s - 0.01
-    live_margin, offline_margin = bridge.trace.margin_m, offline.trace.margin_m
-    assert len(live_margin) == len(offline_margin)
-    both = ~np.isnan(live_margin) & ~np.isnan(offline_margin)
+    assert len(bridge.trace.margin_m) == len(offline.trace.margin_m)
     # Not in lock-step a loaded machine's nodes may drop frames; those they answered are
     # placed on their own frames (through com's stamps), not on the frames published since.
+    both = _agreeing(bridge.trace, offline.trace)
     assert both.sum() > 0
-    assert np.abs(live_margin[both] - offline_margin[both]).max() <= AGREEMENT_M
     # A base pose dropped, the nodes' CoM of a frame is computed with the previous frame's
     # (the base moves ~0.06 mm a frame): the same CoM within a few frames' travel.
     assert np.nanmax(np.abs(bridge.trace.com_m - offline.trace.com_m)) < 1e-3
@@ -327,41 +314,34 @@ def test_nodes_that_never_answer_end_the_run_with_an_error(monkeypatch):
     # not wait for ever.
     scene = load_scene(SCENES / 'flat_tip.yaml')
     monkeypatch.setattr(sim_bridge, 'FIRST_ANSWER_TIMEOUT_S', 3.0)
-    context = Context()
-    rclpy.init(context=context)
-    silent = Node('silent_nodes', context=context)
     factory = RclpyFactory()
     types_by_topic = {'robot_description': 'std_msgs/msg/String',
                       'joint_states': 'sensor_msgs/msg/JointState',
                       'base_pose': 'geometry_msgs/msg/PoseStamped',
                       'com_commanded': 'geometry_msgs/msg/PointStamped'}
-    for topic, count in expected_subscriptions(scene.monitor_config, (), True).items():
-        message_type = factory.message_class(types_by_topic.get(
-            topic.lstrip('/'), 'geometry_msgs/msg/WrenchStamped'))
-        for _ in range(count):
-            silent.create_subscription(message_type, topic, lambda message: None, 10)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(silent)
-    spinning = threading.Event()
-    spinning.set()
+    with private_node('silent_nodes') as (silent, executor):
+        for topic, count in expected_subscriptions(scene.monitor_config, (), True).items():
+            message_type = factory.message_class(types_by_topic.get(
+                topic.lstrip('/'), 'geometry_msgs/msg/WrenchStamped'))
+            for _ in range(count):
+                silent.create_subscription(message_type, topic, lambda message: None, 10)
+        spinning = threading.Event()
+        spinning.set()
 
-    def spin():
-        while spinning.is_set():
-            executor.spin_once(timeout_sec=0.05)
-    spinner = threading.Thread(target=spin)
-    spinner.start()
-    try:
-        bridge = RosBridge(scene, start_nodes=False)
-        with pytest.raises(BridgeError, match=r'did not answer the frame of t = 0\.002 s '
-                                              r'within 3 s'):
-            _run(scene, bridge, 1.0)
-        assert bridge.resent >= 2   # the frame was published again meanwhile
-    finally:
-        spinning.clear()
-        spinner.join()
-        executor.shutdown()
-        silent.destroy_node()
-        rclpy.try_shutdown(context=context)
+        def spin():
+            while spinning.is_set():
+                executor.spin_once(timeout_sec=0.05)
+        spinner = threading.Thread(target=spin)
+        spinner.start()
+        try:
+            bridge = RosBridge(scene, start_nodes=False)
+            with pytest.raises(BridgeError, match=r'did not answer the frame of t = 0\.002 s '
+                                                  r'within 3 s'):
+                _run(scene, bridge, 1.0)
+            assert bridge.resent >= 2   # the frame was published again meanwhile
+        finally:
+            spinning.clear()
+            spinner.join()
 
 
 def _bag_margins(bag) -> dict:
