@@ -378,12 +378,18 @@ def test_sim_ros_in_a_namespace_writes_the_margins_the_offline_run_does(tmp_path
 
 
 @pytest.mark.slow
-def test_sim_ros_args_rcl_rejects_exit_2(capsys):
-    # Before any simulation: the scene is read, then rcl refuses the arguments.
+@pytest.mark.parametrize('ros_args, reason', [
+    (['--params-file', '/nonexistent.yaml'], "--ros-args: Couldn't parse params file: "
+                                             "'--params-file /nonexistent.yaml'"),
+    (['--bogus'], "unknown ROS arguments: ['--bogus']"),
+    (['-p', 'use_sim_time:=maybe'], "--ros-args: Trying to set parameter 'use_sim_time' to "
+                                    "'maybe' of type 'STRING', expecting type 'BOOL'")])
+def test_sim_ros_args_rcl_rejects_exit_2(capsys, ros_args, reason):
+    # Before any simulation: the scene is read, then rcl or the node refuses the arguments.
     assert main(['sim', str(SCENES / 'flat_tip.yaml'), '--duration', '0.1', '--ros',
-                 '--ros-args', '--params-file', '/nonexistent.yaml']) == 2
+                 '--ros-args', *ros_args]) == 2
     error = capsys.readouterr().err
-    assert error.startswith('balance-monitor sim: ') and 'nonexistent.yaml' in error
+    assert error.startswith(f'balance-monitor sim: {reason}')
     assert len(error.strip().splitlines()) == 1
 
 

@@ -16,24 +16,21 @@ Each takes a ``--ros-args`` command line (namespace, remappings, parameters such
 
 import contextlib
 from pathlib import Path
-import re
 import time
 from typing import Dict, Optional, Sequence
 
 from balance_monitor.bag.files import open_rosbag2, UnreadableRecording
 from balance_monitor.core.errors import BalanceMonitorError
+from balance_monitor.nodes.base import init_own_context, own_node
 from balance_monitor.nodes.qos import sensor_data_qos
 from balance_monitor.nodes.stop_signals import stop_requests
 from balance_monitor.params.topic_names import is_topic_name
 from msg_conversions.factory import RclpyFactory
 import rclpy
 from rclpy.context import Context
-from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import QosDurability, QosReliability
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
@@ -99,37 +96,6 @@ def _stop_requests(own_context: bool):
     In a caller's context the signals are the caller's: nothing is ever requested here.
     """
     return stop_requests() if own_context else contextlib.nullcontext(lambda: False)
-
-
-def _init(context: Context, args: Optional[Sequence[str]]) -> None:
-    """
-    Initialise a tool's own context with its ``--ros-args``, leaving the signals to it.
-
-    :raises BagToolError: arguments rcl cannot take (an unknown ROS argument, a malformed
-        remapping or parameter, an unreadable parameter file).
-    """
-    try:
-        rclpy.init(args=list(args or ()), context=context,
-                   signal_handler_options=SignalHandlerOptions.NO)
-    except _rclpy.UnknownROSArgsError as error:
-        raise BagToolError(f'unknown ROS arguments: {error}') from None
-    except _rclpy.RCLError as error:
-        text = ' '.join(str(error).split())
-        text = re.sub(r'(, at /\S+:\d+)+', '', text).removeprefix('failed to initialize rcl: ')
-        raise BagToolError(f'--ros-args: {text}') from None
-
-
-def _node(name: str, context: Context) -> Node:
-    """
-    Return a tool's node.
-
-    :raises BagToolError: a parameter of the ROS arguments the node cannot take
-        (``use_sim_time:=maybe``).
-    """
-    try:
-        return Node(name, context=context)
-    except (ParameterException, NameValidationException, _rclpy.RCLError) as error:
-        raise BagToolError(f'--ros-args: {error}') from None
 
 
 def _played_name(topic: str) -> str:
@@ -246,7 +212,8 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
     :param args: the command line rclpy is initialised with (``--ros-args ...``), when
         ``context`` is None; None: no ROS arguments.
     :raises BagToolError: unreadable bag, a topic it lacks, a message type rclpy does not
-        know, or ROS arguments rcl cannot take.
+        know.
+    :raises RosArgumentsError: ROS arguments rcl or the node cannot take.
     :raises PlayStopped: SIGINT or SIGTERM before the end.
     """
     if not rate > 0.0:
@@ -260,10 +227,10 @@ def play(bag: Path, rate: float = 1.0, loop: bool = False,
     sent = 0
     with _stop_requests(own_context) as stop_requested:
         if own_context:
-            _init(context, args)
+            init_own_context(context, args or ())
         node = executor = None
         try:
-            node = _node('balance_monitor_play', context)
+            node = own_node('balance_monitor_play', context)
             # Not the EventsExecutor: it enables faulthandler in the caller's process, which
             # fails where standard error is no file (pytest's capture); the pacer's spins are
             # few (about 20 a second).
@@ -353,8 +320,8 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     :return: messages written per topic (full names); None when stopped while the topics
         were still being looked for (nothing is written then).
     :raises BagToolError: no topic, a name that is not a topic's, output exists, a topic
-        never appeared within 10 s, its type is not installed here, or ROS arguments rcl
-        cannot take.
+        never appeared within 10 s, or its type is not installed here.
+    :raises RosArgumentsError: ROS arguments rcl or the node cannot take.
     """
     _check_topic_names(topics)
     out = Path(out)
@@ -366,10 +333,10 @@ def record(out: Path, topics: Sequence[str], duration_s: Optional[float] = None,
     counts = None
     with _stop_requests(own_context) as stop_requested:
         if own_context:
-            _init(context, args)
+            init_own_context(context, args or ())
         node = executor = None
         try:
-            node = _node('balance_monitor_record', context)
+            node = own_node('balance_monitor_record', context)
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(node)
             names = list(dict.fromkeys(node.resolve_topic_name(topic) for topic in topics))

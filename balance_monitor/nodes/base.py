@@ -24,7 +24,7 @@ import time
 import traceback
 from typing import Any, Callable, Dict, Iterable, List, NamedTuple, Optional, Sequence, Tuple
 
-from balance_monitor.core.errors import InputError
+from balance_monitor.core.errors import BalanceMonitorError, InputError
 from balance_monitor.nodes.local_bus import LocalBus
 from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
 from balance_monitor.nodes.stop_signals import stop_requests
@@ -41,10 +41,11 @@ from msg_conversions.factory import RclpyFactory
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 import rclpy
+from rclpy.context import Context
 from rclpy.event_handler import (PublisherEventCallbacks, QoSPublisherMatchedInfo,
                                  QoSRequestedIncompatibleQoSInfo, SubscriptionEventCallbacks)
-from rclpy.exceptions import (InvalidParameterTypeException, ParameterException,
-                              ParameterUninitializedException)
+from rclpy.exceptions import (InvalidParameterTypeException, NameValidationException,
+                              ParameterException, ParameterUninitializedException)
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -402,6 +403,40 @@ def rcl_reason(error: Exception) -> str:
     text = ' '.join(str(error).split())
     text = re.sub(r'(, at /\S+:\d+)+', '', text)
     return text.removeprefix('failed to initialize rcl: ').strip()
+
+
+class RosArgumentsError(BalanceMonitorError, ValueError):
+    """ROS arguments that rcl, or a node, cannot take; the message is one line."""
+
+
+def init_own_context(context: Context, args: Sequence[str]) -> None:
+    """
+    Initialise a tool's own context with its command line, leaving SIGINT and SIGTERM to it.
+
+    :param args: the command line rclpy takes (``--ros-args ...``, a program name first or not).
+    :raises RosArgumentsError: an unknown ROS argument, a malformed remapping or parameter, an
+        unreadable parameter file.
+    """
+    try:
+        rclpy.init(args=list(args), context=context,
+                   signal_handler_options=SignalHandlerOptions.NO)
+    except _rclpy.UnknownROSArgsError as error:
+        raise RosArgumentsError(f'unknown ROS arguments: {error}') from None
+    except RCLError as error:
+        raise RosArgumentsError(f'--ros-args: {rcl_reason(error)}') from None
+
+
+def own_node(name: str, context: Context) -> Node:
+    """
+    Return a tool's node in its own context.
+
+    :raises RosArgumentsError: a parameter or name of the ROS arguments the node cannot take
+        (``use_sim_time:=maybe``).
+    """
+    try:
+        return Node(name, context=context)
+    except (ParameterException, NameValidationException, RCLError) as error:
+        raise RosArgumentsError(f'--ros-args: {error}') from None
 
 
 class RosArguments(NamedTuple):

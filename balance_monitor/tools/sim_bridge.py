@@ -44,7 +44,7 @@ from typing import Callable, Deque, Dict, List, Optional, Sequence
 
 from balance_monitor.core.polygon import EquilibriumPolygon
 from balance_monitor.core.status import Status
-from balance_monitor.nodes.base import rcl_reason, RCLError, shutdown_watchdog
+from balance_monitor.nodes.base import init_own_context, own_node, shutdown_watchdog
 from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
 from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import ESTIMATOR_PARAMETERS, REGION_PARAMETERS, stage_values
@@ -70,7 +70,6 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import PointCloud2
 from std_msgs.msg import Float64, String
 
@@ -277,18 +276,14 @@ class RosBridge:
         """
         Join DDS, start the nodes (or wait for them), publish ``robot_description``.
 
-        :raises ValueError: ROS arguments rcl does not take (the message says which).
+        :raises RosArgumentsError: ROS arguments rcl or the node cannot take.
         :raises BridgeError: the nodes did not come up.
         """
         self._defer_signals()
-        self.context = Context()
-        try:
-            rclpy.init(args=['balance-monitor', *self.ros_args], context=self.context,
-                       signal_handler_options=SignalHandlerOptions.NO)
-        except RCLError as error:
-            self.context = None
-            raise ValueError(f'--ros-args: {rcl_reason(error)}') from None
-        self.node = Node(NODE_NAME, context=self.context)
+        context = Context()
+        init_own_context(context, ['balance-monitor', *self.ros_args])
+        self.context = context
+        self.node = own_node(NODE_NAME, self.context)
         self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
         if not self._mass_kg:   # the nodes take it from robot_description, and so does this
