@@ -21,6 +21,14 @@ import sys
 PACKAGE = 'example-robot-data'
 WHEEL_ROBOTS = 'cmeel.prefix/share/example-robot-data/robots'
 TALOS_URDF = 'talos_data/robots/talos_reduced.urdf'
+# The Talos driver's force-torque topics and the frames of their wrenches: the ankles' and the
+# wrist sensors' links.
+TALOS_SENSOR_FRAMES = {
+    'left_ankle_ft': 'leg_left_6_link',
+    'right_ankle_ft': 'leg_right_6_link',
+    'left_wrist_ft': 'wrist_left_ft_link',
+    'right_wrist_ft': 'wrist_right_ft_link',
+}
 
 
 class RobotModelsNotFoundError(ValueError):

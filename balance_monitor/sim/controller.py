@@ -43,7 +43,8 @@ from balance_monitor.core.equilibrium import build_equilibrium, equilibrium_matr
 from balance_monitor.core.qp_backends import (DaqpBackend, EVERYTHING, HESSIAN, INFINITY, MATRIX,
                                               QpProblem)
 from balance_monitor.core.status import Status
-from balance_monitor.sim.robot import ContactGeometry, PinocchioRobot
+from balance_monitor.robot.candidates import ContactCandidate
+from balance_monitor.sim.robot import PinocchioRobot
 import numpy as np
 import pinocchio as pin
 
@@ -91,7 +92,7 @@ class ContactTask:
     normal_only: bool = False
     preload_n: float = 0.0
     cost: float = 1.0
-    geometry: Optional[ContactGeometry] = None
+    geometry: Optional[ContactCandidate] = None
     tangent_cost: float = TANGENT_COST
     min_normal_n: float = 0.0
 

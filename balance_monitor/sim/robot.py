@@ -25,7 +25,8 @@ import math
 import re
 from typing import Dict, List, Sequence, Tuple
 
-from balance_monitor.robot.robots import robots_directory, TALOS_URDF
+from balance_monitor.robot.candidates import ContactCandidate
+from balance_monitor.robot.contact_estimator import rotation_from_rpy
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -53,40 +54,6 @@ CONTACT_SOLREF = (0.005, 1.0)
 CONTACT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 
 
-def talos_urdf_path():
-    """Return the path of example-robot-data's ``talos_reduced.urdf``."""
-    return robots_directory() / TALOS_URDF
-
-
-@dataclass(frozen=True)
-class ContactGeometry:
-    """
-    One contact candidate of the monitor's configuration, as the simulator builds it.
-
-    :ivar name: candidate name (``left_foot``).
-    :ivar frame: URDF frame the contact is attached to.
-    :ivar offset_xyz_m: the contact frame's origin in ``frame`` [m].
-    :ivar offset_rpy_rad: the contact frame's orientation in ``frame`` (roll pitch yaw) [rad].
-    :ivar half_length_m: half size along the contact frame's x [m].
-    :ivar half_width_m: half size along the contact frame's y [m].
-    :ivar friction: the monitor's friction coefficient (pyramid) for this contact.
-    :ivar max_normal_force_n: the monitor's ceiling of its normal force [N].
-    :ivar wrench_topic: the force-torque sensor topic ('' for none).
-    :ivar sensor_frame: URDF frame the sensor's wrench is expressed in.
-    """
-
-    name: str
-    frame: str
-    offset_xyz_m: Tuple[float, float, float]
-    offset_rpy_rad: Tuple[float, float, float]
-    half_length_m: float
-    half_width_m: float
-    friction: float
-    max_normal_force_n: float = math.inf
-    wrench_topic: str = ''
-    sensor_frame: str = ''
-
-
 @dataclass(frozen=True)
 class SurfaceGeometry:
     """
@@ -106,11 +73,6 @@ class SurfaceGeometry:
     rpy_rad: Tuple[float, float, float]
     size_m: Tuple[float, float, float]
     friction: float
-
-
-def rotation_rpy(rpy_rad) -> np.ndarray:
-    """Return R = Rz(yaw) Ry(pitch) Rx(roll) (URDF convention) of roll pitch yaw [rad]."""
-    return pin.rpy.rpyToMatrix(*[float(value) for value in rpy_rad])
 
 
 def quaternion_wxyz(rotation: np.ndarray) -> np.ndarray:
@@ -141,7 +103,7 @@ def servo_gains(joint: str) -> Tuple[float, float]:
     return SERVO_GAINS[-1][1:]
 
 
-def build_mujoco_spec(urdf_xml: str, contacts: Sequence[ContactGeometry],
+def build_mujoco_spec(urdf_xml: str, contacts: Sequence[ContactCandidate],
                       surfaces: Sequence[SurfaceGeometry], timestep_s: float) -> mujoco.MjSpec:
     """
     Return the MuJoCo specification of the robot, its contact boxes and the environment.
@@ -186,7 +148,7 @@ def build_mujoco_spec(urdf_xml: str, contacts: Sequence[ContactGeometry],
         body = spec.body(contact.frame)
         if body is None:
             raise ValueError(f'contact {contact.name}: frame {contact.frame!r} is not a link')
-        rotation = rotation_rpy(contact.offset_rpy_rad)
+        rotation = rotation_from_rpy(contact.offset_rpy_rad)
         offset = np.asarray(contact.offset_xyz_m, dtype=float)
         geom = body.add_geom()
         geom.name = f'contact_{contact.name}'
@@ -208,7 +170,7 @@ def build_mujoco_spec(urdf_xml: str, contacts: Sequence[ContactGeometry],
             mujoco.mjtGeom.mjGEOM_BOX
         geom.size = list(surface.size_m)
         geom.pos = list(surface.position_m)
-        geom.quat = quaternion_wxyz(rotation_rpy(surface.rpy_rad))
+        geom.quat = quaternion_wxyz(rotation_from_rpy(surface.rpy_rad))
         geom.contype, geom.conaffinity, geom.condim = 0, 1, 3
         geom.priority = 1
         geom.friction = [surface.friction, 0.0, 0.0]
@@ -220,7 +182,7 @@ def build_mujoco_spec(urdf_xml: str, contacts: Sequence[ContactGeometry],
 
 def surface_frame(surface: SurfaceGeometry) -> Tuple[np.ndarray, np.ndarray]:
     """Return a surface's contact face: a point on it [m] and its rotation (z: the normal)."""
-    rotation = rotation_rpy(surface.rpy_rad)
+    rotation = rotation_from_rpy(surface.rpy_rad)
     point = np.asarray(surface.position_m, dtype=float)
     if surface.shape == 'box':
         point = point + rotation[:, 2] * surface.size_m[2]
@@ -238,7 +200,7 @@ class PinocchioRobot:
     :param contacts: the candidates; frame ``contact_<name>`` is added for each.
     """
 
-    def __init__(self, urdf_xml: str, contacts: Sequence[ContactGeometry]):
+    def __init__(self, urdf_xml: str, contacts: Sequence[ContactCandidate]):
         """Build the model and the contact frames."""
         self.model = pin.buildModelFromXML(urdf_xml, pin.JointModelFreeFlyer())
         for contact in contacts:
@@ -247,7 +209,7 @@ class PinocchioRobot:
                 raise ValueError(f'contact {contact.name}: frame {contact.frame!r} is not in '
                                  'the URDF')
             frame = self.model.frames[parent]
-            offset = pin.SE3(rotation_rpy(contact.offset_rpy_rad),
+            offset = pin.SE3(rotation_from_rpy(contact.offset_rpy_rad),
                              np.asarray(contact.offset_xyz_m, dtype=float))
             self.model.addFrame(pin.Frame(f'contact_{contact.name}', frame.parentJoint, parent,
                                           frame.placement * offset, pin.FrameType.OP_FRAME))

@@ -44,22 +44,19 @@ and ``preload`` is required; unknown keys are errors. A bad file raises :class:`
 a one-line message naming the file and the field.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 from pathlib import Path
 from typing import Dict, Optional, Tuple
 
-from balance_monitor.sim.robot import ContactGeometry, SurfaceGeometry
+from balance_monitor.params.parameter_file import read_parameter_file
+from balance_monitor.params.specs import ConfigError, contact_candidates
+from balance_monitor.robot.candidates import ContactCandidate
+from balance_monitor.robot.robots import TALOS_SENSOR_FRAMES
+from balance_monitor.sim.robot import SurfaceGeometry
 import numpy as np
 import yaml
 
-# The Talos driver's force-torque frames: the ankle's and the wrist sensor's links.
-TALOS_SENSOR_FRAMES = {
-    'left_ankle_ft': 'leg_left_6_link',
-    'right_ankle_ft': 'leg_right_6_link',
-    'left_wrist_ft': 'wrist_left_ft_link',
-    'right_wrist_ft': 'wrist_right_ft_link',
-}
 MAX_TIMESTEP_S = 0.001
 MAX_SPEED_MPS = 0.03
 # The monitor's pyramid at mu / sqrt(2) lies inside Coulomb's cone of mu: scenes must say so.
@@ -148,7 +145,7 @@ class Scene:
     settle_time_s: float
     monitor_config: Path
     surfaces: Tuple[SurfaceGeometry, ...]
-    contact_geometries: Tuple[ContactGeometry, ...]
+    contact_geometries: Tuple[ContactCandidate, ...]
     contacts: Tuple[ContactPlacement, ...]
     posture_rad: Dict[str, float]
     com_m: Tuple[float, float, float]
@@ -162,7 +159,7 @@ class Scene:
         """Return an environment geom by name."""
         return next(surface for surface in self.surfaces if surface.name == name)
 
-    def geometry(self, name: str) -> ContactGeometry:
+    def geometry(self, name: str) -> ContactCandidate:
         """Return a contact candidate by name."""
         return next(contact for contact in self.contact_geometries if contact.name == name)
 
@@ -212,45 +209,23 @@ class _Checker:
 
 
 def monitor_contacts(path: Path, check: _Checker,
-                     sensor_frames: Dict[str, str]) -> Tuple[ContactGeometry, ...]:
+                     sensor_frames: Dict[str, str]) -> Tuple[ContactCandidate, ...]:
     """
-    Return the contact candidates of a monitor parameter file.
+    Return the contact candidates of a monitor parameter file, as the contact estimator reads them.
 
-    :param path: the ROS 2 parameter file (``/**: ros__parameters: contacts: ...``).
+    :param path: the ROS 2 parameter file.
     :param check: reports errors against the scene's ``monitor_config`` field.
     :param sensor_frames: force-torque topic -> URDF frame, for candidates without a
         ``sensor_frame``.
     """
     try:
-        document = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as error:
-        check.fail('monitor_config', f'{path}: {str(error).splitlines()[0]}')
-    parameters = None
-    if isinstance(document, dict):
-        for node in document.values():
-            if isinstance(node, dict) and isinstance(node.get('ros__parameters'), dict):
-                parameters = node['ros__parameters']
-                break
-    contacts = (parameters or {}).get('contacts')
-    if not isinstance(contacts, dict) or not isinstance(contacts.get('names'), list):
-        check.fail('monitor_config', f'{path.name}: no contacts.names')
-    geometries = []
-    for name in contacts['names']:
-        entry = contacts.get(name)
-        if not isinstance(entry, dict) or 'frame' not in entry:
-            check.fail('monitor_config', f'{path.name}: contacts.{name}.frame missing')
-        topic = entry.get('wrench_topic', '')
-        geometries.append(ContactGeometry(
-            name=name, frame=entry['frame'],
-            offset_xyz_m=tuple(float(v) for v in entry.get('offset_xyz', (0.0, 0.0, 0.0))),
-            offset_rpy_rad=tuple(float(v) for v in entry.get('offset_rpy', (0.0, 0.0, 0.0))),
-            half_length_m=float(entry.get('half_length', 0.0)),
-            half_width_m=float(entry.get('half_width', 0.0)),
-            friction=float(entry.get('friction', 0.0)),
-            max_normal_force_n=float(entry.get('max_normal_force', math.inf)),
-            wrench_topic=topic,
-            sensor_frame=entry.get('sensor_frame', '') or sensor_frames.get(topic, '')))
-    return tuple(geometries)
+        candidates = contact_candidates(
+            read_parameter_file(path, 'contact_estimator').__getitem__)
+    except ConfigError as error:
+        check.fail('monitor_config', f'{path.name}: {error}')
+    return tuple(replace(candidate, sensor_frame=candidate.sensor_frame
+                         or sensor_frames.get(candidate.wrench_topic, ''))
+                 for candidate in candidates)
 
 
 def _surface(check: _Checker, index: int, entry) -> SurfaceGeometry:

@@ -56,7 +56,7 @@ from balance_monitor.params.specs import (ALWAYS, contact_candidates, declared_s
                                           ESTIMATOR_PARAMETERS, STAGE_NAMES, stage_values)
 from balance_monitor.robot.contact_estimator import ContactEstimator
 from balance_monitor.robot.robot_model import RobotModel, RobotModelError
-from balance_monitor.robot.robots import talos_urdf
+from balance_monitor.robot.robots import TALOS_SENSOR_FRAMES, talos_urdf
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from msg_conversions.common import Stamp
@@ -76,8 +76,8 @@ LAYOUTS = {'monitor': ['monitor'],
            'three_processes': ['contact_estimator', 'chebyshev_solver', 'balance_region'],
            'traffic_only': ['traffic_baseline']}
 STANDING_BASE_HEIGHT_M = 1.08305
-FEET = {'left_ankle_ft': 'leg_left_6_link', 'right_ankle_ft': 'leg_right_6_link'}
-HANDS = {'left_wrist_ft': 'wrist_left_ft_link', 'right_wrist_ft': 'wrist_right_ft_link'}
+FEET = {topic: TALOS_SENSOR_FRAMES[topic] for topic in ('left_ankle_ft', 'right_ankle_ft')}
+HANDS = {topic: TALOS_SENSOR_FRAMES[topic] for topic in ('left_wrist_ft', 'right_wrist_ft')}
 FOOT_LOAD_N = 443.0
 GRAVITY = 9.81
 SWING_JOINT = 'arm_left_1_joint'
