@@ -8,6 +8,7 @@ The monitor's verdicts are checked against the simulator's own ground truth: the
 module (MuJoCo is deterministic) and the assertions share the runs.
 """
 
+from dataclasses import replace
 import json
 import math
 from pathlib import Path
@@ -19,6 +20,10 @@ from balance_monitor.cli.main import main
 from balance_monitor.core.contact import Contact
 from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
+from balance_monitor.params.parameter_file import read_parameter_file
+from balance_monitor.params.specs import contact_candidates
+from balance_monitor.robot.robots import TALOS_SENSOR_FRAMES
+from balance_monitor.sim import load_scene
 from balance_monitor.sim.messages import FrameEncoder
 from balance_monitor.sim.simulation import SensorFrame, SensorWrench
 from balance_monitor.tools.simulate import simulate
@@ -260,6 +265,32 @@ def test_cli_bad_scene_exits_2_naming_the_field(tmp_path, capsys):
     assert error.startswith('balance-monitor sim: scene.yaml: motion.speed')
     assert error.count('\n') == 1
     assert not (tmp_path / 'bag').exists()
+
+
+def test_the_scene_reads_its_contacts_as_the_contact_estimator_does(tmp_path, capsys):
+    # The same parameters, defaults and checks: a contact the nodes would refuse, the scene
+    # refuses, naming the parameter; one without a friction gets the nodes' default.
+    talos = (REPOSITORY / 'config' / 'talos.yaml').read_text()
+    config = tmp_path / 'bad_talos.yaml'
+    config.write_text(talos.replace('half_length: 0.1', 'half_length: -0.1', 1))
+    path = _scene(tmp_path, lambda document: None)
+    path.write_text(path.read_text().replace(str(REPOSITORY / 'config' / 'talos.yaml'),
+                                             str(config)))
+    assert main(['sim', str(path), '-o', str(tmp_path / 'bag')]) == 2
+    assert capsys.readouterr().err == (
+        "balance-monitor sim: scene.yaml: monitor_config: bad_talos.yaml: parameter "
+        "'contacts.left_foot.half_length': -0.1 is outside [0.0, 2.0] m\n")
+    defaults = tmp_path / 'defaults_talos.yaml'   # left_foot's friction and ceiling left out
+    defaults.write_text(talos.replace('        friction: 0.7\n', '', 1).replace(
+        '        max_normal_force: 2000.0\n', '', 1))
+    path.write_text(path.read_text().replace(str(config), str(defaults)))
+    expected = contact_candidates(read_parameter_file(defaults, 'contact_estimator').__getitem__)
+    assert (expected[0].name, expected[0].friction, expected[0].max_normal_force_n) == (
+        'left_foot', 0.7, 2000.0)
+    # Only the force-torque sensors' frames added, from the scene's table.
+    assert load_scene(path).contact_geometries == tuple(
+        replace(candidate, sensor_frame=TALOS_SENSOR_FRAMES[candidate.wrench_topic])
+        for candidate in expected)
 
 
 def test_cli_robot_that_does_not_settle_exits_2_and_writes_no_bag(tmp_path, capsys):
