@@ -278,7 +278,7 @@ def test_the_scene_reads_its_contacts_as_the_contact_estimator_does(tmp_path, ca
                                              str(config)))
     assert main(['sim', str(path), '-o', str(tmp_path / 'bag')]) == 2
     assert capsys.readouterr().err == (
-        "balance-monitor sim: scene.yaml: monitor_config: bad_talos.yaml: parameter "
+        'balance-monitor sim: scene.yaml: monitor_config: bad_talos.yaml: parameter '
         "'contacts.left_foot.half_length': -0.1 is outside [0.0, 2.0] m\n")
     defaults = tmp_path / 'defaults_talos.yaml'   # left_foot's friction and ceiling left out
     defaults.write_text(talos.replace('        friction: 0.7\n', '', 1).replace(
