@@ -6,6 +6,7 @@ from balance_monitor.nodes.local_bus import LocalBus
 from balance_monitor.nodes.monitor import NODE_CLASSES
 from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import STAGE_NAMES
+from balance_monitor.params.topic_names import OUTPUT_TOPICS
 from balance_monitor.pipeline.estimator_stage import EstimatorStage
 from balance_monitor.pipeline.pipeline import Pipeline
 from balance_monitor.pipeline.routes import (configured_routes, in_process_topics, PUBLICATIONS,
@@ -38,6 +39,11 @@ def test_the_pipelines_routes_are_the_tables():
     assert by_topic == TALOS_ROUTES
     assert list(pipeline.routes) == list(by_topic)   # the table's order, the replay's
     assert pipeline.serialized_topics == {'joint_states', 'base_pose', *WRENCHES}
+
+
+def test_the_publications_are_the_interfaces_outputs():
+    # The topic-name rules (params) cannot import the table (pipeline): both list the outputs.
+    assert tuple(publication.topic for publication in PUBLICATIONS) == OUTPUT_TOPICS
 
 
 def test_each_wrench_route_feeds_its_contacts_force(monkeypatch):

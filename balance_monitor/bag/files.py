@@ -18,6 +18,8 @@ from typing import Iterator
 
 from balance_monitor.core.errors import BalanceMonitorError
 from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                QosTime)
 from rosbags.rosbag2 import ReaderError
 from rosbags.serde import SerdeError
 
@@ -26,6 +28,19 @@ CORRUPT = (ReaderError, AnyReaderError, SerdeError, struct.error, EOFError, KeyE
            IndexError, ValueError, AssertionError, OverflowError)
 # The files of rosbag2's storage plugins, which rosbags also opens without their folder.
 STORAGE_SUFFIXES = ('.mcap', '.db3')
+
+
+def offered_qos(latched: bool, depth: int = 10) -> Qos:
+    """
+    Return the QoS a bag records as its publisher's: reliable, keep last.
+
+    :param latched: transient local, depth 1 (``robot_description``, ``region/polygon``);
+        else volatile, ``depth`` deep.
+    """
+    zero = QosTime(0, 0)
+    return Qos(QosHistory.KEEP_LAST, 1 if latched else depth, QosReliability.RELIABLE,
+               QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+               zero, zero, QosLiveliness.AUTOMATIC, zero, False)
 
 
 class UnreadableRecording(BalanceMonitorError, ValueError):

@@ -22,7 +22,7 @@ from typing import Dict, Optional, Sequence
 from balance_monitor.bag.files import open_rosbag2, UnreadableRecording
 from balance_monitor.core.errors import BalanceMonitorError
 from balance_monitor.nodes.base import init_own_context, own_node
-from balance_monitor.nodes.qos import sensor_data_qos
+from balance_monitor.nodes.qos import CLOCK_QOS, sensor_data_qos
 from balance_monitor.nodes.stop_signals import stop_requests
 from balance_monitor.params.topic_names import is_topic_name
 from msg_conversions.factory import RclpyFactory
@@ -51,11 +51,6 @@ SERVICE_POLL_S = 0.05
 # them there; play publishes all others under its namespace (``-r __ns:=/robot1``: a bag's
 # /joint_states on /robot1/joint_states).
 ROOT_TOPICS = ('/clock', '/diagnostics', '/parameter_events', '/rosout', '/tf', '/tf_static')
-# /clock as ros2 bag play publishes it: the latest time only; a reliable publisher is heard by
-# best-effort (rclpy's and rclcpp's time sources) and reliable subscriptions alike.
-CLOCK_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST,
-                       reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.VOLATILE)
 
 
 class PlayStopped(KeyboardInterrupt):

@@ -23,7 +23,7 @@ import math
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
-from balance_monitor.bag.files import written_whole
+from balance_monitor.bag.files import offered_qos, written_whole
 from balance_monitor.core.contact import Contact
 from balance_monitor.core.equilibrium import build_equilibrium, least_norm_solution
 from balance_monitor.core.errors import BalanceMonitorError
@@ -40,8 +40,6 @@ from msg_conversions.common import header, pose, Stamp
 from msg_conversions.factory import RosbagsFactory
 import numpy as np
 import pinocchio as pin
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
@@ -431,13 +429,6 @@ TOPICS = {
 START_TIME_NS = 1_765_000_000 * 10**9
 
 
-def _qos(transient_local: bool):
-    zero = QosTime(0, 0)
-    return Qos(QosHistory.KEEP_LAST, 1 if transient_local else 10, QosReliability.RELIABLE,
-               QosDurability.TRANSIENT_LOCAL if transient_local else QosDurability.VOLATILE,
-               zero, zero, QosLiveliness.AUTOMATIC, zero, False)
-
-
 def write_recording(path: Path, scene: TalosScene, frames: Sequence[Frame], seed: int,
                     storage: str = 'mcap') -> None:
     """
@@ -458,7 +449,7 @@ def write_recording(path: Path, scene: TalosScene, frames: Sequence[Frame], seed
     with Writer(path, version=9, storage_plugin=plugin) as writer:
         connections = {topic: writer.add_connection(
             '/' + topic, msgtype, typestore=typestore,   # full names, as ros2 bag records
-            offered_qos_profiles=[_qos(topic == 'robot_description')])
+            offered_qos_profiles=[offered_qos(topic == 'robot_description')])
             for topic, msgtype in TOPICS.items()}
 
         def write(topic: str, time_ns: int, message) -> None:

@@ -20,8 +20,7 @@ import sys
 import time
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
-from balance_monitor.bag.files import CORRUPT
-from balance_monitor.bag.files import written_whole
+from balance_monitor.bag.files import CORRUPT, offered_qos, written_whole
 from balance_monitor.bag.replay_source import (corrupt_recording, ESTIMATOR, open_bag, ReplayError,
                                                run_estimator)
 from balance_monitor.core.margin import DEFAULT_THIN_MARGIN_M, Margin
@@ -38,8 +37,6 @@ from msg_conversions.factory import RosbagsFactory
 from msg_conversions.serialized import read_float64
 import numpy as np
 from rosbags.highlevel import AnyReader
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 from rosbags.typesys import get_typestore, Stores
 
@@ -160,13 +157,6 @@ class Timeline:
     solve_us: Series = field(default_factory=Series)
     contact_sets: List[tuple] = field(default_factory=list)
     snapshots: Dict[str, Snapshot] = field(default_factory=dict)
-
-
-def _qos(latched: bool) -> Qos:
-    zero = QosTime(0, 0)
-    return Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE,
-               QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
-               zero, zero, QosLiveliness.AUTOMATIC, zero, False)
 
 
 class _Progress:
@@ -357,7 +347,7 @@ class Replay:
             try:
                 outputs = {topic: writer.add_connection(
                     self._full_name(topic), msgtype, typestore=self.typestore,
-                    offered_qos_profiles=[_qos(topic == 'region/polygon')])
+                    offered_qos_profiles=[offered_qos(topic == 'region/polygon', depth=1)])
                     for topic, msgtype in OUTPUT_TYPES.items()}
                 self._loop(reader, connections, writer, outputs, progress)
             finally:

@@ -17,23 +17,14 @@ import contextlib
 from pathlib import Path
 from typing import Dict, Iterator, Sequence, Tuple
 
-from balance_monitor.bag.files import written_whole
+from balance_monitor.bag.files import offered_qos, written_whole
 from balance_monitor.bag.replay import OUTPUT_TYPES
-from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                QosTime)
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
 # Topics a late subscriber still gets (transient local, depth 1).
 LATCHED_TOPICS = ('robot_description', 'region/polygon', 'sim/fall')
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
-
-
-def _qos(latched: bool) -> Qos:
-    zero = QosTime(0, 0)
-    return Qos(QosHistory.KEEP_LAST, 1 if latched else 10, QosReliability.RELIABLE,
-               QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
-               zero, zero, QosLiveliness.AUTOMATIC, zero, False)
 
 
 def jazzy_typestore():
@@ -66,7 +57,7 @@ class SimBag:
         if known is None:
             connection = self.writer.add_connection(
                 full_name(topic), msgtype, typestore=self.typestore,
-                offered_qos_profiles=[_qos(topic in LATCHED_TOPICS)])
+                offered_qos_profiles=[offered_qos(topic in LATCHED_TOPICS)])
             known = self._connections[topic] = (connection, msgtype)
         elif known[1] != msgtype:
             raise ValueError(f'{topic}: written as {known[1]}, now given a {msgtype}')

@@ -17,7 +17,6 @@ import argparse
 import contextlib
 import faulthandler
 import functools
-import importlib
 import re
 import sys
 import time
@@ -95,12 +94,6 @@ def _type_reason(name: str, spec: ParameterSpec, text: str) -> str:
     if spec.kind == 'int' and "of type 'DOUBLE'" in text:
         return text + ' (ROS 2 converts no type: write integers without a decimal point)'
     return text
-
-
-def message_class(type_name: str):
-    """Return the rclpy class of a ROS type name: ``std_msgs/msg/String`` is String."""
-    package, _, name = type_name.partition('/msg/')
-    return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
 class BalanceNode(Node):
@@ -287,7 +280,7 @@ class BalanceNode(Node):
 
     def advertise_outputs(self) -> None:
         """Create the publishers of the stage's rows of :data:`routes.PUBLICATIONS`."""
-        self.advertise({publication.topic: (message_class(publication.message_type),
+        self.advertise({publication.topic: (self.factory.message_class(publication.message_type),
                                             LATCHED_QOS if publication.latched else OUTPUT_QOS)
                         for publication in PUBLICATIONS if publication.stage == self.stage_name})
 
@@ -302,7 +295,7 @@ class BalanceNode(Node):
             if route.stage != self.stage_name or not route.subscribed(self.value):
                 continue
             handler = getattr(self.stage, route.handler)
-            self.subscribe(message_class(route.message_type), route.topic, handler,
+            self.subscribe(self.factory.message_class(route.message_type), route.topic, handler,
                            *((route.contact,) if route.contact else ()),
                            qos=LATCHED_QOS if route.latched else None,
                            serialized=route.serialized)

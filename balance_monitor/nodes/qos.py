@@ -13,6 +13,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 OUTPUT_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
+# /clock as ros2 bag play publishes it: the latest time only; a reliable publisher is heard by
+# best-effort (rclpy's and rclcpp's time sources) and reliable subscriptions alike.
+CLOCK_QOS = OUTPUT_QOS
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          history=HistoryPolicy.KEEP_LAST,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)

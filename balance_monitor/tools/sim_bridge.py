@@ -45,7 +45,7 @@ from typing import Callable, Deque, Dict, List, Optional, Sequence
 from balance_monitor.core.polygon import EquilibriumPolygon
 from balance_monitor.core.status import Status
 from balance_monitor.nodes.base import init_own_context, own_node, shutdown_watchdog
-from balance_monitor.nodes.qos import LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
+from balance_monitor.nodes.qos import CLOCK_QOS, LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
 from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import ESTIMATOR_PARAMETERS, REGION_PARAMETERS, stage_values
 from balance_monitor.params.topic_names import OUTPUT_TOPICS, resolve_topic
@@ -95,8 +95,6 @@ STOP_TIMEOUT_S = 20.0
 QUIET_S = 0.5
 LAST_ANSWERS_S = 10.0
 PR_SET_PDEATHSIG = 1   # prctl(2)
-CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       history=HistoryPolicy.KEEP_LAST)
 ANSWER_QOS = QoSProfile(depth=ANSWER_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                         history=HistoryPolicy.KEEP_LAST)
 
