@@ -13,14 +13,14 @@ outputs are the same whichever way it runs.
 
 import copy
 import multiprocessing
-import os
 from pathlib import Path
-import signal
 import traceback
 from typing import Collection, Iterator, List, Mapping, NamedTuple, Optional, Tuple
 
 from balance_monitor.bag.files import CORRUPT, open_rosbag2, UnreadableRecording
 from balance_monitor.core.errors import BalanceMonitorError
+from balance_monitor.nodes.stop_signals import (start_with_stop_signals_blocked,
+                                                take_stop_signals_in_child, usable_cpus)
 from balance_monitor.pipeline.health import Health
 from balance_monitor.pipeline.pipeline import Pipeline, Rejection
 from msg_conversions.factory import RosbagsFactory
@@ -31,7 +31,6 @@ DIAGNOSTICS_PERIOD_NS = 10**9
 ESTIMATOR = 'contact_estimator'
 # Messages sent to the replay together: fewer, larger sends cost the two processes less.
 BATCH_SIZE = 128
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
 class ReplayError(BalanceMonitorError, ValueError):
@@ -146,11 +145,7 @@ def _produce(connection, replay_end, arguments: tuple) -> None:
         replay that is gone (killed) breaks the pipe and this process ends.
     """
     replay_end.close()
-    # Ctrl-C reaches the whole process group: the replay handles it and ends this process
-    # (SIGTERM, the default action: no traceback). Both were blocked until now.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
+    take_stop_signals_in_child()
     try:
         batch = []
         for item in estimated_inputs(*arguments):
@@ -177,13 +172,7 @@ def _from_process(arguments: tuple) -> Iterator[EstimatedInput]:
     receiving, sending = context.Pipe(duplex=False)
     process = context.Process(target=_produce, args=(sending, receiving, arguments),
                               daemon=True)
-    # The process starts with the signals blocked and takes them once its handlers are set:
-    # a Ctrl-C in between raised KeyboardInterrupt in it, with a traceback. Here they wait.
-    unblocked = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
-    try:
-        process.start()
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, unblocked)
+    start_with_stop_signals_blocked(process)
     sending.close()
     try:
         while True:
@@ -206,14 +195,6 @@ def _from_process(arguments: tuple) -> Iterator[EstimatedInput]:
         process.join()
 
 
-def _usable_cpus() -> int:
-    """Return the CPUs this process may run on (all of the machine's where that is unknown)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:   # not Linux
-        return os.cpu_count() or 1
-
-
 def run_estimator(bag: Path, topics: Mapping[int, str], parameters: dict,
                   forwarded: Collection[str], parallel: Optional[bool] = None,
                   window_ns: Optional[Tuple[int, int]] = None) -> Iterator[EstimatedInput]:
@@ -228,7 +209,7 @@ def run_estimator(bag: Path, topics: Mapping[int, str], parameters: dict,
     """
     arguments = (bag, dict(topics), parameters, frozenset(forwarded), window_ns)
     if parallel is None:
-        parallel = _usable_cpus() >= 2
+        parallel = usable_cpus() >= 2
     if parallel and 'fork' in multiprocessing.get_all_start_methods():
         return _from_process(arguments)
     return estimated_inputs(*arguments)

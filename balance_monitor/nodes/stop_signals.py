@@ -1,9 +1,17 @@
 # SPDX-License-Identifier: Apache-2.0
 # Copyright 2026 The balance_monitor authors
-"""SIGINT and SIGTERM as a request to stop, read between callbacks, or as an interrupt."""
+"""
+SIGINT and SIGTERM as a request to stop, read between callbacks, or as an interrupt.
+
+Also how the worker processes the package forks (the replay's estimator, the simulation's
+physics) take them, and the CPUs that decide whether to fork.
+"""
 
 import contextlib
+import os
 import signal
+
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
 
 
 @contextlib.contextmanager
@@ -49,3 +57,37 @@ def sigterm_as_interrupt():
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+def start_with_stop_signals_blocked(process) -> None:
+    """
+    Start a forked process with SIGINT and SIGTERM blocked; they wait until it takes them.
+
+    A Ctrl-C between the fork and the child's :func:`take_stop_signals_in_child` raised
+    KeyboardInterrupt in the child, with a traceback.
+    """
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+    try:
+        process.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+
+
+def take_stop_signals_in_child() -> None:
+    """
+    In a forked worker: ignore SIGINT, take SIGTERM's default action, then unblock both.
+
+    Ctrl-C reaches the whole process group: the parent handles it and ends the worker with
+    SIGTERM (its default action: no traceback).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
+
+
+def usable_cpus() -> int:
+    """Return the CPUs this process may run on (all of the machine's where that is unknown)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # not Linux
+        return os.cpu_count() or 1

@@ -16,12 +16,12 @@ waits for it only when the stages are that far behind, and the run is the same e
 from collections import deque
 from dataclasses import replace
 import multiprocessing
-import os
-import signal
 import time
 import traceback
 from typing import Optional
 
+from balance_monitor.nodes.stop_signals import (start_with_stop_signals_blocked,
+                                                take_stop_signals_in_child)
 from balance_monitor.sim.messages import EncodedFrame, FrameEncoder
 from balance_monitor.sim.run import (AFTER_FALL_S, RunResult, SimulationRun, StartInfo,
                                      TARGET_LAG_FRAMES)
@@ -32,15 +32,6 @@ import numpy as np
 
 # Frames sent together: fewer, larger sends cost both processes less.
 BATCH_SIZE = 32
-_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
-
-
-def usable_cpus() -> int:
-    """Return the CPUs this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:   # not Linux
-        return os.cpu_count() or 1
 
 
 class _Forwarder:
@@ -106,9 +97,7 @@ def _simulate(connection, other_end, scene: Scene, encoder: FrameEncoder,
               duration_s: Optional[float], realtime: bool, after_fall_s: float) -> None:
     """Run the physics, sending batches of (kind, payload); ('result', RunResult) last."""
     other_end.close()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent handles Ctrl-C and ends this
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, _STOP_SIGNALS)
+    take_stop_signals_in_child()
     try:
         forwarder = _Forwarder(connection, encoder, scene.track_target, TARGET_LAG_FRAMES)
         result = SimulationRun(scene, forwarder, duration_s, realtime, after_fall_s,
@@ -139,11 +128,7 @@ def run_forked(scene: Scene, consumer, duration_s: Optional[float] = None,
     here, there = context.Pipe(duplex=True)
     process = context.Process(target=_simulate, daemon=True, args=(
         there, here, scene, consumer.encoder, duration_s, realtime, after_fall_s))
-    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
-    try:
-        process.start()
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)
+    start_with_stop_signals_blocked(process)
     there.close()
     answered = scene.track_target
     layout = ()

@@ -18,8 +18,9 @@ from typing import Callable, Optional, Sequence
 from balance_monitor.bag.sim_bag import jazzy_typestore, sim_bag
 from balance_monitor.core.polygon import DEFAULT_PRECISION_M
 from balance_monitor.core.qp_backends import DEFAULT_SOLVER
+from balance_monitor.nodes.stop_signals import usable_cpus
 from balance_monitor.pipeline.health import LEVEL_NAMES
-from balance_monitor.sim.forked import run_forked, usable_cpus
+from balance_monitor.sim.forked import run_forked
 from balance_monitor.sim.monitor_trace import MonitorTrace
 from balance_monitor.sim.offline import PipelineConsumer
 from balance_monitor.sim.report import build_report
