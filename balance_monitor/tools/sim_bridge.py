@@ -50,7 +50,7 @@ from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import ESTIMATOR_PARAMETERS, REGION_PARAMETERS, stage_values
 from balance_monitor.params.topic_names import OUTPUT_TOPICS, resolve_topic
 from balance_monitor.pipeline.rate_limit import RateLimit
-from balance_monitor.pipeline.routes import subscription_counts
+from balance_monitor.pipeline.routes import PUBLICATIONS, subscription_counts
 from balance_monitor.robot.robot_model import RobotModel
 from balance_monitor.sim.messages import CLOCK_TYPE, FrameEncoder, JOINT_STATE_TYPE, WRENCH_TYPE
 from balance_monitor.sim.monitor_trace import MonitorTrace, Region
@@ -70,8 +70,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
-from sensor_msgs.msg import PointCloud2
-from std_msgs.msg import Float64, String
+from std_msgs.msg import String
 
 NODE_NAME = 'balance_monitor_sim'
 # Sensor samples kept by the publishers (sensor data's depth).
@@ -131,13 +130,9 @@ def node_arguments(ros_args: Sequence[str], namespace: str) -> List[str]:
     return forwarded
 
 
-# The nodes' outputs the bridge takes (a trace, a bag), by topic.
-ANSWER_TYPES = {
-    'contacts': PointCloud2, 'com': PointStamped, 'com_target': PointStamped,
-    'chebyshev/radius': Float64, 'chebyshev/com_radius': Float64,
-    'region/polygon': PolygonStamped, 'region/margin': Float64,
-    'region/target_margin': Float64, 'region/commanded_margin': Float64,
-}
+# The nodes' outputs the bridge takes (a trace, a bag): all but the visualisations.
+ANSWERS = tuple(publication for publication in PUBLICATIONS
+                if publication.topic not in ('contacts/frames', 'region/markers'))
 MARGIN_TOPICS = ('region/margin', 'region/target_margin', 'region/commanded_margin')
 
 
@@ -333,10 +328,11 @@ class RosBridge:
         self._publishers['robot_description'] = node.create_publisher(
             String, 'robot_description', LATCHED_QOS)
         self._publishers[FALL_TOPIC] = node.create_publisher(String, FALL_TOPIC, LATCHED_QOS)
-        for topic, message_type in ANSWER_TYPES.items():
+        for answer in ANSWERS:
             node.create_subscription(
-                message_type, topic, functools.partial(self._on_answer, topic),
-                LATCHED_QOS if topic == 'region/polygon' else ANSWER_QOS, raw=True)
+                self._factory.message_class(answer.message_type), answer.topic,
+                functools.partial(self._on_answer, answer.topic),
+                LATCHED_QOS if answer.latched else ANSWER_QOS, raw=True)
 
     def _node_subscriptions(self, namespace: str) -> Dict[str, int]:
         """Return the subscriptions the nodes make to the bridge's topics, by full name."""
