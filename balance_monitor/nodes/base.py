@@ -444,21 +444,42 @@ class RosArguments(NamedTuple):
     overrides: List[Tuple[str, str]]
 
 
-def ros_arguments(args: Sequence[str]) -> RosArguments:
-    """Return the parameters of a command line's ``--ros-args`` sections."""
-    params_files, overrides, ros_args = [], [], False
+# rcl's ROS arguments that take a value (the next token).
+_VALUED_ROS_FLAGS = ('-r', '--remap', '-p', '--param', '--params-file', '--log-level', '-e',
+                     '--enclave', '--log-config-file', '--log-file-name')
+
+
+def split_ros_arguments(args: Sequence[str]) -> Tuple[List[str], List[Tuple[str, str]]]:
+    """
+    Split a command line into the program's own arguments and its ROS arguments.
+
+    Read without rcl, which would raise on what it cannot take (a params file that does not
+    exist): ``rclpy.init`` says that later, as a start-up error.
+
+    :return: ``(own, flags)``: the arguments outside the ``--ros-args`` sections (each ends
+        at ``--`` or the end), and each ROS argument inside as ``(flag, value)``, value ''
+        for a flag without one (``--enable-rosout-logs``).
+    """
+    own, flags, ros_args = [], [], False
     tokens = iter(args)
     for token in tokens:
         if token == '--ros-args':
             ros_args = True
-        elif token == '--':   # the end of a --ros-args section
+        elif ros_args and token == '--':
             ros_args = False
-        elif ros_args and token == '--params-file':
-            params_files.append(next(tokens, ''))
-        elif ros_args and token in ('-p', '--param'):
-            target, _, name = next(tokens, '').partition(':=')[0].rpartition(':')
-            overrides.append((target, name))
-    return RosArguments([path for path in params_files if path],
+        elif not ros_args:
+            own.append(token)
+        else:
+            flags.append((token, next(tokens, '') if token in _VALUED_ROS_FLAGS else ''))
+    return own, flags
+
+
+def ros_arguments(args: Sequence[str]) -> RosArguments:
+    """Return the parameters of a command line's ``--ros-args`` sections."""
+    _, flags = split_ros_arguments(args)
+    overrides = [value.partition(':=')[0].rpartition(':')[::2] for flag, value in flags
+                 if flag in ('-p', '--param')]
+    return RosArguments([value for flag, value in flags if flag == '--params-file' and value],
                         [(target, name) for target, name in overrides if name])
 
 
@@ -510,25 +531,7 @@ def command_line(prog: str, doc: str, args: Optional[Sequence[str]] = None,
                                      epilog=' '.join(filter(None, (epilog, ROS_ARGS_HELP))))
     if configure is not None:
         configure(parser)
-    return parser.parse_args(own_arguments(sys.argv[1:] if args is None else args))
-
-
-def own_arguments(args: Sequence[str]) -> List[str]:
-    """
-    Return the arguments outside the ``--ros-args`` sections (each ends at ``--`` or the end).
-
-    Read without rcl, which would raise on what it cannot take (a params file that does not
-    exist): ``rclpy.init`` says that later, as a start-up error.
-    """
-    own, ros_args = [], False
-    for token in args:
-        if token == '--ros-args':
-            ros_args = True
-        elif ros_args and token == '--':
-            ros_args = False
-        elif not ros_args:
-            own.append(token)
-    return own
+    return parser.parse_args(split_ros_arguments(sys.argv[1:] if args is None else args)[0])
 
 
 def run(make_nodes: Callable[[], Iterable[Node]], name: str, args=None) -> int:

@@ -22,7 +22,7 @@ import sys
 from typing import Dict, Iterator, Optional, Sequence
 
 from balance_monitor.nodes.balance_region_node import BalanceRegionNode
-from balance_monitor.nodes.base import BalanceNode, command_line, run
+from balance_monitor.nodes.base import BalanceNode, command_line, run, split_ros_arguments
 from balance_monitor.nodes.chebyshev_solver_node import ChebyshevSolverNode
 from balance_monitor.nodes.contact_estimator_node import ContactEstimatorNode
 from balance_monitor.nodes.local_bus import LocalBus
@@ -46,20 +46,14 @@ def node_renames(args: Sequence[str]) -> Dict[str, str]:
     """
     everyone: Optional[str] = None
     own: Dict[str, str] = {}
-    ros_args, tokens = False, iter(args)
-    for token in tokens:
-        if token == '--ros-args':
-            ros_args = True
-        elif token == '--':
-            ros_args = False
-        elif ros_args and token in ('-r', '--remap'):
-            rule = _NODE_RULE.fullmatch(next(tokens, ''))
-            if rule is None:
-                continue
-            if rule['node'] is None:
-                everyone = rule['name'] if everyone is None else everyone   # rcl: first wins
-            else:
-                own.setdefault(rule['node'], rule['name'])
+    for flag, value in split_ros_arguments(args)[1]:
+        rule = _NODE_RULE.fullmatch(value) if flag in ('-r', '--remap') else None
+        if rule is None:
+            continue
+        if rule['node'] is None:
+            everyone = rule['name'] if everyone is None else everyone   # rcl: first wins
+        else:
+            own.setdefault(rule['node'], rule['name'])
     if everyone is None:
         return {}
     return {stage: own.get(stage, f'{everyone}_{stage}') for stage in STAGE_NAMES}

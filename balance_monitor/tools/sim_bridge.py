@@ -44,7 +44,8 @@ from typing import Callable, Deque, Dict, List, Optional, Sequence
 
 from balance_monitor.core.polygon import EquilibriumPolygon
 from balance_monitor.core.status import Status
-from balance_monitor.nodes.base import init_own_context, own_node, shutdown_watchdog
+from balance_monitor.nodes.base import (init_own_context, own_node, shutdown_watchdog,
+                                        split_ros_arguments)
 from balance_monitor.nodes.qos import CLOCK_QOS, LATCHED_QOS, OUTPUT_QOS, sensor_data_qos
 from balance_monitor.params.parameter_file import read_config
 from balance_monitor.params.specs import ESTIMATOR_PARAMETERS, REGION_PARAMETERS, stage_values
@@ -111,20 +112,13 @@ def node_arguments(ros_args: Sequence[str], namespace: str) -> List[str]:
     or remaps for a named node (``balance_monitor_sim:...``).
     """
     forwarded = [] if namespace == '/' else ['-r', f'__ns:={namespace}']
-    tokens = iter(ros_args)
-    ros_section = False
-    for token in tokens:
-        if token == '--ros-args':
-            ros_section = True
-        elif token == '--':
-            ros_section = False
-        elif ros_section and token in ('-r', '--remap'):
-            rule = next(tokens, '')
-            source = rule.partition(':=')[0]
-            if rule and not source.startswith('__') and ':' not in source:
-                forwarded += ['-r', rule]
-        elif ros_section and token == '--log-level':
-            forwarded += ['--log-level', next(tokens, 'info')]
+    for flag, value in split_ros_arguments(ros_args)[1]:
+        source = value.partition(':=')[0]
+        if flag in ('-r', '--remap') and value and not source.startswith('__') and \
+                ':' not in source:
+            forwarded += ['-r', value]
+        elif flag == '--log-level':
+            forwarded += ['--log-level', value or 'info']
     if '--log-level' not in forwarded:
         forwarded += ['--log-level', 'warn']
     return forwarded
