@@ -15,20 +15,37 @@ The sub-packages are the layers, each importing only those below it: ``core`` (n
 ``sim`` (MuJoCo), ``tools`` and ``cli`` (programs).
 """
 
-from balance_monitor.core.analysis import Analysis, analysis_to_dict, analyze
-from balance_monitor.core.chebyshev import ChebyshevResult, ChebyshevSolver
-from balance_monitor.core.com_radius import ComRadius
-from balance_monitor.core.contact import centroid_m, Contact, ContactError
-from balance_monitor.core.errors import BalanceMonitorError, InputError
-from balance_monitor.core.margin import Margin, margin, signed_distance_m
-from balance_monitor.core.polygon import EquilibriumPolygon, PolygonComputer
-from balance_monitor.core.scenario import Scenario, ScenarioError
-from balance_monitor.core.status import Status
-from balance_monitor.params.scenario_file import load_scenario
+import importlib
 
-__all__ = [
-    'Analysis', 'analysis_to_dict', 'analyze', 'BalanceMonitorError', 'centroid_m',
-    'ChebyshevResult', 'ChebyshevSolver', 'ComRadius', 'Contact', 'ContactError',
-    'EquilibriumPolygon', 'InputError', 'load_scenario', 'Margin', 'margin', 'PolygonComputer',
-    'Scenario', 'ScenarioError', 'signed_distance_m', 'Status',
-]
+# The public API by the module that defines it: imported when first used, so that importing
+# one module of the package (``balance_monitor.core.errors``) does not load every solver.
+_EXPORTS = {
+    'balance_monitor.core.analysis': ('Analysis', 'analysis_to_dict', 'analyze'),
+    'balance_monitor.core.chebyshev': ('ChebyshevResult', 'ChebyshevSolver'),
+    'balance_monitor.core.com_radius': ('ComRadius',),
+    'balance_monitor.core.contact': ('centroid_m', 'Contact', 'ContactError'),
+    'balance_monitor.core.errors': ('BalanceMonitorError', 'InputError'),
+    'balance_monitor.core.margin': ('Margin', 'margin', 'signed_distance_m'),
+    'balance_monitor.core.polygon': ('EquilibriumPolygon', 'PolygonComputer'),
+    'balance_monitor.core.scenario': ('Scenario', 'ScenarioError'),
+    'balance_monitor.core.status': ('Status',),
+    'balance_monitor.params.scenario_file': ('load_scenario',),
+}
+_MODULES = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = sorted(_MODULES, key=str.lower)
+
+
+def __getattr__(name: str):
+    """Import a name of the public API when first used."""
+    module = _MODULES.get(name)
+    if module is None:
+        raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    """List the public API with the module's own names."""
+    return sorted(set(globals()) | set(__all__))

@@ -99,3 +99,24 @@ def test_the_ros_free_layers_import_without_rclpy_and_rosbags():
                                capture_output=True, text=True, timeout=120)
     assert completed.returncode == 0, completed.stderr
     assert completed.stdout.strip() == 'imported'
+
+
+def test_the_public_api_is_exported_and_imported_when_first_used():
+    # One module of the package, for its errors, does not load the solvers.
+    script = '\n'.join([
+        'import sys',
+        'import balance_monitor.core.errors',
+        "print(sorted(name for name in ('daqp', 'highspy', 'osqp', 'scipy') if name in "
+        'sys.modules))',
+        'import balance_monitor',
+        'exported = [getattr(balance_monitor, name) for name in balance_monitor.__all__]',
+        "print(sorted(name for name in ('daqp', 'highspy') if name in sys.modules))",
+    ])
+    completed = subprocess.run([sys.executable, '-c', script], cwd=REPOSITORY,
+                               capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    assert completed.stdout.splitlines() == ['[]', "['daqp', 'highspy']"]
+    import balance_monitor
+    assert balance_monitor.ChebyshevSolver.__module__ == 'balance_monitor.core.chebyshev'
+    with pytest.raises(AttributeError, match="has no attribute 'Solver'"):
+        balance_monitor.Solver
