@@ -39,24 +39,29 @@ class PointReading:
 
 def point_stamped_cdr(stamp: Stamp, frame_id: str, xyz) -> bytes:
     """Return a serialized geometry_msgs/PointStamped."""
-    layout, frame_block = _point_stamped_layout(frame_id)
-    x, y, z = xyz
-    return layout.pack(LITTLE_ENDIAN, stamp.sec, stamp.nanosec, frame_block, x, y, z)
+    return stamped_doubles_cdr(stamp, frame_id, xyz)
 
 
-@functools.lru_cache(maxsize=16)
-def _point_stamped_layout(frame_id: str) -> Tuple[struct.Struct, bytes]:
+def stamped_doubles_cdr(stamp: Stamp, frame_id: str, values) -> bytes:
+    """Return a message of a header then float64 fields only (PointStamped, WrenchStamped)."""
+    layout, frame_block = _stamped_doubles_layout(frame_id, len(values))
+    return layout.pack(LITTLE_ENDIAN, stamp.sec, stamp.nanosec, frame_block, *values)
+
+
+@functools.lru_cache(maxsize=64)
+def _stamped_doubles_layout(frame_id: str, count: int) -> Tuple[struct.Struct, bytes]:
     """
-    Return a PointStamped's layout in one frame and the frame's encoded string, padded.
+    Return the layout of a header in ``frame_id`` then ``count`` float64, and the frame block.
 
-    One ``pack`` then writes a point: the frame id repeats every frame, and a writer's calls
-    cost more than the point.
+    The frame block is the encoded frame id with the padding before the first float64. One
+    ``pack`` then writes a message: the frame id repeats every frame, and a writer's calls cost
+    more than the values.
     """
     writer = CdrWriter()
     writer.header(Stamp(0, 0), frame_id)
-    writer.float64s([0.0])   # pads the frame string as before the point
+    writer.float64s([0.0])   # pads the frame string as before the first value
     frame_block = writer.body()[8:-8]
-    return struct.Struct(f'<4siI{len(frame_block)}s3d'), frame_block
+    return struct.Struct(f'<4siI{len(frame_block)}s{count}d'), frame_block
 
 
 def float64_cdr(value: float) -> bytes:

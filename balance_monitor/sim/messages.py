@@ -13,14 +13,13 @@ classes and serializer cost more than the stages that read them: each message he
 """
 
 from dataclasses import dataclass
-import functools
 import struct
 from typing import List, Tuple
 
 from balance_monitor.sim.simulation import SensorFrame
 from msg_conversions.cdr import CdrWriter, LITTLE_ENDIAN
 from msg_conversions.common import Stamp
-from msg_conversions.serialized import point_stamped_cdr
+from msg_conversions.serialized import point_stamped_cdr, stamped_doubles_cdr
 import numpy as np
 
 CLOCK_TYPE = 'rosgraph_msgs/msg/Clock'
@@ -48,26 +47,6 @@ class EncodedFrame:
     stamp: Stamp
     messages: List[Tuple[str, str, bytes]]
     commanded_com_m: np.ndarray
-
-
-@functools.lru_cache(maxsize=64)
-def _stamped_doubles_layout(frame_id: str, count: int) -> Tuple[struct.Struct, bytes]:
-    """
-    Return the layout of a header in ``frame_id`` then ``count`` float64, and the frame block.
-
-    The frame block is the encoded frame id with the padding before the first float64.
-    """
-    writer = CdrWriter()
-    writer.header(Stamp(0, 0), frame_id)
-    writer.float64s([0.0])
-    frame_block = writer.body()[8:-8]
-    return struct.Struct(f'<4siI{len(frame_block)}s{count}d'), frame_block
-
-
-def stamped_doubles_cdr(stamp: Stamp, frame_id: str, values) -> bytes:
-    """Return a message of a header then float64 fields only (WrenchStamped, PoseStamped)."""
-    layout, frame_block = _stamped_doubles_layout(frame_id, len(values))
-    return layout.pack(LITTLE_ENDIAN, stamp.sec, stamp.nanosec, frame_block, *values)
 
 
 def clock_cdr(stamp: Stamp) -> bytes:
