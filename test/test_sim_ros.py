@@ -10,6 +10,7 @@ import sys
 import threading
 import time
 
+from balance_monitor.bag.sim_bag import margins_by_log_time
 from balance_monitor.cli.main import main
 from balance_monitor.sim import load_scene
 from balance_monitor.sim.offline import PipelineConsumer
@@ -19,13 +20,10 @@ from balance_monitor.tools.graph_wait import expected_subscriptions
 from balance_monitor.tools.sim_bridge import _Answers, BridgeError, node_arguments, RosBridge
 from launch_stubs import described, launch_file_globals
 from msg_conversions.factory import RclpyFactory
-from msg_conversions.serialized import read_float64
 import numpy as np
 import pytest
 from rcl_interfaces.srv import ListParameters
 from ros_harness import private_node
-from rosbags.highlevel import AnyReader
-from rosbags.typesys import get_typestore, Stores
 
 REPOSITORY = Path(__file__).resolve().parents[1]
 SCENES = REPOSITORY / 'config' / 'sim'
@@ -344,16 +342,6 @@ def test_nodes_that_never_answer_end_the_run_with_an_error(monkeypatch):
             spinner.join()
 
 
-def _bag_margins(bag) -> dict:
-    """Return a simulation bag's ``region/margin`` by log time (its frame's stamp) [ns] [m]."""
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    with AnyReader([bag], default_typestore=typestore) as reader:
-        connections = [connection for connection in reader.connections
-                       if connection.topic == '/region/margin']
-        return {time_ns: read_float64(raw, 'region/margin')
-                for _, time_ns, raw in reader.messages(connections=connections)}
-
-
 @pytest.mark.ros
 @pytest.mark.slow
 def test_sim_ros_in_a_namespace_writes_the_margins_the_offline_run_does(tmp_path):
@@ -368,8 +356,8 @@ def test_sim_ros_in_a_namespace_writes_the_margins_the_offline_run_does(tmp_path
                            '__ns:=/robot1'], capture_output=True, text=True, timeout=300)
     assert live.returncode == 0, live.stderr
     assert 'scene slope_wall: 1.00 s simulated' in live.stdout
-    offline_margins, live_margins = (_bag_margins(tmp_path / 'offline'),
-                                     _bag_margins(tmp_path / 'live'))
+    offline_margins, live_margins = (margins_by_log_time(tmp_path / 'offline'),
+                                     margins_by_log_time(tmp_path / 'live'))
     assert len(offline_margins) == 500
     both = set(offline_margins) & set(live_margins)
     assert len(both) >= 495

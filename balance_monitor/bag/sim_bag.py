@@ -17,8 +17,9 @@ import contextlib
 from pathlib import Path
 from typing import Dict, Iterator, Sequence, Tuple
 
-from balance_monitor.bag.files import offered_qos, written_whole
+from balance_monitor.bag.files import offered_qos, open_rosbag2, written_whole
 from balance_monitor.bag.replay import OUTPUT_TYPES
+from msg_conversions.serialized import read_float64
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
 
@@ -96,3 +97,15 @@ def sim_bag(out: Path, typestore, storage: str = 'mcap') -> Iterator[SimBag]:
             yield SimBag(writer, typestore)
         finally:
             writer.close()
+
+
+def margins_by_log_time(bag: Path) -> Dict[int, float]:
+    """Return a simulation bag's ``region/margin`` by log time, its frame's stamp [ns] [m]."""
+    reader = open_rosbag2(bag, jazzy_typestore())
+    try:
+        connections = [connection for connection in reader.connections
+                       if connection.topic == '/region/margin']
+        return {time_ns: read_float64(raw, 'region/margin')
+                for _, time_ns, raw in reader.messages(connections=connections)}
+    finally:
+        reader.close()

@@ -27,19 +27,17 @@ import subprocess
 import sys
 import time
 
-from balance_monitor.bag.files import open_rosbag2
 from balance_monitor.bag.margin_agreement import compare_margins
 from balance_monitor.bag.play_record import play
 from balance_monitor.bag.recording import make_recording
 from balance_monitor.bag.replay import Replay
-from balance_monitor.bag.sim_bag import jazzy_typestore
+from balance_monitor.bag.sim_bag import margins_by_log_time
 from balance_monitor.core.errors import EXIT_INTERRUPTED
 from balance_monitor.nodes.stop_signals import sigterm_as_interrupt
 from balance_monitor.params.specs import bundled_config
 from balance_monitor.tools.graph_wait import (await_subscriptions, expected_subscriptions,
                                               GraphNotReady)
 from balance_monitor.tools.plots import save_replay_plots
-from msg_conversions.serialized import read_float64
 import rclpy
 from rclpy.context import Context
 from rclpy.node import Node
@@ -105,18 +103,6 @@ def _live(bag: Path, live: Path, config: Path) -> None:
             process.wait(timeout=20)
 
 
-def _bag_margins(bag: Path) -> dict:
-    """Return a simulation bag's ``region/margin`` by log time, its frame's stamp [ns] [m]."""
-    reader = open_rosbag2(bag, jazzy_typestore())
-    try:
-        connections = [connection for connection in reader.connections
-                       if connection.topic == '/region/margin']
-        return {time_ns: read_float64(raw, 'region/margin')
-                for _, time_ns, raw in reader.messages(connections=connections)}
-    finally:
-        reader.close()
-
-
 def _sim_outcome(report: dict) -> str:
     """Return what a simulation's report says of the margin and the fall, in one line."""
     fall, margin = report['fall'], report['margin']
@@ -161,8 +147,8 @@ def _simulation(out: Path) -> int:
                 process.wait(timeout=30)
     wall_s = time.perf_counter() - started
     report = json.loads((folder / 'offline' / 'report.json').read_text())
-    offline = _bag_margins(folder / 'offline' / 'bag')
-    live = _bag_margins(folder / 'live' / 'bag')
+    offline = margins_by_log_time(folder / 'offline' / 'bag')
+    live = margins_by_log_time(folder / 'live' / 'bag')
     both = sorted(set(offline) & set(live))
     largest_m = max((abs(offline[stamp] - live[stamp]) for stamp in both), default=math.inf)
     print(f'sim: {scene.stem} (Talos in MuJoCo), {report["simulated_s"]:.2f} s simulated '
