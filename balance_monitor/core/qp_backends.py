@@ -253,12 +253,11 @@ class HighsBackend(QpBackend):
         # descriptor, process-wide, to hide its banner. Loading a model clears the basis.
         if self._highs is None:
             self._highs = _silent_highs()
-        self._highs.clearSolver()
-        self._highs.setOptionValue('presolve', 'off')
-        # HiGHS's own limits are 2^31 iterations: on a contact set with a lever of 1e11 m its
-        # QP ran for minutes. These problems take at most a few hundred.
-        self._highs.setOptionValue('simplex_iteration_limit', HIGHS_ITERATION_LIMIT)
-        self._highs.setOptionValue('qp_iteration_limit', HIGHS_ITERATION_LIMIT)
+            self._highs.setOptionValue('presolve', 'off')
+            # HiGHS's own limits are 2^31 iterations: on a contact set with a lever of 1e11 m
+            # its QP ran for minutes. These problems take at most a few hundred.
+            self._highs.setOptionValue('simplex_iteration_limit', HIGHS_ITERATION_LIMIT)
+            self._highs.setOptionValue('qp_iteration_limit', HIGHS_ITERATION_LIMIT)
         self._load(problem)
 
     def _update(self, problem, changed):
