@@ -8,11 +8,11 @@ from typing import Dict, List, Optional, Sequence
 from balance_monitor.core.errors import InputError
 from balance_monitor.params.specs import (contact_candidates, ContactCandidate,
                                           ESTIMATOR_PARAMETERS, stage_values)
-from balance_monitor.pipeline.health import ERROR, OK, STALE, WARN
+from balance_monitor.pipeline.health import OK, STALE, WARN
 from balance_monitor.pipeline.rate_limit import RateLimit
 from balance_monitor.pipeline.stage import Output, Stage
 from balance_monitor.robot.contact_estimator import ContactEstimator
-from balance_monitor.robot.robot_model import RobotModel, RobotModelError
+from balance_monitor.robot.robot_model import RobotModel
 from msg_conversions.common import MessageError, require_frame
 from msg_conversions.contacts import contact_frames, contacts_to_cloud
 from msg_conversions.factory import MessageFactory
@@ -87,16 +87,7 @@ class EstimatorStage(Stage):
 
         The same URDF again (a looping play publishes it at every start) changes nothing.
         """
-        if message.data == self._urdf:
-            self.rejected_latched.pop('robot_description', None)   # the model in use again
-            return []
-        try:
-            self.load_model(message.data)
-        except RobotModelError as error:
-            self.health.update(ERROR, f'robot_description rejected: {error}')
-            self.rejected_latched['robot_description'] = str(error)
-            return []
-        self.rejected_latched.pop('robot_description', None)
+        self.take_description(message.data, self._urdf, self.load_model)
         return []
 
     def on_base_pose(self, data: bytes) -> List[Output]:

@@ -59,6 +59,24 @@ class Stage:
         events, self.events = self.events, []
         return events
 
+    def take_description(self, urdf: str, in_use: Optional[str],
+                         load: Callable[[str], None]) -> None:
+        """
+        Load a robot_description with ``load`` unless it is the one in use.
+
+        The same URDF again (a looping play publishes it at every start) loads nothing. One
+        that ``load`` refuses (RobotModelError) is an ERROR and stays in
+        :attr:`rejected_latched` until a good one, or the one in use, comes.
+        """
+        if urdf != in_use:
+            try:
+                load(urdf)
+            except RobotModelError as error:
+                self.health.update(ERROR, f'robot_description rejected: {error}')
+                self.rejected_latched['robot_description'] = str(error)
+                return
+        self.rejected_latched.pop('robot_description', None)
+
 
 class WeightedStage(Stage):
     """
@@ -92,23 +110,17 @@ class WeightedStage(Stage):
 
         A URDF without mass (no link has an ``<inertial>``) leaves the mass to the parameter.
         """
-        if message.data == self._urdf:   # published again (a looping play): nothing new
-            self.rejected_latched.pop('robot_description', None)   # the model in use again
-            return []
-        try:
-            mass = RobotModel(message.data).mass_kg
-        except RobotModelError as error:
-            self.health.update(ERROR, f'robot_description rejected: {error}')
-            self.rejected_latched['robot_description'] = str(error)
-            return []
-        self.rejected_latched.pop('robot_description', None)
-        self._urdf = message.data
+        self.take_description(message.data, self._urdf, self._take_mass)
+        return []
+
+    def _take_mass(self, urdf: str) -> None:
+        mass = RobotModel(urdf).mass_kg
+        self._urdf = urdf
         self._description_mass_kg = mass if mass > 0.0 else None
         if not self.mass_parameter_kg:
             self.mass_kg = self._description_mass_kg
             if self.mass_kg is not None:
                 self.events.append(f'mass from robot_description: {mass:.3f} kg')
-        return []
 
     def weight(self) -> Optional[Tuple[float, float]]:
         """Return (mass [kg], gravity [m/s^2]), or None (STALE or ERROR) while it is unknown."""
