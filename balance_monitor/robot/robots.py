@@ -18,6 +18,8 @@ import os
 from pathlib import Path
 import sys
 
+from balance_monitor.core.errors import BalanceMonitorError
+
 PACKAGE = 'example-robot-data'
 WHEEL_ROBOTS = 'cmeel.prefix/share/example-robot-data/robots'
 TALOS_URDF = 'talos_data/robots/talos_reduced.urdf'
@@ -31,7 +33,7 @@ TALOS_SENSOR_FRAMES = {
 }
 
 
-class RobotModelsNotFoundError(ValueError):
+class RobotModelsNotFoundError(BalanceMonitorError, ValueError):
     """example-robot-data is in none of the places looked at; the text names each and why."""
 
 

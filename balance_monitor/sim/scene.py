@@ -49,6 +49,7 @@ import math
 from pathlib import Path
 from typing import Dict, Optional, Tuple
 
+from balance_monitor.core.errors import BalanceMonitorError
 from balance_monitor.params.parameter_file import read_parameter_file
 from balance_monitor.params.specs import ConfigError, contact_candidates
 from balance_monitor.robot.candidates import ContactCandidate
@@ -70,7 +71,7 @@ MOTION_KEYS = ('speed', 'waypoints', 'track_target')
 NOISE_KEYS = ('seed', 'base_position', 'base_orientation', 'force', 'torque')
 
 
-class SceneError(ValueError):
+class SceneError(BalanceMonitorError, ValueError):
     """A scene is unreadable, invalid, or its robot does not settle; one line, naming why."""
 
 

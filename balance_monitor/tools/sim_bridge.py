@@ -42,6 +42,7 @@ import threading
 import time
 from typing import Callable, Deque, Dict, List, Optional, Sequence
 
+from balance_monitor.core.errors import BalanceMonitorError
 from balance_monitor.core.polygon import EquilibriumPolygon
 from balance_monitor.core.status import Status
 from balance_monitor.nodes.base import (init_own_context, own_node, shutdown_watchdog,
@@ -99,7 +100,7 @@ ANSWER_QOS = QoSProfile(depth=ANSWER_DEPTH, reliability=ReliabilityPolicy.RELIAB
                         history=HistoryPolicy.KEEP_LAST)
 
 
-class BridgeError(RuntimeError):
+class BridgeError(BalanceMonitorError, RuntimeError):
     """The nodes did not start or stopped answering; the message says which and why."""
 
 
