@@ -26,6 +26,7 @@ from balance_monitor.robot.robots import TALOS_SENSOR_FRAMES
 from balance_monitor.sim import load_scene
 from balance_monitor.sim.messages import FrameEncoder
 from balance_monitor.sim.simulation import SensorFrame, SensorWrench
+from balance_monitor.tools.sim_plots import snapshot_indices
 from balance_monitor.tools.simulate import simulate
 import numpy as np
 import pytest
@@ -126,6 +127,21 @@ def test_margin_goes_negative_before_the_physical_fall(falling):
     assert travel <= tolerance, (f'{name}: the CoM moved {travel * 1e3:.1f} mm from the first '
                                  f'negative margin to the fall (at most {tolerance * 1e3:.1f})')
     assert outcome.report['com_travel_to_fall_m'] == pytest.approx(travel, abs=1e-6)
+
+
+@pytest.mark.slow
+def test_the_plots_snapshots_are_the_reports_frames(falling):
+    # Fig. 2's views: the first frame with a region, the first negative margin the report
+    # gives, and the last frame with a region up to the fall.
+    name, outcome = falling
+    indices = snapshot_indices(outcome.result, outcome.trace)
+    trace = outcome.trace
+    with_region = [index for index in range(len(trace)) if trace.region_at(index) is not None]
+    assert indices['start'] == with_region[0]
+    assert trace.times_s[indices['first negative']] == pytest.approx(
+        outcome.report['margin']['first_negative_s'], abs=1e-4)
+    assert indices['fall'] == max(index for index in with_region
+                                  if index <= _fall_index(outcome)), name
 
 
 @pytest.mark.slow

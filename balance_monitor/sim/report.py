@@ -22,6 +22,7 @@ from balance_monitor.core.polygon import DEFAULT_PRECISION_M, PolygonComputer
 from balance_monitor.core.qp_backends import DEFAULT_SOLVER
 from balance_monitor.sim.monitor_trace import MonitorTrace, Region
 from balance_monitor.sim.run import RunResult
+from balance_monitor.sim.simulation import Fall
 import numpy as np
 
 # A margin above this is the monitor saying "safe" [m].
@@ -116,9 +117,7 @@ def build_report(result: RunResult, trace: Optional[MonitorTrace],
     scene, fall = result.scene, result.fall
     times = result.times_s
     truth = result.measured_com_m
-    fall_index = None
-    if fall is not None and len(times):
-        fall_index = min(int(np.searchsorted(times, fall.time_s - 1e-9)), len(times) - 1)
+    fall_index = frame_of_fall(times, fall)
     report = {
         'scene': scene.name,
         'simulated_s': _round(result.simulated_s, 4),
@@ -149,14 +148,27 @@ def build_report(result: RunResult, trace: Optional[MonitorTrace],
     return report
 
 
+def frame_of_fall(times_s: np.ndarray, fall: Optional[Fall]) -> Optional[int]:
+    """Return the index of the first frame at or after the fall (the last frame at most)."""
+    if fall is None or not len(times_s):
+        return None
+    return min(int(np.searchsorted(times_s, fall.time_s - 1e-9)), len(times_s) - 1)
+
+
+def first_negative_frame(margins_m: np.ndarray, fall_index: Optional[int]) -> Optional[int]:
+    """Return the index of the first negative margin up to the fall's frame, or None."""
+    end = fall_index + 1 if fall_index is not None else len(margins_m)
+    negative = np.flatnonzero(margins_m[:end] < 0.0)
+    return int(negative[0]) if len(negative) else None
+
+
 def _monitor_part(result: RunResult, trace: MonitorTrace, fall_index: Optional[int],
                   solver: str, precision_m: float) -> dict:
     times, truth, fall = trace.times_s, result.measured_com_m, result.fall
     margins = trace.margin_m
     count = min(len(times), len(truth))
     before = slice(0, fall_index + 1 if fall_index is not None else count)
-    negative = np.flatnonzero(margins[before] < 0.0)
-    first = int(negative[0]) if len(negative) else None
+    first = first_negative_frame(margins[:count], fall_index)
     safe = np.flatnonzero(margins[before] > SAFE_MARGIN_M)
     monitor_com = trace.com_m
     error = np.hypot(*(monitor_com[:count, :2] - truth[:count, :2]).T)

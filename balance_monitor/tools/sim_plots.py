@@ -17,7 +17,8 @@ from typing import List, Optional
 
 from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.sim.monitor_trace import MonitorTrace
-from balance_monitor.sim.report import mu_region, surface_friction
+from balance_monitor.sim.report import (first_negative_frame, frame_of_fall, mu_region,
+                                        surface_friction)
 from balance_monitor.sim.run import RunResult
 from balance_monitor.tools.plots import (COMMANDED_COLOUR, draw_top_view, MEASURED_COLOUR, plt,
                                          TARGET_COLOUR)
@@ -39,12 +40,11 @@ def snapshot_indices(result: RunResult, trace: MonitorTrace) -> dict:
     if not with_region:
         return {}
     indices = {'start': with_region[0]}
-    negative = np.flatnonzero(trace.margin_m < 0.0)
-    if len(negative):
-        indices['first negative'] = int(negative[0])
-    if result.fall is not None:
-        at_fall = min(int(np.searchsorted(trace.times_s, result.fall.time_s - 1e-9)),
-                      count - 1)
+    at_fall = frame_of_fall(trace.times_s, result.fall)
+    first = first_negative_frame(trace.margin_m, at_fall)   # as the report's
+    if first is not None:
+        indices['first negative'] = first
+    if at_fall is not None:
         # The region at the fall (or the last before it, if the monitor had none then).
         before = [index for index in with_region if index <= at_fall]
         indices['fall'] = before[-1] if before else at_fall
@@ -110,10 +110,10 @@ def _margins(path: Path, result: RunResult, trace: MonitorTrace) -> None:
         axes.plot(times, trace.com_radius_m, color=TARGET_COLOUR, linestyle='--',
                   label='r_com (guaranteed radius)')
         axes.axhline(0.0, color='black', linewidth=0.8)
-        negative = np.flatnonzero(margins < 0.0)
-        if len(negative):
-            axes.axvline(times[negative[0]], color=MEASURED_COLOUR, linestyle=':',
-                         label=f'first negative margin, t = {times[negative[0]]:.3f} s')
+        first = first_negative_frame(margins, frame_of_fall(times, result.fall))
+        if first is not None:
+            axes.axvline(times[first], color=MEASURED_COLOUR, linestyle=':',
+                         label=f'first negative margin, t = {times[first]:.3f} s')
         fall = result.fall
         if fall is not None:
             axes.axvline(fall.time_s, color=FALL_COLOUR,
