@@ -17,10 +17,9 @@ from balance_monitor.core.contact import Contact
 from balance_monitor.core.margin import signed_distance_m
 from balance_monitor.core.polygon import PolygonComputer
 from balance_monitor.core.wrench_cone import wrench_cone
-from balance_monitor.robot.contact_estimator import rotation_from_rpy
 from balance_monitor.robot.robots import talos_urdf
 from balance_monitor.sim import FallCause, load_scene, SceneError, Simulation
-from balance_monitor.sim.robot import build_mujoco_spec, PinocchioRobot
+from balance_monitor.sim.robot import build_mujoco_spec, PinocchioRobot, rotation_rpy
 from balance_monitor.sim.scene import Noise
 import mujoco
 import numpy as np
@@ -460,7 +459,7 @@ def test_slope_wall_track_stands_at_the_chebyshev_target():
 
 
 def test_rotation_rpy_is_the_urdf_convention():
-    rotation = rotation_from_rpy((0.0, -math.radians(15.0), 0.0))
+    rotation = rotation_rpy((0.0, -math.radians(15.0), 0.0))
     # Pitched by -15 degrees about y, the slope's normal leans back: it rises forward.
     assert rotation[:, 2] == pytest.approx([-math.sin(math.radians(15)), 0.0,
                                             math.cos(math.radians(15))])

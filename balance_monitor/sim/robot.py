@@ -26,7 +26,6 @@ import re
 from typing import Dict, List, Sequence, Tuple
 
 from balance_monitor.robot.candidates import ContactCandidate
-from balance_monitor.robot.contact_estimator import rotation_from_rpy
 import mujoco
 import numpy as np
 import pinocchio as pin
@@ -73,6 +72,17 @@ class SurfaceGeometry:
     rpy_rad: Tuple[float, float, float]
     size_m: Tuple[float, float, float]
     friction: float
+
+
+def rotation_rpy(rpy_rad) -> np.ndarray:
+    """
+    Return R = Rz(yaw) Ry(pitch) Rx(roll) (URDF convention) of roll pitch yaw [rad].
+
+    Pinocchio's, as the controller's model: the estimator's closed form differs from it in the
+    last bit, and the simulated instant of a fall (slope_wall's foot slips and tips within a
+    few ms) moves with such bits.
+    """
+    return pin.rpy.rpyToMatrix(*[float(value) for value in rpy_rad])
 
 
 def quaternion_wxyz(rotation: np.ndarray) -> np.ndarray:
@@ -148,7 +158,7 @@ def build_mujoco_spec(urdf_xml: str, contacts: Sequence[ContactCandidate],
         body = spec.body(contact.frame)
         if body is None:
             raise ValueError(f'contact {contact.name}: frame {contact.frame!r} is not a link')
-        rotation = rotation_from_rpy(contact.offset_rpy_rad)
+        rotation = rotation_rpy(contact.offset_rpy_rad)
         offset = np.asarray(contact.offset_xyz_m, dtype=float)
         geom = body.add_geom()
         geom.name = f'contact_{contact.name}'
@@ -170,7 +180,7 @@ def build_mujoco_spec(urdf_xml: str, contacts: Sequence[ContactCandidate],
             mujoco.mjtGeom.mjGEOM_BOX
         geom.size = list(surface.size_m)
         geom.pos = list(surface.position_m)
-        geom.quat = quaternion_wxyz(rotation_from_rpy(surface.rpy_rad))
+        geom.quat = quaternion_wxyz(rotation_rpy(surface.rpy_rad))
         geom.contype, geom.conaffinity, geom.condim = 0, 1, 3
         geom.priority = 1
         geom.friction = [surface.friction, 0.0, 0.0]
@@ -182,7 +192,7 @@ def build_mujoco_spec(urdf_xml: str, contacts: Sequence[ContactCandidate],
 
 def surface_frame(surface: SurfaceGeometry) -> Tuple[np.ndarray, np.ndarray]:
     """Return a surface's contact face: a point on it [m] and its rotation (z: the normal)."""
-    rotation = rotation_from_rpy(surface.rpy_rad)
+    rotation = rotation_rpy(surface.rpy_rad)
     point = np.asarray(surface.position_m, dtype=float)
     if surface.shape == 'box':
         point = point + rotation[:, 2] * surface.size_m[2]
@@ -209,7 +219,7 @@ class PinocchioRobot:
                 raise ValueError(f'contact {contact.name}: frame {contact.frame!r} is not in '
                                  'the URDF')
             frame = self.model.frames[parent]
-            offset = pin.SE3(rotation_from_rpy(contact.offset_rpy_rad),
+            offset = pin.SE3(rotation_rpy(contact.offset_rpy_rad),
                              np.asarray(contact.offset_xyz_m, dtype=float))
             self.model.addFrame(pin.Frame(f'contact_{contact.name}', frame.parentJoint, parent,
                                           frame.placement * offset, pin.FrameType.OP_FRAME))

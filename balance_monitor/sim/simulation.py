@@ -32,11 +32,11 @@ import enum
 import math
 from typing import Dict, List, Optional, Set, Tuple
 
-from balance_monitor.robot.contact_estimator import rotation_from_rpy
 from balance_monitor.robot.robots import robots_directory, talos_urdf
 from balance_monitor.sim.controller import ContactTask, TANGENT_COST, WholeBodyController
 from balance_monitor.sim.robot import (build_mujoco_spec, FREE_JOINT, PinocchioRobot,
-                                       rotation_angle_rad, servo_gains, surface_frame)
+                                       rotation_angle_rad, rotation_rpy, servo_gains,
+                                       surface_frame)
 from balance_monitor.sim.scene import Scene, SceneError
 import mujoco
 import numpy as np
@@ -304,7 +304,7 @@ class Simulation:
             position = np.asarray(placement.position_m, dtype=float)
             position = position - rotation[:, 2] * (rotation[:, 2] @ (position - point))
             yaw = placement.yaw_rad or 0.0
-            target = pin.SE3(rotation @ rotation_from_rpy((0.0, 0.0, yaw)), position)
+            target = pin.SE3(rotation @ rotation_rpy((0.0, 0.0, yaw)), position)
             hand = placement.name.endswith('hand')
             tasks.append(ContactTask(placement.name, target, placement.yaw_rad is None,
                                      placement.preload_n, HAND_COST if hand else 1.0,
